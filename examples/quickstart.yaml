@@ -1,0 +1,34 @@
+# sssbathy quickstart: a real Sea Scan HDS 600 kHz line from an Iver2 AUV (see data/README.md)
+# to depth and confidence GeoTIFFs, a point cloud and the swath footprint.
+# Relative paths are resolved against this file's folder.
+#   sssbathy run examples/quickstart.yaml
+version: 1
+crs: auto                      # UTM zone of the survey (here EPSG:32619)
+reader:
+  type: readers.xtf
+  options:
+    paths: [data/scotsman-iver2.xtf]
+sparse_depth:
+  type: sparse.altimeter
+  options:
+    sigma_m: 0.1
+estimator:
+  type: estimators.flat        # the network comes later; same slot, one --set away
+  options:
+    slope_prior_deg: 2.0
+fuser:
+  type: fusers.weighted
+grid:
+  resolution_m: 0.5
+writers:
+  - type: writers.geotiff
+    options:
+      depth_path: out/quickstart/depth.tif
+      confidence_path: out/quickstart/confidence.tif
+      count_path: out/quickstart/count.tif
+  - type: writers.pointcloud
+    options:
+      path: out/quickstart/points.ply
+  - type: writers.coverage
+    options:
+      path: out/quickstart/coverage.geojson

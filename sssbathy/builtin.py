@@ -1,0 +1,30 @@
+"""The built-in stages, registered through the ``sssbathy`` entry-point group like any plugin."""
+
+from __future__ import annotations
+
+from sssbathy.estimators.flat import FlatEstimator
+from sssbathy.fusers.cellwise import MeanFuser, ThresholdFuser, WeightedFuser
+from sssbathy.hookspecs import hookimpl
+from sssbathy.readers.npz import NpzReader
+from sssbathy.readers.xtf import XtfReader
+from sssbathy.sparse.altimeter import AltimeterSource
+from sssbathy.writers.coverage import CoverageWriter
+from sssbathy.writers.geotiff import GeoTiffWriter
+from sssbathy.writers.pointcloud import PointCloudWriter
+
+
+@hookimpl
+def sssbathy_register_stages() -> list[type]:
+    """All stages that ship with sssbathy."""
+    return [
+        XtfReader,
+        NpzReader,
+        AltimeterSource,
+        FlatEstimator,
+        WeightedFuser,
+        MeanFuser,
+        ThresholdFuser,
+        GeoTiffWriter,
+        PointCloudWriter,
+        CoverageWriter,
+    ]

@@ -1,0 +1,1 @@
+"""The ``sssbathy`` command line: thin commands over the library API, one module per command."""

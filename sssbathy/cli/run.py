@@ -1,0 +1,30 @@
+"""``sssbathy run PIPELINE``: validate, then run a pipeline and list what it wrote."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from sssbathy.pipeline import load_pipeline, run_pipeline
+
+
+@click.command("run")
+@click.argument("pipeline", type=click.Path(path_type=Path, dir_okay=False))
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE",
+              help="Override a pipeline value, e.g. --set estimator.options.slope_prior_deg=3 (repeatable).")
+def command(pipeline: Path, overrides: tuple[str, ...]) -> None:
+    """Run PIPELINE (a YAML file) and write its outputs."""
+    spec = load_pipeline(pipeline, list(overrides))
+    summary = run_pipeline(spec)
+    lines = len(summary.lines)
+    pings = sum(line["pings"] for line in summary.lines)
+    points = sum(line["points"] for line in summary.lines)
+    click.echo(f"{lines} line(s), {pings} pings, {points} points placed")
+    if summary.skipped_lines:
+        click.echo(f"{len(summary.skipped_lines)} line(s) outside the area of interest skipped")
+    if summary.grid is not None:
+        g = summary.grid
+        click.echo(f"grid {g.shape[1]} x {g.shape[0]} cells of {g.resolution_m} m in {g.crs.to_string()}")
+    for path in summary.outputs:
+        click.echo(f"wrote {path}")

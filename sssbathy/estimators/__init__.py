@@ -1,0 +1,1 @@
+"""Depth estimators: waterfall + soundings -> per-pixel depth and uncertainty."""

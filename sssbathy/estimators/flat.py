@@ -1,0 +1,73 @@
+"""``estimators.flat``: the flat-seabed assumption of classic sidescan mosaicking."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sssbathy.errors import DataError
+from sssbathy.geometry import slant_ranges
+from sssbathy.options import StageOptions, option
+from sssbathy.products import DepthEstimate, Soundings
+from sssbathy.stages.base import Estimator
+from sssbathy.swath import Swath
+
+
+class FlatOptions(StageOptions):
+    nadir_sigma_m: float = option(
+        0.1, description="uncertainty of the nadir depth the seabed is assumed flat at", unit="m", gt=0
+    )
+    slope_prior_deg: float = option(
+        2.0,
+        description="typical unknown seabed slope; the depth uncertainty grows as ground range x tan(slope)",
+        unit="deg",
+        ge=0,
+        lt=45,
+    )
+    max_gap_pings: int = option(
+        50, description="nadir-depth gaps up to this many pings are bridged by linear interpolation", unit="pings", ge=0
+    )
+
+
+class FlatEstimator(Estimator):
+    """Every pixel of a ping at that ping's nadir depth; uncertainty grows with ground range.
+
+    The nadir depth comes from the sparse-depth source (e.g. ``sparse.altimeter``). Short gaps
+    are interpolated along track; pings in longer gaps get no estimate.
+    """
+
+    name = "estimators.flat"
+    Options = FlatOptions
+    options: FlatOptions
+
+    def estimate(self, swath: Swath, soundings: Soundings) -> DepthEstimate:
+        nadir = bridge_gaps(soundings.nadir_depth_m, self.options.max_gap_pings)
+        if not np.isfinite(nadir).any():
+            raise DataError(
+                f"estimators.flat: {swath.source}: no nadir depth for any ping from {soundings.source}"
+            )
+        depth = np.repeat(nadir[:, None], swath.n_samples, axis=1)
+        dz = nadir - swath.sensor_depth_m
+        r_s = slant_ranges(swath)
+        with np.errstate(invalid="ignore"):
+            ground = np.sqrt(np.clip(r_s**2 - dz[:, None] ** 2, 0.0, None))
+        sigma = np.hypot(self.options.nadir_sigma_m, ground * np.tan(np.radians(self.options.slope_prior_deg)))
+        sigma = np.where(np.isfinite(depth), sigma, np.nan)
+        depth32, sigma32 = depth.astype(np.float32), sigma.astype(np.float32)
+        return DepthEstimate(depth32, depth32.copy(), sigma32, sigma32.copy())
+
+
+def bridge_gaps(values: np.ndarray, max_gap: int) -> np.ndarray:
+    """Linearly interpolate NaN runs of at most ``max_gap`` samples between finite values."""
+    out = np.asarray(values, dtype=np.float64).copy()
+    finite = np.flatnonzero(np.isfinite(out))
+    if finite.size < 2 or max_gap <= 0:
+        return out
+    missing = np.flatnonzero(~np.isfinite(out))
+    missing = missing[(missing > finite[0]) & (missing < finite[-1])]
+    if missing.size == 0:
+        return out
+    right = np.searchsorted(finite, missing)
+    gap = finite[right] - finite[right - 1] - 1
+    fill = missing[gap <= max_gap]
+    out[fill] = np.interp(fill, finite, out[finite])
+    return out

@@ -1,0 +1,1 @@
+"""File formats sssbathy reads and writes itself (XTF parsing, the npz survey format)."""

@@ -1,0 +1,89 @@
+"""The sssbathy npz survey format: one line per file, lossless for every canonical swath field.
+
+Arrays (all per-ping arrays have length ``pings``):
+
+============================  ==============  ====================================================
+key                           unit            meaning
+============================  ==============  ====================================================
+``format``                    -               the string ``"sssbathy-swath"``
+``format_version``            -               integer, currently 1
+``port``, ``starboard``       counts          ``(pings, samples)`` intensities, nadir first, stored dtype
+``time_s``                    s               ping time, seconds since 1970-01-01 UTC
+``x``, ``y``                  deg or m        sensor position in ``crs`` (lon/lat for geographic)
+``crs``                       -               WKT2 of the navigation CRS
+``heading_deg``               deg             heading clockwise from (true or grid) north
+``pitch_deg``, ``roll_deg``   deg             pitch nose up positive, roll starboard down positive
+``sensor_depth_m``            m               sensor depth below the water surface
+``altitude_m``                m               altitude above the seabed, NaN where missing
+``sound_speed_mps``           m/s             sound speed (real, not half)
+``slant_range_m``             m               recorded slant range of the ping
+``frequency_hz``              Hz              centre frequency, 0 if unknown
+``source``                    -               file the line was first read from
+``extra__<name>``             as documented   reader-specific per-ping arrays
+============================  ==============  ====================================================
+"""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+import numpy as np
+from pyproj import CRS
+
+from sssbathy.atomic import atomic_path
+from sssbathy.errors import DataFileError
+from sssbathy.swath import PER_PING_FIELDS, Swath
+
+FORMAT_NAME = "sssbathy-swath"
+FORMAT_VERSION = 1
+EXTRA_PREFIX = "extra__"
+
+
+def save_swath(swath: Swath, path: Path) -> None:
+    """Write ``swath`` to ``path`` (written to a temporary file, then renamed into place)."""
+    arrays: dict[str, np.ndarray] = {
+        "format": np.array(FORMAT_NAME),
+        "format_version": np.array(FORMAT_VERSION),
+        "port": swath.port,
+        "starboard": swath.starboard,
+        "crs": np.array(swath.crs.to_wkt()),
+        "frequency_hz": np.array(swath.frequency_hz),
+        "source": np.array(str(swath.source)),
+    }
+    for name in PER_PING_FIELDS:
+        arrays[name] = getattr(swath, name)
+    for name, value in swath.extra.items():
+        arrays[EXTRA_PREFIX + name] = value
+    with atomic_path(path) as tmp, open(tmp, "wb") as handle:
+        np.savez_compressed(handle, **arrays)
+
+
+def load_swath(path: Path) -> Swath:
+    """Read a swath written by :func:`save_swath`; DataFileError naming the file if it is not one."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {key: data[key] for key in data.files}
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as error:
+        raise DataFileError(f"{path}: not a readable npz file ({error})") from error
+    if str(arrays.get("format", "")) != FORMAT_NAME:
+        raise DataFileError(f"{path}: not an sssbathy swath file (no format key {FORMAT_NAME!r})")
+    version = int(arrays["format_version"])
+    if version > FORMAT_VERSION:
+        raise DataFileError(f"{path}: swath format version {version} is newer than this sssbathy reads ({FORMAT_VERSION})")
+    required = ("port", "starboard", "crs", *PER_PING_FIELDS)
+    missing = [key for key in required if key not in arrays]
+    if missing:
+        raise DataFileError(f"{path}: swath file lacks {', '.join(missing)}")
+    try:
+        return Swath(
+            source=Path(str(arrays.get("source", path))),
+            port=arrays["port"],
+            starboard=arrays["starboard"],
+            crs=CRS.from_wkt(str(arrays["crs"])),
+            frequency_hz=float(arrays.get("frequency_hz", 0.0)),
+            extra={k[len(EXTRA_PREFIX):]: v for k, v in arrays.items() if k.startswith(EXTRA_PREFIX)},
+            **{name: arrays[name] for name in PER_PING_FIELDS},
+        )
+    except ValueError as error:
+        raise DataFileError(f"{path}: inconsistent swath file: {error}") from error

@@ -1,0 +1,1 @@
+"""Fusers: per-cell combination of all lines' placed points into one grid."""

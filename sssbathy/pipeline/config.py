@@ -1,0 +1,342 @@
+"""Validating a pipeline before any survey data is read.
+
+Everything ``sssbathy run`` needs is checked here: the file's structure, stage types and the
+slot each sits in, every option's name, type and bounds, that input files exist and output
+folders are writable, the CRS and the area of interest. All problems are collected and reported
+together, each as ``FILE:LINE location: message``.
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import shapely
+from pydantic import ValidationError
+from pyproj import CRS
+from shapely.geometry import shape
+from shapely.geometry.base import BaseGeometry
+
+from sssbathy.crs import AUTO, parse_crs
+from sssbathy.errors import ConfigError
+from sssbathy.options import StageOptions, path_role
+from sssbathy.pipeline.source import Location, PipelineSource
+from sssbathy.readers.paths import expand
+from sssbathy.registry import StageRegistry, default_registry
+from sssbathy.stages.base import ROLE_PREFIX, Stage
+
+PIPELINE_VERSION = 1
+SINGLE_SLOTS = ("reader", "sparse_depth", "estimator", "fuser")
+DEFAULT_TYPES = {"sparse_depth": "sparse.altimeter", "estimator": "estimators.flat", "fuser": "fusers.weighted"}
+TOP_KEYS = ("version", "crs", *SINGLE_SLOTS, "grid", "writers")
+GRID_KEYS = ("resolution_m", "aoi")
+DEFAULT_RESOLUTION_M = 0.5
+
+
+@dataclass
+class StageSpec:
+    """One validated stage of the pipeline: its class and options."""
+
+    slot: str
+    cls: type[Stage]
+    options: StageOptions
+
+
+@dataclass
+class Pipeline:
+    """A validated pipeline, ready to run."""
+
+    path: Path
+    crs: CRS | None
+    reader: StageSpec
+    sparse_depth: StageSpec
+    estimator: StageSpec
+    fuser: StageSpec
+    writers: list[StageSpec]
+    resolution_m: float
+    aoi: BaseGeometry | None
+    aoi_crs: CRS | None
+    settings: dict[str, Any] = field(default_factory=dict)
+    inputs: list[Path] = field(default_factory=list)
+
+    @property
+    def base_dir(self) -> Path:
+        """Folder relative paths in the pipeline are resolved against."""
+        return self.path.absolute().parent
+
+    def stages(self) -> list[StageSpec]:
+        """All stages in chain order."""
+        return [self.reader, self.sparse_depth, self.estimator, self.fuser, *self.writers]
+
+
+class _Problems:
+    def __init__(self, source: PipelineSource) -> None:
+        self.source = source
+        self.items: list[str] = []
+
+    def add(self, location: Location, message: str) -> None:
+        where = self.source.line_of(location)
+        dotted = ".".join(str(p) for p in location)
+        self.items.append(f"{where} {dotted}: {message}" if dotted else f"{where}: {message}")
+
+
+def load_pipeline(
+    path: Path, overrides: list[str] | None = None, registry: StageRegistry | None = None
+) -> Pipeline:
+    """Read, override and validate a pipeline file; ConfigError listing every problem found."""
+    source = PipelineSource.from_file(path)
+    for assignment in overrides or []:
+        source.apply_override(assignment)
+    return validate(source, registry or default_registry())
+
+
+def validate(source: PipelineSource, registry: StageRegistry) -> Pipeline:
+    """Validate parsed pipeline data (see module docs)."""
+    problems = _Problems(source)
+    data = source.data
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source.path}: a pipeline must be a mapping of roles (reader, estimator, ...)")
+    base_dir = source.path.absolute().parent
+
+    for key in data:
+        if key not in TOP_KEYS:
+            problems.add((key,), f"unknown key{_did_you_mean(str(key), TOP_KEYS)}; expected one of {', '.join(TOP_KEYS)}")
+    version = data.get("version")
+    if version is None:
+        problems.add((), f"missing 'version' (use version: {PIPELINE_VERSION})")
+    elif version != PIPELINE_VERSION:
+        problems.add(("version",), f"unsupported pipeline version {version!r}; this sssbathy reads version {PIPELINE_VERSION}")
+
+    crs: CRS | None = None
+    raw_crs = data.get("crs", AUTO)
+    if raw_crs != AUTO:
+        try:
+            crs = parse_crs(raw_crs)
+            if not crs.is_projected:
+                problems.add(("crs",), f"{raw_crs!r} is not a projected CRS; grids need metres (use 'auto' for UTM)")
+        except ConfigError as error:
+            problems.add(("crs",), str(error))
+
+    specs: dict[str, StageSpec | None] = {}
+    for slot in SINGLE_SLOTS:
+        entry = data.get(slot)
+        if entry is None and slot in DEFAULT_TYPES:
+            entry = {"type": DEFAULT_TYPES[slot]}
+        if entry is None:
+            problems.add((), f"missing '{slot}' stage")
+            specs[slot] = None
+            continue
+        specs[slot] = _stage(entry, (slot,), slot, registry, problems, base_dir)
+
+    writers: list[StageSpec] = []
+    raw_writers = data.get("writers")
+    if not isinstance(raw_writers, list) or not raw_writers:
+        problems.add(("writers",) if "writers" in data else (), "'writers' must be a non-empty list of writer stages")
+    else:
+        for i, entry in enumerate(raw_writers):
+            spec = _stage(entry, ("writers", i), "writers", registry, problems, base_dir)
+            if spec is not None:
+                writers.append(spec)
+        _check_distinct_outputs(writers, problems)
+
+    grid = data.get("grid") or {}
+    resolution, aoi, aoi_crs = DEFAULT_RESOLUTION_M, None, None
+    if not isinstance(grid, dict):
+        problems.add(("grid",), "must be a mapping with resolution_m and optionally aoi")
+    else:
+        for key in grid:
+            if key not in GRID_KEYS:
+                problems.add(("grid", key), f"unknown grid option{_did_you_mean(str(key), GRID_KEYS)}")
+        value = grid.get("resolution_m", DEFAULT_RESOLUTION_M)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+            problems.add(("grid", "resolution_m"), f"must be a positive number of metres, got {value!r}")
+        else:
+            resolution = float(value)
+        if grid.get("aoi") is not None:
+            try:
+                aoi, aoi_crs = parse_aoi(str(grid["aoi"]), base_dir)
+            except ConfigError as error:
+                problems.add(("grid", "aoi"), str(error))
+
+    inputs: list[Path] = []
+    reader = specs.get("reader")
+    if reader is not None:
+        inputs = expand(getattr(reader.options, "paths", []), base_dir)[0]
+
+    if problems.items:
+        count = len(problems.items)
+        raise ConfigError(
+            f"{count} problem{'s' if count > 1 else ''} in {source.path}:\n" + "\n".join(problems.items),
+            problems.items,
+        )
+    assert reader is not None and all(specs[s] is not None for s in SINGLE_SLOTS)
+    settings = json.loads(json.dumps(data, default=str))
+    return Pipeline(
+        path=source.path,
+        crs=crs,
+        reader=reader,
+        sparse_depth=specs["sparse_depth"],  # type: ignore[arg-type]
+        estimator=specs["estimator"],  # type: ignore[arg-type]
+        fuser=specs["fuser"],  # type: ignore[arg-type]
+        writers=writers,
+        resolution_m=resolution,
+        aoi=aoi,
+        aoi_crs=aoi_crs,
+        settings=settings,
+        inputs=inputs,
+    )
+
+
+def _stage(
+    entry: Any, location: Location, slot: str, registry: StageRegistry, problems: _Problems, base_dir: Path
+) -> StageSpec | None:
+    if isinstance(entry, str):
+        entry = {"type": entry}
+    if not isinstance(entry, dict):
+        problems.add(location, "must be a mapping with 'type' and optional 'options'")
+        return None
+    for key in entry:
+        if key not in ("type", "options"):
+            problems.add((*location, key), f"unknown key{_did_you_mean(str(key), ('type', 'options'))}; a stage has 'type' and 'options'")
+    name = entry.get("type")
+    if not isinstance(name, str):
+        problems.add(location, "missing stage 'type', e.g. type: " + f"{ROLE_PREFIX[slot]}.<name>")
+        return None
+    prefix = ROLE_PREFIX[slot]
+    if not name.startswith(prefix + "."):
+        known = registry.names(prefix)
+        problems.add(
+            (*location, "type"),
+            f"{name!r} cannot be used as {slot}: this slot takes {prefix}.* stages ({', '.join(known)})",
+        )
+        return None
+    try:
+        cls = registry.get(name)
+    except ConfigError as error:
+        problems.add((*location, "type"), str(error))
+        return None
+    raw_options = entry.get("options") or {}
+    if not isinstance(raw_options, dict):
+        problems.add((*location, "options"), "must be a mapping of option names to values")
+        return None
+    resolved = _resolve_paths(cls.Options, raw_options, base_dir)
+    try:
+        options = cls.Options.model_validate(resolved)
+    except ValidationError as error:
+        for item in error.errors():
+            loc = (*location, "options", *item["loc"])
+            if item["type"] == "extra_forbidden":
+                option_name = str(item["loc"][0])
+                hint = _did_you_mean(option_name, list(cls.Options.model_fields))
+                problems.add(loc, f"unknown option for {name!r}{hint}")
+            elif item["type"] == "missing":
+                problems.add(loc, f"required option of {name!r} is missing")
+            else:
+                problems.add(loc, f"{item['msg']} (got {item.get('input')!r})")
+        return None
+    _check_paths(options, (*location, "options"), problems, base_dir)
+    return StageSpec(slot=slot, cls=cls, options=options)
+
+
+def _resolve_paths(model: type[StageOptions], raw: dict[str, Any], base_dir: Path) -> dict[str, Any]:
+    """Make relative path options absolute against the pipeline's folder."""
+    out = dict(raw)
+    for name, info in model.model_fields.items():
+        role = path_role(info)
+        value = out.get(name)
+        if value is None or role is None:
+            continue
+        if role == "input-globs":
+            values = [value] if isinstance(value, str) else value
+            if isinstance(values, list):
+                out[name] = [str(_absolute(str(v), base_dir)) for v in values]
+        elif isinstance(value, (str, Path)):
+            out[name] = str(_absolute(str(value), base_dir))
+    return out
+
+
+def _absolute(value: str, base_dir: Path) -> Path:
+    path = Path(value).expanduser()
+    return path if path.is_absolute() else (base_dir / path)
+
+
+def _check_paths(options: StageOptions, location: Location, problems: _Problems, base_dir: Path) -> None:
+    for name, info in type(options).model_fields.items():
+        role = path_role(info)
+        value = getattr(options, name)
+        if role is None or value is None:
+            continue
+        where = (*location, name)
+        if role == "input-globs":
+            files, unmatched = expand(value, base_dir)
+            for pattern in unmatched:
+                problems.add(where, f"no file matches {pattern}")
+        elif role == "input" and not Path(value).is_file():
+            problems.add(where, f"input file not found: {value}")
+        elif role == "output":
+            problem = writable_problem(Path(value))
+            if problem:
+                problems.add(where, problem)
+
+
+def writable_problem(path: Path) -> str | None:
+    """Why ``path`` could not be written (None if it can): an existing folder, or no writable ancestor."""
+    if path.is_dir():
+        return f"{path} is a folder, expected a file name"
+    if path.exists() and not os.access(path, os.W_OK):
+        return f"{path} exists and is not writable"
+    ancestor = path.parent
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        return f"cannot create {path.parent}: {ancestor} is not a folder"
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        return f"cannot write into {ancestor}"
+    return None
+
+
+def _check_distinct_outputs(writers: list[StageSpec], problems: _Problems) -> None:
+    seen: dict[Path, int] = {}
+    for i, spec in enumerate(writers):
+        for name, info in type(spec.options).model_fields.items():
+            value = getattr(spec.options, name)
+            if path_role(info) == "output" and value is not None:
+                key = Path(value).resolve()
+                if key in seen:
+                    problems.add(("writers", i, "options", name), f"{value} is also written by writers.{seen[key]}")
+                seen[key] = i
+
+
+def parse_aoi(value: str, base_dir: Path) -> tuple[BaseGeometry, CRS | None]:
+    """An area of interest from a GeoJSON file (its CRS, WGS84 by default) or WKT (output CRS)."""
+    candidate = _absolute(value, base_dir)
+    if candidate.suffix.lower() in (".geojson", ".json"):
+        if not candidate.is_file():
+            raise ConfigError(f"area-of-interest file not found: {candidate}")
+        try:
+            doc = json.loads(candidate.read_text())
+            features = doc.get("features") if doc.get("type") == "FeatureCollection" else [doc]
+            geoms = [shape(f["geometry"] if "geometry" in f else f) for f in features]
+        except (ValueError, KeyError, TypeError, AttributeError) as error:
+            raise ConfigError(f"{candidate}: not a GeoJSON polygon layer ({error})") from error
+        name = (doc.get("crs") or {}).get("properties", {}).get("name")
+        crs = parse_crs(name) if name else CRS.from_epsg(4326)
+        geom = shapely.union_all(geoms)
+    else:
+        try:
+            geom = shapely.from_wkt(value)
+        except shapely.errors.GEOSException as error:
+            raise ConfigError(f"not a GeoJSON file name or WKT geometry: {value!r}") from error
+        crs = None
+    if geom.is_empty or geom.area <= 0:
+        raise ConfigError(f"area of interest {value!r} has no area")
+    return geom, crs
+
+
+def _did_you_mean(name: str, choices: Any) -> str:
+    close = difflib.get_close_matches(name, list(choices), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""

@@ -1,0 +1,108 @@
+"""Reading a pipeline YAML file while remembering the line of every key, and ``--set`` overrides."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from sssbathy.errors import ConfigError
+
+Location = tuple[str | int, ...]
+
+
+class PipelineSource:
+    """The parsed pipeline data plus a map from key paths to the line they were written on."""
+
+    def __init__(self, path: Path, data: Any, lines: dict[Location, int]) -> None:
+        self.path = path
+        self.data = data
+        self.lines = lines
+        self.overridden: set[Location] = set()
+
+    @classmethod
+    def from_file(cls, path: Path) -> PipelineSource:
+        """Parse ``path``; ConfigError with the line of any YAML syntax error."""
+        try:
+            text = path.read_text()
+        except OSError as error:
+            raise ConfigError(f"{path}: cannot read pipeline: {error.strerror or error}") from error
+        return cls.from_text(text, path)
+
+    @classmethod
+    def from_text(cls, text: str, path: Path) -> PipelineSource:
+        """Parse pipeline text that came from ``path``."""
+        try:
+            node = yaml.compose(text, Loader=yaml.SafeLoader)
+            data = yaml.safe_load(text)
+        except yaml.YAMLError as error:
+            mark = getattr(error, "problem_mark", None)
+            where = f"{path}:{mark.line + 1}" if mark is not None else str(path)
+            problem = getattr(error, "problem", None) or str(error)
+            raise ConfigError(f"{where}: invalid YAML: {problem}") from error
+        lines: dict[Location, int] = {}
+        if node is not None:
+            _index(node, (), lines)
+        return cls(path, data if data is not None else {}, lines)
+
+    def line_of(self, location: Location) -> str:
+        """``FILE:LINE`` for the nearest enclosing key of ``location`` (or ``--set``)."""
+        for n in range(len(location), -1, -1):
+            prefix = location[:n]
+            if prefix in self.overridden:
+                return "--set"
+            if prefix in self.lines:
+                return f"{self.path}:{self.lines[prefix]}"
+        return str(self.path)
+
+    def apply_override(self, assignment: str) -> None:
+        """Apply ``a.b.c=value`` (value parsed as YAML; list items by index: ``writers.0.type=...``)."""
+        key, sep, raw = assignment.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"--set {assignment!r}: expected KEY=VALUE, e.g. estimator.options.slope_prior_deg=3")
+        try:
+            value = yaml.safe_load(raw) if raw.strip() else None
+        except yaml.YAMLError as error:
+            raise ConfigError(f"--set {assignment!r}: value is not valid YAML ({error})") from error
+        parts: list[str | int] = [int(p) if p.isdigit() else p for p in key.strip().split(".")]
+        if not isinstance(self.data, dict):
+            self.data = {}
+        target: Any = self.data
+        for i, part in enumerate(parts[:-1]):
+            nxt = parts[i + 1]
+            if isinstance(target, list):
+                if not isinstance(part, int) or part >= len(target):
+                    raise ConfigError(f"--set {assignment!r}: no list item {part} at {'.'.join(map(str, parts[:i]))}")
+                if not isinstance(target[part], (dict, list)):
+                    target[part] = [] if isinstance(nxt, int) else {}
+                target = target[part]
+            else:
+                if not isinstance(target.get(part), (dict, list)):
+                    target[part] = [] if isinstance(nxt, int) else {}
+                target = target[part]
+        last = parts[-1]
+        if isinstance(target, list):
+            if not isinstance(last, int) or last > len(target):
+                raise ConfigError(f"--set {assignment!r}: no list item {last}")
+            if last == len(target):
+                target.append(value)
+            else:
+                target[last] = value
+        else:
+            target[last] = value
+        self.overridden.add(tuple(parts))
+
+
+def _index(node: yaml.Node, location: Location, lines: dict[Location, int]) -> None:
+    if isinstance(node, yaml.MappingNode):
+        for key_node, value_node in node.value:
+            key = key_node.value
+            child = (*location, key)
+            lines[child] = key_node.start_mark.line + 1
+            _index(value_node, child, lines)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            child = (*location, i)
+            lines[child] = item.start_mark.line + 1
+            _index(item, child, lines)

@@ -1,0 +1,115 @@
+"""What the stages hand each other: soundings, per-pixel depth estimates, placed points, fused grids."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from affine import Affine
+from pyproj import CRS
+from shapely.geometry.base import BaseGeometry
+
+from sssbathy.swath import Swath
+
+
+@dataclass
+class Soundings:
+    """Sparse georeferenced depths of one line (e.g. one altimeter sounding per ping).
+
+    Attributes:
+        x, y: position in the pipeline CRS, metres.
+        depth_m: seabed depth below the water surface, metres, positive down.
+        sigma_m: one-sigma uncertainty of ``depth_m``, metres.
+        ping: index of the ping of the source line that produced each sounding.
+        source: name of the stage that produced them (e.g. ``sparse.altimeter``).
+        nadir_depth_m: per ping of the line, the seabed depth under the sensor (NaN where none);
+            the flat-seabed estimator and the placement of the nadir use it.
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    depth_m: np.ndarray
+    sigma_m: np.ndarray
+    ping: np.ndarray
+    source: str
+    nadir_depth_m: np.ndarray
+
+    @property
+    def count(self) -> int:
+        """Number of soundings."""
+        return int(self.x.size)
+
+
+@dataclass
+class DepthEstimate:
+    """Per-pixel seabed depth (below the surface, metres, positive down) and its one-sigma uncertainty.
+
+    Arrays are ``(pings, samples)`` like the swath's channels, nadir first; NaN where the
+    estimator gives no value (water column, no data).
+    """
+
+    port_depth_m: np.ndarray
+    starboard_depth_m: np.ndarray
+    port_sigma_m: np.ndarray
+    starboard_sigma_m: np.ndarray
+
+
+@dataclass
+class PlacedPoints:
+    """Seabed points of one line in the pipeline CRS: easting, northing, depth, sigma."""
+
+    x: np.ndarray
+    y: np.ndarray
+    depth_m: np.ndarray
+    sigma_m: np.ndarray
+
+    @property
+    def count(self) -> int:
+        """Number of points."""
+        return int(self.x.size)
+
+
+@dataclass
+class LineProduct:
+    """Everything the chain computed for one survey line, as handed to each writer."""
+
+    index: int
+    swath: Swath
+    soundings: Soundings
+    estimate: DepthEstimate
+    points: PlacedPoints
+    footprint: BaseGeometry
+
+
+@dataclass
+class FusedGrid:
+    """The fused raster: depth, confidence and count per cell, north-up.
+
+    ``depth_m`` is the fused depth below the surface (NaN where no estimate), ``confidence`` the
+    mean weight 1/sigma^2 of the estimates in the cell (1/m^2), ``count`` the number of estimates.
+    Row 0 is the northern edge; ``transform`` maps (col, row) to (easting, northing).
+    """
+
+    depth_m: np.ndarray
+    confidence: np.ndarray
+    count: np.ndarray
+    transform: Affine
+    crs: CRS
+    resolution_m: float
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(rows, cols)."""
+        return (int(self.depth_m.shape[0]), int(self.depth_m.shape[1]))
+
+
+@dataclass
+class RunSummary:
+    """What a finished run produced: the grid, per-line statistics, written files."""
+
+    grid: FusedGrid | None
+    lines: list[dict[str, Any]] = field(default_factory=list)
+    outputs: list[Path] = field(default_factory=list)
+    skipped_lines: list[Path] = field(default_factory=list)

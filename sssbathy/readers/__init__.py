@@ -1,0 +1,1 @@
+"""Reader stages: survey files to canonical swaths."""

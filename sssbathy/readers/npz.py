@@ -1,0 +1,32 @@
+"""``readers.npz``: the project's own npz survey format (see :mod:`sssbathy.formats.npz`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from sssbathy.formats.npz import load_swath
+from sssbathy.options import InputGlobs, StageOptions, option
+from sssbathy.readers.paths import expand
+from sssbathy.stages.base import Reader
+from sssbathy.swath import Swath
+
+
+class NpzOptions(StageOptions):
+    paths: InputGlobs = option(description="npz swath files or glob patterns, one file per survey line")
+
+
+class NpzReader(Reader):
+    """Read survey lines stored in the sssbathy npz swath format (lossless, versioned)."""
+
+    name = "readers.npz"
+    Options = NpzOptions
+    options: NpzOptions
+
+    def paths(self) -> list[Path]:
+        return expand(self.options.paths, self.context.base_dir)[0]
+
+    def read(self, path: Path) -> Swath:
+        swath = load_swath(path)
+        # Keep the file actually read as the source, so errors and outputs name it.
+        swath.source = path
+        return swath

@@ -1,0 +1,168 @@
+"""``readers.xtf``: eXtended Triton Format sidescan recordings."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from pyproj import CRS
+
+from sssbathy.errors import DataFileError
+from sssbathy.formats.xtf import PORT, STARBOARD, XtfChannel, XtfSonar, describe_channels, read_sonar
+from sssbathy.options import InputGlobs, StageOptions, option
+from sssbathy.readers.paths import expand
+from sssbathy.stages.base import Reader
+from sssbathy.swath import Swath
+
+log = logging.getLogger(__name__)
+
+# XTF NavUnits: 0 = projected metres, 3 = longitude/latitude degrees.
+NAV_UNITS_PROJECTED = 0
+NAV_UNITS_LONLAT = 3
+
+
+class XtfOptions(StageOptions):
+    paths: InputGlobs = option(description="XTF files or glob patterns, one file per survey line")
+    nav_crs: str | None = option(
+        None,
+        description="CRS of the recorded navigation; default EPSG:4326 for lon/lat files (NavUnits 3), "
+        "required for projected navigation (NavUnits 0)",
+    )
+    sound_velocity: Literal["auto", "half", "full"] = option(
+        "auto",
+        description="how SoundVelocity is stored: 'half' (the XTF convention, ~750), 'full' (~1500), "
+        "or 'auto' (values below 1000 m/s are taken as half)",
+    )
+    port_order: Literal["far-first", "nadir-first"] = option(
+        "far-first",
+        description="sample order of the port channel in the file; XTF stores port far range first",
+    )
+
+
+class XtfReader(Reader):
+    """Read sidescan pings (port and starboard) and navigation from XTF files.
+
+    Pings whose navigation is all zero are dropped with a warning. An altitude of 0 is taken as
+    missing. Samples are kept in their stored integer type; the port channel is flipped to
+    nadir-first.
+    """
+
+    name = "readers.xtf"
+    Options = XtfOptions
+    options: XtfOptions
+
+    def paths(self) -> list[Path]:
+        return expand(self.options.paths, self.context.base_dir)[0]
+
+    def read(self, path: Path) -> Swath:
+        sonar = read_sonar(path)
+        return self.to_swath(sonar)
+
+    def to_swath(self, sonar: XtfSonar) -> Swath:
+        """Convert parsed XTF pings into a :class:`Swath` (navigation in the file's CRS)."""
+        path = sonar.path
+        port = _first_channel(sonar, PORT)
+        starboard = _first_channel(sonar, STARBOARD)
+        if port is None or starboard is None:
+            raise DataFileError(
+                f"{path}: no port/starboard sidescan channels ({describe_channels(sonar.header, sonar.packet_counts)})"
+            )
+        n_pings = len(sonar.time_s)
+        if len(port.samples) != n_pings or len(starboard.samples) != n_pings:
+            raise DataFileError(
+                f"{path}: {n_pings} sonar pings but {len(port.samples)} port and "
+                f"{len(starboard.samples)} starboard channel records"
+            )
+        crs = self._nav_crs(sonar)
+        f = sonar.fields
+        keep = ~((f["SensorXcoordinate"] == 0) & (f["SensorYcoordinate"] == 0)) & np.isfinite(sonar.time_s)
+        if crs.is_geographic:
+            keep &= (np.abs(f["SensorYcoordinate"]) <= 90) & (np.abs(f["SensorXcoordinate"]) <= 180)
+        dropped = int(n_pings - keep.sum())
+        if dropped:
+            log.warning("%s: dropped %d of %d pings with zero or invalid navigation or time", path, dropped, n_pings)
+        if not keep.any():
+            raise DataFileError(f"{path}: no ping has valid navigation ({n_pings} pings read)")
+
+        half_speed = self._half_sound_speed(f["SoundVelocity"])
+        if np.any(np.asarray(port.time_delay) > 0) or np.any(np.asarray(starboard.time_delay) > 0):
+            raise DataFileError(f"{path}: pings with a non-zero TimeDelay (range offset) are not supported")
+        slant = np.asarray(starboard.slant_range)
+        from_time = np.asarray(starboard.time_duration) * half_speed
+        slant = np.where(slant > 0, slant, from_time)
+        if np.any(slant[keep] <= 0):
+            raise DataFileError(f"{path}: pings with neither SlantRange nor TimeDuration recorded")
+
+        port_img, port_range = _stack(port.samples, reverse=self.options.port_order == "far-first")
+        stbd_img, stbd_range = _stack(starboard.samples, reverse=False)
+        if port_img.shape != stbd_img.shape:
+            width = max(port_img.shape[1], stbd_img.shape[1])
+            port_img = _pad(port_img, width)
+            stbd_img = _pad(stbd_img, width)
+        # A ping with fewer samples than the widest is padded at far range; its slant range grows
+        # in proportion so that the sample spacing stays that ping's own.
+        width = stbd_img.shape[1]
+        slant = slant * width / np.maximum(stbd_range, 1)
+
+        altitude = np.where(f["SensorPrimaryAltitude"] > 0, f["SensorPrimaryAltitude"], np.nan)
+        frequency = float(np.median(starboard.frequency)) * 1000.0 if starboard.frequency else 0.0
+        swath = Swath(
+            source=path,
+            port=port_img,
+            starboard=stbd_img,
+            time_s=sonar.time_s,
+            x=f["SensorXcoordinate"],
+            y=f["SensorYcoordinate"],
+            heading_deg=f["SensorHeading"],
+            pitch_deg=f["SensorPitch"],
+            roll_deg=f["SensorRoll"],
+            sensor_depth_m=f["SensorDepth"],
+            altitude_m=altitude,
+            sound_speed_mps=2.0 * half_speed,
+            slant_range_m=slant,
+            crs=crs,
+            frequency_hz=frequency,
+        )
+        return swath.subset(keep)
+
+    def _nav_crs(self, sonar: XtfSonar) -> CRS:
+        units = sonar.header.NavUnits
+        if self.options.nav_crs:
+            return CRS.from_user_input(self.options.nav_crs)
+        if units == NAV_UNITS_LONLAT:
+            return CRS.from_epsg(4326)
+        raise DataFileError(
+            f"{sonar.path}: navigation is projected (NavUnits {units}); set the readers.xtf option nav_crs "
+            "to its CRS, e.g. EPSG:32633"
+        )
+
+    def _half_sound_speed(self, sound_velocity: np.ndarray) -> np.ndarray:
+        mode = self.options.sound_velocity
+        if mode == "auto":
+            return np.where(sound_velocity < 1000.0, sound_velocity, sound_velocity / 2.0)
+        return sound_velocity if mode == "half" else sound_velocity / 2.0
+
+
+def _first_channel(sonar: XtfSonar, kind: int) -> XtfChannel | None:
+    matches = [c for i, c in sorted(sonar.channels.items()) if c.kind == kind]
+    return matches[0] if matches else None
+
+
+def _stack(samples: list[np.ndarray], reverse: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Stack per-ping sample vectors into an image, nadir first, padding short pings at far range."""
+    lengths = np.array([s.size for s in samples])
+    width = int(lengths.max()) if lengths.size else 0
+    image = np.zeros((len(samples), width), dtype=samples[0].dtype if samples else np.uint16)
+    for k, row in enumerate(samples):
+        image[k, : row.size] = row[::-1] if reverse else row
+    return image, lengths
+
+
+def _pad(image: np.ndarray, width: int) -> np.ndarray:
+    if image.shape[1] == width:
+        return image
+    out = np.zeros((image.shape[0], width), dtype=image.dtype)
+    out[:, : image.shape[1]] = image
+    return out

@@ -1,0 +1,142 @@
+"""Base classes of the five stage roles and the context a stage runs in.
+
+A stage class has a ``name`` of the form ``<prefix>.<name>`` (``readers.xtf``,
+``estimators.flat``), a docstring whose first line is its summary, and an ``Options`` model
+derived from :class:`~sssbathy.options.StageOptions`. Stages are constructed with validated
+options and a :class:`RunContext`; nothing heavy happens in ``__init__`` so that a pipeline can
+be validated without reading data.
+"""
+
+from __future__ import annotations
+
+import inspect
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, ClassVar
+
+from pyproj import CRS
+from shapely.geometry.base import BaseGeometry
+
+from sssbathy.options import StageOptions
+from sssbathy.products import DepthEstimate, FusedGrid, LineProduct, PlacedPoints, RunSummary, Soundings
+from sssbathy.swath import Swath
+
+ROLE_PREFIX: dict[str, str] = {
+    "reader": "readers",
+    "sparse_depth": "sparse",
+    "estimator": "estimators",
+    "fuser": "fusers",
+    "writers": "writers",
+}
+"""Pipeline slot -> the stage-name prefix a stage in that slot must have."""
+
+
+@dataclass
+class RunContext:
+    """Settings every stage of one run shares.
+
+    Attributes:
+        crs: output CRS, or None while it is still ``auto`` (resolved from the first line read).
+        resolution_m: grid cell size, metres.
+        aoi: optional area of interest in the output CRS; the grid is clipped to it.
+        settings: the validated pipeline as plain data, written into output metadata.
+        base_dir: folder relative paths were resolved against.
+    """
+
+    crs: CRS | None
+    resolution_m: float
+    aoi: BaseGeometry | None = None
+    settings: dict[str, Any] = field(default_factory=dict)
+    base_dir: Path = Path(".")
+
+
+class Stage:
+    """Common base of all stages: a registered name, an options model and a summary."""
+
+    name: ClassVar[str] = ""
+    role: ClassVar[str] = ""
+    Options: ClassVar[type[StageOptions]] = StageOptions
+
+    def __init__(self, options: StageOptions, context: RunContext) -> None:
+        self.options = options
+        self.context = context
+
+    @classmethod
+    def summary(cls) -> str:
+        """First line of the class docstring."""
+        doc = inspect.getdoc(cls) or ""
+        return doc.splitlines()[0] if doc else ""
+
+    @classmethod
+    def description(cls) -> str:
+        """Whole class docstring."""
+        return inspect.getdoc(cls) or ""
+
+
+class Reader(Stage, ABC):
+    """Turns survey files into :class:`~sssbathy.swath.Swath` objects, one per line."""
+
+    role = "reader"
+
+    @abstractmethod
+    def paths(self) -> list[Path]:
+        """The files this reader will read, in order; cheap (no data read)."""
+
+    @abstractmethod
+    def read(self, path: Path) -> Swath:
+        """Read one line; navigation in the file's own CRS. Raise DataError on bad input."""
+
+
+class SparseSource(Stage, ABC):
+    """Produces sparse georeferenced soundings for a line (altimeter, DVL, nadir bottom track...)."""
+
+    role = "sparse_depth"
+
+    @abstractmethod
+    def soundings(self, swath: Swath) -> Soundings:
+        """Soundings of ``swath`` (already in the output CRS)."""
+
+
+class Estimator(Stage, ABC):
+    """Estimates per-pixel seabed depth and uncertainty from a waterfall and its soundings."""
+
+    role = "estimator"
+
+    @abstractmethod
+    def estimate(self, swath: Swath, soundings: Soundings) -> DepthEstimate:
+        """Depth below the surface and sigma for every pixel of both sides (NaN where none)."""
+
+
+class Fuser(Stage, ABC):
+    """Accumulates placed points of all lines into one grid, line by line."""
+
+    role = "fuser"
+
+    @abstractmethod
+    def add(self, points: PlacedPoints) -> None:
+        """Add the points of one line."""
+
+    @abstractmethod
+    def result(self) -> FusedGrid | None:
+        """The fused grid (None if no point was added)."""
+
+
+class Writer(Stage, ABC):
+    """Writes products: called once per line, then once with the fused grid at the end."""
+
+    role = "writers"
+
+    def outputs(self) -> list[Path]:
+        """Files this writer will create (checked for writability before the run)."""
+        return []
+
+    def write_line(self, product: LineProduct) -> None:
+        """Receive one finished line (default: nothing)."""
+
+    @abstractmethod
+    def finish(self, grid: FusedGrid | None, summary: RunSummary) -> list[Path]:
+        """Write the final outputs; return the files written."""
+
+    def abort(self) -> None:
+        """Clean up after a failed run (remove temporary files); default: nothing."""

@@ -1,0 +1,70 @@
+"""Reading any supported survey file by its suffix, and summarising it for ``sssbathy info``."""
+
+from __future__ import annotations
+
+import datetime as dt
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pyproj import Transformer
+
+from sssbathy.errors import DataFileError
+from sssbathy.formats.npz import load_swath
+from sssbathy.readers.xtf import XtfOptions, XtfReader
+from sssbathy.stages.base import RunContext
+from sssbathy.swath import Swath
+
+
+def read_any(path: Path, nav_crs: str | None = None) -> Swath:
+    """Read ``path`` as XTF (``.xtf``) or sssbathy npz (``.npz``), with default reader options."""
+    if not path.is_file():
+        raise DataFileError(f"{path}: file not found")
+    suffix = path.suffix.lower()
+    if suffix == ".xtf":
+        reader = XtfReader(XtfOptions(paths=[str(path)], nav_crs=nav_crs), RunContext(crs=None, resolution_m=1.0))
+        return reader.read(path)
+    if suffix == ".npz":
+        return load_swath(path)
+    raise DataFileError(f"{path}: unknown survey file type {suffix!r} (expected .xtf or .npz)")
+
+
+def _iso(seconds: float) -> str:
+    return dt.datetime.fromtimestamp(seconds, tz=dt.timezone.utc).isoformat(timespec="milliseconds")
+
+
+def _span(values: np.ndarray, unit: str, digits: int = 2) -> str:
+    finite = values[np.isfinite(values)]
+    if finite.size == 0:
+        return "none"
+    return f"{finite.min():.{digits}f} - {finite.max():.{digits}f} {unit}"
+
+
+def describe(swath: Swath) -> dict[str, Any]:
+    """Key facts of a swath as display strings."""
+    to_lonlat = Transformer.from_crs(swath.crs, swath.crs.geodetic_crs, always_xy=True)
+    lon, lat = (np.asarray(v) for v in to_lonlat.transform(swath.x, swath.y))
+    return {
+        "file": str(swath.source),
+        "pings": swath.n_pings,
+        "channels": "port, starboard",
+        "samples per side": swath.n_samples,
+        "sample type": str(swath.port.dtype),
+        "slant range": _span(swath.slant_range_m, "m"),
+        "sample spacing": _span(swath.sample_spacing_m, "m", 4),
+        "sound speed": _span(swath.sound_speed_mps, "m/s", 1),
+        "frequency": f"{swath.frequency_hz / 1000:.0f} kHz" if swath.frequency_hz else "unknown",
+        "time span": f"{_iso(swath.time_s[0])} to {_iso(swath.time_s[-1])} ({swath.duration_s:.1f} s)",
+        "navigation crs": swath.crs.to_string(),
+        "longitude": _span(lon, "deg", 6),
+        "latitude": _span(lat, "deg", 6),
+        "sensor depth": _span(swath.sensor_depth_m, "m"),
+        "altitude": _span(swath.altitude_m, "m"),
+        "water depth": _span(swath.sensor_depth_m + swath.altitude_m, "m"),
+        "heading": _span(swath.heading_deg, "deg", 1),
+    }
+
+
+def describe_file(path: Path, nav_crs: str | None = None) -> dict[str, Any]:
+    """Summary of the survey file at ``path``."""
+    return describe(read_any(path, nav_crs=nav_crs))

@@ -1,0 +1,139 @@
+"""The canonical in-memory survey line: one :class:`Swath` per sidescan line, whatever the file format.
+
+Conventions (the same for every reader):
+
+- ``port`` and ``starboard`` are ``(pings, samples)`` arrays stored **nadir first**: column 0 is the
+  first sample after transmit, the last column is the far range.
+- Navigation ``x``/``y`` are in ``crs`` (a pyproj CRS). Readers return swaths in the navigation CRS
+  of the file; the pipeline converts them with :meth:`Swath.to_crs` to the output CRS, after which
+  ``x`` is easting and ``y`` northing in metres.
+- Angles are degrees: heading clockwise from north, pitch positive nose up, roll positive
+  starboard down.
+- ``sound_speed_mps`` is the real (two-way travel) sound speed, ~1500 m/s; sample ``i`` of ping ``k``
+  lies at slant range ``(i + 0.5) * sample_spacing_m[k]``.
+- Missing values are NaN (an altitude of 0 in a file means "no altitude").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+from pyproj import CRS, Transformer
+
+PER_PING_FIELDS = (
+    "time_s",
+    "x",
+    "y",
+    "heading_deg",
+    "pitch_deg",
+    "roll_deg",
+    "sensor_depth_m",
+    "altitude_m",
+    "sound_speed_mps",
+    "slant_range_m",
+)
+
+
+@dataclass
+class Swath:
+    """One survey line: both sidescan channels plus per-ping navigation and sonar settings.
+
+    Attributes:
+        source: file the line was read from.
+        port: port intensities, ``(pings, samples)``, nadir first.
+        starboard: starboard intensities, ``(pings, samples)``, nadir first.
+        time_s: ping times, seconds since 1970-01-01 UTC.
+        x, y: sensor position in ``crs`` (degrees for geographic CRSs, metres otherwise).
+        heading_deg, pitch_deg, roll_deg: sensor attitude in degrees.
+        sensor_depth_m: sensor depth below the water surface, metres (0 for a hull-mounted sonar).
+        altitude_m: sensor altitude above the seabed, metres; NaN where the altimeter had no value.
+        sound_speed_mps: sound speed used for ranging, m/s.
+        slant_range_m: recorded slant range of each ping, metres.
+        crs: CRS of ``x``/``y``.
+        frequency_hz: centre frequency of the channels, Hz (0 if unknown).
+        extra: reader-specific per-ping arrays (e.g. DVL ranges), carried along untouched.
+    """
+
+    source: Path
+    port: np.ndarray
+    starboard: np.ndarray
+    time_s: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    heading_deg: np.ndarray
+    pitch_deg: np.ndarray
+    roll_deg: np.ndarray
+    sensor_depth_m: np.ndarray
+    altitude_m: np.ndarray
+    sound_speed_mps: np.ndarray
+    slant_range_m: np.ndarray
+    crs: CRS
+    frequency_hz: float = 0.0
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        n = self.port.shape[0]
+        if self.port.ndim != 2 or self.starboard.shape != self.port.shape:
+            raise ValueError(
+                f"port {self.port.shape} and starboard {self.starboard.shape} must be equal 2-D arrays"
+            )
+        for name in PER_PING_FIELDS:
+            value = np.asarray(getattr(self, name), dtype=np.float64)
+            if value.shape != (n,):
+                raise ValueError(f"{name} has shape {value.shape}, expected ({n},)")
+            setattr(self, name, value)
+
+    @property
+    def n_pings(self) -> int:
+        """Number of pings in the line."""
+        return int(self.port.shape[0])
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples per side."""
+        return int(self.port.shape[1])
+
+    @property
+    def sample_spacing_m(self) -> np.ndarray:
+        """Slant-range distance between two samples of each ping, metres."""
+        return self.slant_range_m / self.n_samples
+
+    @property
+    def duration_s(self) -> float:
+        """Time between the first and the last ping, seconds."""
+        return float(self.time_s[-1] - self.time_s[0]) if self.n_pings > 1 else 0.0
+
+    def subset(self, pings: np.ndarray) -> Swath:
+        """Return a new swath holding only the selected pings (boolean mask or index array)."""
+        kwargs = {name: getattr(self, name)[pings] for name in PER_PING_FIELDS}
+        extra = {key: value[pings] for key, value in self.extra.items()}
+        return replace(self, port=self.port[pings], starboard=self.starboard[pings], extra=extra, **kwargs)
+
+    def to_crs(self, crs: CRS) -> Swath:
+        """Return the swath with navigation transformed to ``crs`` (a no-op when already there).
+
+        Headings are true headings; in a projected CRS they are turned into grid headings by the
+        local meridian convergence (grid north and true north differ by up to a few degrees at the
+        edge of a UTM zone, which would swing a 50 m swath by metres).
+        """
+        target = CRS.from_user_input(crs)
+        if target == self.crs:
+            return self
+        transformer = Transformer.from_crs(self.crs, target, always_xy=True)
+        x, y = (np.asarray(v, dtype=np.float64) for v in transformer.transform(self.x, self.y))
+        heading = self.heading_deg + _grid_bearing_of_true_north(self.x, self.y, self.crs, target)
+        return replace(self, x=x, y=y, heading_deg=np.mod(heading, 360.0), crs=target)
+
+
+def _grid_bearing_of_true_north(x: np.ndarray, y: np.ndarray, source: CRS, target: CRS) -> np.ndarray:
+    """Bearing (degrees clockwise from target grid north) of true north at each position."""
+    if target.is_geographic:
+        return np.zeros_like(x)
+    to_lonlat = Transformer.from_crs(source, source.geodetic_crs, always_xy=True)
+    lon, lat = to_lonlat.transform(x, y)
+    to_target = Transformer.from_crs(source.geodetic_crs, target, always_xy=True)
+    x0, y0 = to_target.transform(lon, lat)
+    x1, y1 = to_target.transform(lon, np.asarray(lat) + 1e-4)
+    return np.degrees(np.arctan2(np.asarray(x1) - x0, np.asarray(y1) - y0))

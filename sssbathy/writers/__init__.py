@@ -1,0 +1,1 @@
+"""Writers: GeoTIFF rasters, point clouds, coverage footprints."""

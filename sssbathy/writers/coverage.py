@@ -1,0 +1,71 @@
+"""``writers.coverage``: each line's swath footprint as a GeoJSON polygon layer in the output CRS."""
+
+from __future__ import annotations
+
+import datetime as dt
+import json
+from pathlib import Path
+from typing import Any
+
+from shapely.geometry import mapping
+
+from sssbathy.atomic import atomic_path
+from sssbathy.options import OutputPath, StageOptions, option
+from sssbathy.products import FusedGrid, LineProduct, RunSummary
+from sssbathy.stages.base import RunContext, Writer
+
+
+class CoverageOptions(StageOptions):
+    path: OutputPath = option(description="GeoJSON file of line footprints")
+
+
+def _iso(seconds: float) -> str:
+    return dt.datetime.fromtimestamp(seconds, tz=dt.timezone.utc).isoformat(timespec="milliseconds")
+
+
+class CoverageWriter(Writer):
+    """Write one feature per survey line: its footprint (nadir gap excluded) with file, pings, times, area.
+
+    The file declares the output CRS in a ``crs`` member (as QGIS and GDAL read it), since the
+    coordinates are projected, not WGS84.
+    """
+
+    name = "writers.coverage"
+    Options = CoverageOptions
+    options: CoverageOptions
+
+    def __init__(self, options: CoverageOptions, context: RunContext) -> None:
+        super().__init__(options, context)
+        self._features: list[dict[str, Any]] = []
+
+    def outputs(self) -> list[Path]:
+        return [self.options.path]
+
+    def write_line(self, product: LineProduct) -> None:
+        swath = product.swath
+        self._features.append(
+            {
+                "type": "Feature",
+                "geometry": mapping(product.footprint),
+                "properties": {
+                    "line": product.index,
+                    "file": str(swath.source),
+                    "pings": swath.n_pings,
+                    "start": _iso(swath.time_s[0]),
+                    "end": _iso(swath.time_s[-1]),
+                    "area_m2": round(float(product.footprint.area), 1),
+                    "points": product.points.count,
+                },
+            }
+        )
+
+    def finish(self, grid: FusedGrid | None, summary: RunSummary) -> list[Path]:
+        crs = self.context.crs
+        epsg = crs.to_epsg() if crs is not None else None
+        collection: dict[str, Any] = {"type": "FeatureCollection", "name": "sssbathy coverage"}
+        if epsg:
+            collection["crs"] = {"type": "name", "properties": {"name": f"urn:ogc:def:crs:EPSG::{epsg}"}}
+        collection["features"] = self._features
+        with atomic_path(self.options.path) as tmp:
+            tmp.write_text(json.dumps(collection, indent=1))
+        return [self.options.path]
