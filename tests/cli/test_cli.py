@@ -1,0 +1,118 @@
+"""The command line: exit codes, one-line errors, and each command's output."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from sssbathy.cli.main import cli
+from sssbathy.formats.npz import load_swath
+from tests.pipeline.conftest import PIPELINE
+
+
+@pytest.fixture
+def runner() -> CliRunner:
+    return CliRunner()
+
+
+def test_validate_ok(runner: CliRunner, pipeline_file: Path) -> None:
+    result = runner.invoke(cli, ["validate", str(pipeline_file)])
+    assert result.exit_code == 0, result.output
+    assert "valid; 2 input file(s)" in result.output
+
+
+def test_validate_reports_all_problems_exit_2(runner: CliRunner, tmp_path: Path, flat_survey: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(
+        PIPELINE.replace("estimator: {type: estimators.flat}", "estimator: {type: estimators.flat, options: {slope_prior: 3}}")
+        .replace("type: writers.coverage", "type: writers.coverage_map")
+    )
+    result = runner.invoke(cli, ["validate", str(bad)])
+    assert result.exit_code == 2
+    assert result.stderr.startswith(f"Error: 2 problems in {bad}:")
+    assert f"{bad}:8 estimator.options.slope_prior: unknown option for 'estimators.flat' (did you mean 'slope_prior_deg'?)" in result.stderr
+    assert f"{bad}:16 writers.2.type: unknown stage type 'writers.coverage_map' (did you mean 'writers.coverage'?)" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_validate_json(runner: CliRunner, tmp_path: Path, pipeline_file: Path) -> None:
+    result = runner.invoke(cli, ["validate", "--json", str(pipeline_file)])
+    doc = json.loads(result.stdout)
+    assert doc["valid"] and len(doc["inputs"]) == 2 and doc["stages"][2]["type"] == "estimators.flat"
+    result = runner.invoke(cli, ["validate", "--json", str(pipeline_file), "--set", "fuser.type=fusers.nope"])
+    assert result.exit_code == 2
+    doc = json.loads(result.stdout)
+    assert not doc["valid"] and "unknown stage type 'fusers.nope'" in doc["problems"][0]
+
+
+def test_run_and_set(runner: CliRunner, pipeline_file: Path) -> None:
+    result = runner.invoke(cli, ["-q", "run", str(pipeline_file), "--set", "grid.resolution_m=2"])
+    assert result.exit_code == 0, result.output
+    assert "2 line(s), 160 pings" in result.stdout
+    assert "cells of 2.0 m in EPSG:32633" in result.stdout
+    assert (pipeline_file.parent / "out" / "depth.tif").is_file()
+
+
+def test_data_error_exit_1_and_traceback_flag(runner: CliRunner, pipeline_file: Path) -> None:
+    (pipeline_file.parent / "lines" / "line_00.npz").write_bytes(b"junk")
+    result = runner.invoke(cli, ["run", str(pipeline_file)])
+    assert result.exit_code == 1
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("Error: ") and "line_00.npz: not a readable npz file" in lines[0]
+    result = runner.invoke(cli, ["--traceback", "run", str(pipeline_file)])
+    assert result.exit_code == 1 and result.exception is not None  # re-raised with its traceback
+
+
+def test_missing_pipeline_file(runner: CliRunner, tmp_path: Path) -> None:
+    result = runner.invoke(cli, ["run", str(tmp_path / "nope.yaml")])
+    assert result.exit_code == 2
+    assert "nope.yaml: cannot read pipeline" in result.stderr
+
+
+def test_stages_list_and_table(runner: CliRunner) -> None:
+    result = runner.invoke(cli, ["stages"])
+    assert result.exit_code == 0
+    assert "readers.xtf" in result.stdout and "fusers.threshold" in result.stdout
+    result = runner.invoke(cli, ["stages", "estimators.flat"])
+    assert result.exit_code == 0
+    assert "slope_prior_deg" in result.stdout and "deg" in result.stdout and "2.0" in result.stdout
+    result = runner.invoke(cli, ["stages", "estimators.flt"])
+    assert result.exit_code == 2 and "did you mean 'estimators.flat'" in result.stderr
+
+
+def test_plugins(runner: CliRunner) -> None:
+    result = runner.invoke(cli, ["plugins"])
+    assert result.exit_code == 0 and "builtin" in result.stdout and "readers.xtf" in result.stdout
+
+
+def test_info_xtf(runner: CliRunner, scotsman_xtf: Path) -> None:
+    result = runner.invoke(cli, ["info", "--json", str(scotsman_xtf)])
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert doc["pings"] == 460 and doc["samples per side"] == 1024
+    assert doc["slant range"] == "29.98 - 29.98 m"
+    assert doc["latitude"].startswith("48.44") and doc["longitude"].startswith("-68.82")
+    assert doc["time span"].startswith("2013-09-10T21:13:08.130")
+
+
+def test_info_errors(runner: CliRunner, tmp_path: Path, r2sonic_xtf: Path) -> None:
+    result = runner.invoke(cli, ["info", str(r2sonic_xtf)])
+    assert result.exit_code == 1 and "no port/starboard sidescan channels" in result.stderr
+    other = tmp_path / "a.txt"
+    other.write_text("x")
+    result = runner.invoke(cli, ["info", str(other)])
+    assert result.exit_code == 1 and "unknown survey file type '.txt'" in result.stderr
+
+
+def test_convert_round_trip(runner: CliRunner, tmp_path: Path, scotsman_xtf: Path) -> None:
+    out = tmp_path / "line.npz"
+    result = runner.invoke(cli, ["convert", str(scotsman_xtf), str(out)])
+    assert result.exit_code == 0, result.output
+    swath = load_swath(out)
+    assert swath.n_pings == 460 and swath.port.dtype == np.uint16
+    result = runner.invoke(cli, ["convert", str(scotsman_xtf), str(tmp_path / "line.tif")])
+    assert result.exit_code == 2

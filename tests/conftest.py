@@ -1,0 +1,27 @@
+"""Shared fixtures: the real XTF recordings and small pipeline files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED_XTF = ROOT.parent / "shared" / "data" / "xtf"
+EXAMPLE_XTF = ROOT / "examples" / "data" / "scotsman-iver2.xtf"
+
+
+@pytest.fixture
+def scotsman_xtf() -> Path:
+    """The real Iver2 / Sea Scan HDS recording (shared copy, or the one shipped in examples/)."""
+    shared = SHARED_XTF / "scotsman-iver2.xtf"
+    return shared if shared.is_file() else EXAMPLE_XTF
+
+
+@pytest.fixture
+def r2sonic_xtf() -> Path:
+    """A real XTF file with multibeam data and no sidescan channel."""
+    path = SHARED_XTF / "r2sonic-multibeam-no-sidescan.xtf"
+    if not path.is_file():
+        pytest.skip("../shared/data/xtf/r2sonic-multibeam-no-sidescan.xtf not available")
+    return path

@@ -1,0 +1,41 @@
+"""estimators.flat: depth at the nadir depth, sigma growing with ground range, gap bridging."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sssbathy.errors import DataError
+from sssbathy.estimators.flat import FlatEstimator, FlatOptions, bridge_gaps
+from sssbathy.sparse.altimeter import AltimeterOptions, AltimeterSource
+from sssbathy.stages.base import RunContext
+from tests.helpers import flat_swath
+
+
+def _run(swath, **options):
+    ctx = RunContext(crs=swath.crs, resolution_m=1.0)
+    soundings = AltimeterSource(AltimeterOptions(), ctx).soundings(swath)
+    return FlatEstimator(FlatOptions(**options), ctx).estimate(swath, soundings)
+
+
+def test_depth_and_sigma() -> None:
+    swath = flat_swath(pings=5, samples=400, slant_range_m=40.0, altitude_m=10.0, sensor_depth_m=5.0)
+    est = _run(swath, nadir_sigma_m=0.1, slope_prior_deg=2.0)
+    np.testing.assert_allclose(est.port_depth_m, 15.0)
+    r_s = 30.05  # sample 300
+    ground = np.sqrt(r_s**2 - 100.0)
+    assert est.starboard_sigma_m[0, 300] == pytest.approx(np.hypot(0.1, ground * np.tan(np.radians(2.0))), rel=1e-5)
+    assert est.starboard_sigma_m[0, 399] > est.starboard_sigma_m[0, 200] > est.starboard_sigma_m[0, 100]
+
+
+def test_gaps_bridged_or_left() -> None:
+    values = np.array([1.0, np.nan, 3.0, np.nan, np.nan, np.nan, 7.0, np.nan])
+    np.testing.assert_allclose(bridge_gaps(values, 1), [1, 2, 3, np.nan, np.nan, np.nan, 7, np.nan])
+    np.testing.assert_allclose(bridge_gaps(values, 3), [1, 2, 3, 4, 5, 6, 7, np.nan])
+
+
+def test_no_nadir_depth_is_an_error() -> None:
+    swath = flat_swath(pings=5)
+    swath.altitude_m[:] = np.nan
+    with pytest.raises(DataError, match="no nadir depth for any ping from sparse.altimeter"):
+        _run(swath)

@@ -1,0 +1,88 @@
+"""Fusers against hand-computed cells, and the tiled accumulator's grid geometry."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import rasterio.transform
+from pyproj import CRS
+from shapely.geometry import box
+
+from sssbathy.fusers.accumulator import TILE, CellAccumulator
+from sssbathy.fusers.cellwise import MeanFuser, MeanOptions, ThresholdFuser, ThresholdOptions, WeightedFuser, WeightedOptions
+from sssbathy.products import PlacedPoints
+from sssbathy.stages.base import RunContext
+
+CRS33 = CRS.from_epsg(32633)
+
+
+def _points(values: list[tuple[float, float, float, float]]) -> PlacedPoints:
+    a = np.array(values, dtype=np.float64)
+    return PlacedPoints(a[:, 0], a[:, 1], a[:, 2], a[:, 3])
+
+
+# Two cells of 1 m: cell A (x in [10, 11)) has depths 10 (sigma 0.1) and 12 (sigma 0.2);
+# cell B (x in [11, 12)) has one depth 20 with sigma 2.
+POINTS = [(10.2, 5.5, 10.0, 0.1), (10.7, 5.1, 12.0, 0.2), (11.5, 5.5, 20.0, 2.0)]
+
+
+def _fuse(cls, options, aoi=None):
+    fuser = cls(options, RunContext(crs=CRS33, resolution_m=1.0, aoi=aoi))
+    fuser.add(_points(POINTS))
+    return fuser.result()
+
+
+def test_weighted_mean_and_confidence() -> None:
+    grid = _fuse(WeightedFuser, WeightedOptions())
+    assert grid.shape == (1, 2)
+    w1, w2 = 1 / 0.1**2, 1 / 0.2**2
+    assert grid.depth_m[0, 0] == pytest.approx((w1 * 10 + w2 * 12) / (w1 + w2), rel=1e-6)
+    assert grid.confidence[0, 0] == pytest.approx((w1 + w2) / 2, rel=1e-6)
+    assert grid.count[0, 0] == 2 and grid.count[0, 1] == 1
+    assert grid.depth_m[0, 1] == pytest.approx(20.0)
+    assert tuple(grid.transform)[:6] == (1.0, 0.0, 10.0, 0.0, -1.0, 6.0)
+
+
+def test_plain_mean() -> None:
+    grid = _fuse(MeanFuser, MeanOptions())
+    assert grid.depth_m[0, 0] == pytest.approx(11.0)
+    assert grid.confidence[0, 0] == pytest.approx((100 + 25) / 2, rel=1e-6)
+
+
+def test_threshold_drops_uncertain_estimates() -> None:
+    grid = _fuse(ThresholdFuser, ThresholdOptions(max_sigma_m=0.15))
+    assert grid.shape == (1, 1)  # cell B had only an estimate with sigma 2
+    assert grid.depth_m[0, 0] == pytest.approx(10.0)
+
+
+def test_aoi_masks_cells() -> None:
+    grid = _fuse(WeightedFuser, WeightedOptions(), aoi=box(11.0, 0.0, 20.0, 10.0))
+    assert np.isnan(grid.depth_m[0, 0]) and grid.count[0, 0] == 0
+    assert grid.depth_m[0, 1] == pytest.approx(20.0)
+
+
+def test_accumulator_across_tiles_and_negative_coordinates() -> None:
+    acc = CellAccumulator(0.5)
+    rng = np.random.default_rng(1)
+    x = rng.uniform(-200, 300, 20_000)
+    y = rng.uniform(-50, 400, 20_000)
+    depth = 10 + 0.01 * x + 0.02 * y
+    w = np.ones_like(x)
+    acc.add(x, y, depth, w, w)
+    acc.add(x[:10], y[:10], depth[:10], w[:10], w[:10])  # a second line over the same cells
+    assert len(acc._tiles) > 4
+    grid = acc.grid(CRS33)
+    rows, cols = np.nonzero(grid.count > 0)
+    cx, cy = (np.asarray(v) for v in rasterio.transform.xy(grid.transform, rows, cols))
+    # Every cell's mean depth is that of the plane at a point inside the cell (within half a cell).
+    np.testing.assert_allclose(grid.depth_m[rows, cols], 10 + 0.01 * cx + 0.02 * cy, atol=0.5 * 0.03 + 1e-4)
+    assert grid.count.sum() == 20_010
+    assert grid.transform.a == 0.5 and grid.transform.e == -0.5
+    assert grid.transform.c == pytest.approx(np.floor(x.min() / 0.5) * 0.5)
+    assert grid.transform.f == pytest.approx((np.floor(y.max() / 0.5) + 1) * 0.5)
+    assert TILE == 256
+
+
+def test_empty_fuser_gives_no_grid() -> None:
+    fuser = WeightedFuser(WeightedOptions(), RunContext(crs=CRS33, resolution_m=1.0))
+    assert fuser.result() is None

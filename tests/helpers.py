@@ -1,0 +1,54 @@
+"""Synthetic survey lines with known truth, shared by the tests."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from pyproj import CRS
+
+from sssbathy.swath import Swath
+
+UTM33 = CRS.from_epsg(32633)
+
+
+def flat_swath(
+    *,
+    pings: int = 50,
+    samples: int = 200,
+    slant_range_m: float = 40.0,
+    altitude_m: float = 10.0,
+    sensor_depth_m: float = 5.0,
+    heading_deg: float = 0.0,
+    pitch_deg: float = 0.0,
+    speed_mps: float = 1.0,
+    ping_rate_hz: float = 4.0,
+    x0: float = 500_000.0,
+    y0: float = 6_400_000.0,
+    crs: CRS = UTM33,
+    source: str = "synthetic.npz",
+) -> Swath:
+    """A straight line at constant heading over a flat seabed at ``sensor_depth + altitude``."""
+    t = np.arange(pings) / ping_rate_hz
+    heading = np.radians(heading_deg)
+    x = x0 + np.sin(heading) * speed_mps * t
+    y = y0 + np.cos(heading) * speed_mps * t
+    rng = np.random.default_rng(0)
+    intensity = rng.integers(100, 4000, size=(pings, samples), dtype=np.uint16)
+    return Swath(
+        source=Path(source),
+        port=intensity,
+        starboard=intensity[:, ::-1].copy(),
+        time_s=1.7e9 + t,
+        x=x,
+        y=y,
+        heading_deg=np.full(pings, heading_deg),
+        pitch_deg=np.full(pings, pitch_deg),
+        roll_deg=np.zeros(pings),
+        sensor_depth_m=np.full(pings, sensor_depth_m),
+        altitude_m=np.full(pings, altitude_m),
+        sound_speed_mps=np.full(pings, 1500.0),
+        slant_range_m=np.full(pings, slant_range_m),
+        crs=crs,
+        frequency_hz=400_000.0,
+    )

@@ -1,0 +1,147 @@
+"""Pipeline validation: every problem reported together, with file and line, before data is read."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from sssbathy.errors import ConfigError
+from sssbathy.pipeline import load_pipeline
+from tests.pipeline.conftest import PIPELINE
+
+
+def _problems(tmp_path: Path, text: str, overrides: list[str] | None = None) -> list[str]:
+    path = tmp_path / "p.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as info:
+        load_pipeline(path, overrides)
+    return info.value.problems
+
+
+def test_valid_pipeline(pipeline_file: Path, flat_survey: Path) -> None:
+    spec = load_pipeline(pipeline_file)
+    assert [s.cls.name for s in spec.stages()] == [
+        "readers.npz", "sparse.altimeter", "estimators.flat", "fusers.weighted",
+        "writers.geotiff", "writers.pointcloud", "writers.coverage",
+    ]
+    assert len(spec.inputs) == 2
+    # Relative paths resolve against the pipeline file's folder.
+    assert spec.writers[0].options.depth_path == pipeline_file.parent / "out" / "depth.tif"
+    assert spec.resolution_m == 1.0 and spec.crs.to_epsg() == 32633
+
+
+def test_misspelt_option_and_unknown_stage_both_reported_with_lines(tmp_path: Path, flat_survey: Path) -> None:
+    text = PIPELINE.replace("estimator: {type: estimators.flat}", "estimator:\n  type: estimators.flat\n  options: {slope_prior_degs: 3}")
+    text = text.replace("type: writers.coverage", "type: writers.coverge")
+    problems = _problems(tmp_path, text)
+    assert len(problems) == 2
+    p = str(tmp_path / "p.yaml")
+    assert problems[0] == (
+        f"{p}:10 estimator.options.slope_prior_degs: unknown option for 'estimators.flat' (did you mean 'slope_prior_deg'?)"
+    )
+    assert problems[1] == f"{p}:18 writers.2.type: unknown stage type 'writers.coverge' (did you mean 'writers.coverage'?)"
+
+
+def test_wrong_role_in_slot(tmp_path: Path, flat_survey: Path) -> None:
+    problems = _problems(tmp_path, PIPELINE.replace("fuser: {type: fusers.weighted}", "fuser: {type: estimators.flat}"))
+    assert len(problems) == 1
+    assert "p.yaml:9 fuser.type: 'estimators.flat' cannot be used as fuser: this slot takes fusers.* stages" in problems[0]
+
+
+def test_bad_values_missing_inputs_unknown_keys(tmp_path: Path) -> None:
+    text = PIPELINE.replace("resolution_m: 1.0", "resolution_m: -1").replace("crs: EPSG:32633", "crs: EPSG:999999")
+    text = text.replace("sparse_depth: {type: sparse.altimeter}", "sparse_depth: {type: sparse.altimeter, options: {sigma_m: -0.1}}")
+    text += "writer: []\n"
+    problems = _problems(tmp_path, text)  # no lines/ folder was written: the glob matches nothing
+    joined = "\n".join(problems)
+    assert "p.yaml:2 crs: not a valid CRS: 'EPSG:999999'" in joined
+    assert f"p.yaml:6 reader.options.paths: no file matches {tmp_path}/lines/*.npz" in joined
+    assert "p.yaml:7 sparse_depth.options.sigma_m: Input should be greater than 0 (got -0.1)" in joined
+    assert "p.yaml:10 grid.resolution_m: must be a positive number of metres, got -1" in joined
+    assert "p.yaml:18 writer: unknown key (did you mean 'writers'?)" in joined
+    assert len(problems) == 5
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root can write anywhere")
+def test_unwritable_output(tmp_path: Path, flat_survey: Path) -> None:
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    try:
+        problems = _problems(tmp_path, PIPELINE.replace("out/depth.tif", "locked/depth.tif"))
+    finally:
+        locked.chmod(0o700)
+    assert any("cannot write into" in p and "locked" in p for p in problems)
+
+
+def test_output_that_is_a_folder(tmp_path: Path, flat_survey: Path) -> None:
+    (tmp_path / "out" / "points.ply").mkdir(parents=True)
+    problems = _problems(tmp_path, PIPELINE)
+    assert problems == [f"{tmp_path / 'p.yaml'}:15 writers.1.options.path: {tmp_path / 'out' / 'points.ply'} is a folder, expected a file name"]
+
+
+def test_same_output_twice(tmp_path: Path, flat_survey: Path) -> None:
+    problems = _problems(tmp_path, PIPELINE.replace("out/points.ply", "out/depth.tif"))
+    assert any("writers.1.options.path" in p and "also written by writers.0" in p for p in problems)
+
+
+def test_yaml_syntax_error_has_line(tmp_path: Path) -> None:
+    path = tmp_path / "p.yaml"
+    path.write_text("version: 1\nreader: {type: readers.npz\nwriters: []\n")
+    with pytest.raises(ConfigError, match=r"p\.yaml:\d+: invalid YAML"):
+        load_pipeline(path)
+
+
+def test_missing_version_and_reader(tmp_path: Path) -> None:
+    problems = _problems(tmp_path, "writers: [{type: writers.coverage, options: {path: c.geojson}}]\n")
+    assert any("missing 'version'" in p for p in problems)
+    assert any("missing 'reader' stage" in p for p in problems)
+
+
+def test_set_overrides_and_reports_as_set(pipeline_file: Path, flat_survey: Path) -> None:
+    spec = load_pipeline(pipeline_file, ["estimator.options.slope_prior_deg=5", "fuser.type=fusers.mean", "grid.resolution_m=0.25"])
+    assert spec.estimator.options.slope_prior_deg == 5.0
+    assert spec.fuser.cls.name == "fusers.mean"
+    assert spec.resolution_m == 0.25
+    with pytest.raises(ConfigError) as info:
+        load_pipeline(pipeline_file, ["estimator.options.slope_prior_deg=90"])
+    assert info.value.problems == ["--set estimator.options.slope_prior_deg: Input should be less than 45 (got 90)"]
+    with pytest.raises(ConfigError, match="expected KEY=VALUE"):
+        load_pipeline(pipeline_file, ["estimator.options.slope_prior_deg"])
+
+
+def test_set_into_writer_list(pipeline_file: Path, flat_survey: Path) -> None:
+    spec = load_pipeline(pipeline_file, ["writers.1.options.max_points=1000"])
+    assert spec.writers[1].options.max_points == 1000
+
+
+def test_defaults_fill_unnamed_slots(tmp_path: Path, flat_survey: Path) -> None:
+    path = tmp_path / "p.yaml"
+    path.write_text(
+        "version: 1\nreader: {type: readers.npz, options: {paths: [lines/*.npz]}}\n"
+        "writers: [{type: writers.coverage, options: {path: c.geojson}}]\n"
+    )
+    spec = load_pipeline(path)
+    assert spec.crs is None  # auto
+    assert (spec.sparse_depth.cls.name, spec.estimator.cls.name, spec.fuser.cls.name) == (
+        "sparse.altimeter", "estimators.flat", "fusers.weighted",
+    )
+
+
+def test_aoi_wkt_and_geojson(tmp_path: Path, flat_survey: Path) -> None:
+    path = tmp_path / "p.yaml"
+    path.write_text(PIPELINE.replace("grid: {resolution_m: 1.0}", "grid: {resolution_m: 1.0, aoi: 'POLYGON ((0 0, 1 0, 1 1, 0 0))'}"))
+    assert load_pipeline(path).aoi.area == pytest.approx(0.5)
+    problems = _problems(tmp_path, PIPELINE.replace("grid: {resolution_m: 1.0}", "grid: {resolution_m: 1.0, aoi: missing.geojson}"))
+    assert problems == [f"{tmp_path / 'p.yaml'}:10 grid.aoi: area-of-interest file not found: {tmp_path / 'missing.geojson'}"]
+
+
+def test_output_below_a_file(tmp_path: Path, flat_survey: Path) -> None:
+    (tmp_path / "blocker").write_text("a file, not a folder")
+    problems = _problems(tmp_path, PIPELINE.replace("out/depth.tif", "blocker/sub/depth.tif"))
+    assert problems == [
+        f"{tmp_path / 'p.yaml'}:13 writers.0.options.depth_path: cannot create {tmp_path / 'blocker' / 'sub'}: "
+        f"{tmp_path / 'blocker'} is not a folder"
+    ]

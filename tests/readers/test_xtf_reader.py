@@ -1,0 +1,101 @@
+"""readers.xtf on the real Iver2 recording, checked against values read independently with pyxtf."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+import pyxtf
+from pyproj import CRS, Transformer
+
+from sssbathy.errors import DataFileError
+from sssbathy.readers.xtf import XtfOptions, XtfReader
+from sssbathy.stages.base import RunContext
+
+
+def _reader(**options) -> XtfReader:
+    return XtfReader(XtfOptions(paths=["unused"], **options), RunContext(crs=None, resolution_m=0.5))
+
+
+@pytest.fixture
+def pyxtf_pings(scotsman_xtf: Path):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        _, packets = pyxtf.xtf_read(str(scotsman_xtf))
+    return packets[pyxtf.XTFHeaderType.sonar]
+
+
+def test_counts_range_and_samples(scotsman_xtf: Path) -> None:
+    swath = _reader().read(scotsman_xtf)
+    assert swath.n_pings == 460  # 461 pings, the first with all-zero navigation dropped
+    assert swath.n_samples == 1024
+    np.testing.assert_allclose(swath.slant_range_m, 29.98, atol=0.01)
+    np.testing.assert_allclose(swath.sound_speed_mps, 1500.0)
+    np.testing.assert_allclose(swath.sample_spacing_m, 29.9835 / 1024, rtol=1e-6)
+    assert swath.crs == CRS.from_epsg(4326)
+    assert swath.frequency_hz == 600_000.0
+
+
+def test_dropped_ping_is_warned(scotsman_xtf: Path, caplog: pytest.LogCaptureFixture) -> None:
+    _reader().read(scotsman_xtf)
+    assert "dropped 1 of 461 pings" in caplog.text
+
+
+def test_channels_nadir_first_match_pyxtf(scotsman_xtf: Path, pyxtf_pings) -> None:
+    swath = _reader().read(scotsman_xtf)
+    ping = pyxtf_pings[1]  # first ping with navigation
+    np.testing.assert_array_equal(swath.port[0], ping.data[0][::-1])  # stored far range first
+    np.testing.assert_array_equal(swath.starboard[0], ping.data[1])
+    # Near nadir both channels saturate (32767), at far range they do not.
+    assert swath.port[0, 0] == 32767 and swath.starboard[0, 0] == 32767
+
+
+def test_navigation_and_attitude_match_pyxtf(scotsman_xtf: Path, pyxtf_pings) -> None:
+    swath = _reader().read(scotsman_xtf)
+    good = pyxtf_pings[1:]
+    np.testing.assert_allclose(swath.x, [p.SensorXcoordinate for p in good])
+    np.testing.assert_allclose(swath.y, [p.SensorYcoordinate for p in good])
+    np.testing.assert_allclose(swath.heading_deg, [p.SensorHeading for p in good], atol=1e-4)
+    np.testing.assert_allclose(swath.altitude_m, [p.SensorPrimaryAltitude for p in good], atol=1e-5)
+    water = swath.sensor_depth_m + swath.altitude_m
+    assert 25.2 <= water.min() and water.max() <= 27.3
+    assert swath.time_s[0] == pytest.approx(1378847588.13, abs=0.01)  # 2013-09-10T21:13:08.13Z
+    assert swath.duration_s == pytest.approx(52.1, abs=0.2)
+
+
+def test_lonlat_converted_to_utm(scotsman_xtf: Path) -> None:
+    swath = _reader().read(scotsman_xtf)
+    utm = swath.to_crs(CRS.from_epsg(32619))
+    expected = Transformer.from_crs(4326, 32619, always_xy=True).transform(swath.x, swath.y)
+    np.testing.assert_allclose(utm.x, expected[0], atol=1e-6)
+    np.testing.assert_allclose(utm.y, expected[1], atol=1e-6)
+    assert 512_000 < utm.x.mean() < 513_000 and 5_365_000 < utm.y.mean() < 5_366_000
+    # At -68.83 deg, 0.172 deg east of the zone's central meridian (-69), true north points
+    # west of grid north by the convergence 0.172 * sin(48.445 deg) = 0.129 deg, so a grid
+    # heading is the true heading minus that.
+    shift = (utm.heading_deg - swath.heading_deg + 180) % 360 - 180
+    np.testing.assert_allclose(shift, -0.172 * np.sin(np.radians(48.445)), atol=0.002)
+
+
+def test_no_sidescan_channels(r2sonic_xtf: Path) -> None:
+    with pytest.raises(DataFileError, match=r"r2sonic-multibeam-no-sidescan\.xtf: no port/starboard sidescan channels \(channels in file header: 1 bathy"):
+        _reader().read(r2sonic_xtf)
+
+
+def test_projected_navigation_requires_crs(scotsman_xtf: Path, tmp_path: Path) -> None:
+    data = bytearray(scotsman_xtf.read_bytes())
+    nav_units_offset = 1 + 1 + 8 + 8 + 16 + 2 + 64 + 64
+    data[nav_units_offset : nav_units_offset + 2] = (0).to_bytes(2, "little")
+    path = tmp_path / "projected.xtf"
+    path.write_bytes(bytes(data))
+    with pytest.raises(DataFileError, match="projected.xtf: navigation is projected .*set the readers.xtf option nav_crs"):
+        _reader().read(path)
+    swath = _reader(nav_crs="EPSG:32619").read(path)
+    assert swath.crs == CRS.from_epsg(32619)
+
+
+def test_full_sound_velocity_convention(scotsman_xtf: Path) -> None:
+    swath = _reader(sound_velocity="full").read(scotsman_xtf)
+    np.testing.assert_allclose(swath.sound_speed_mps, 750.0)
