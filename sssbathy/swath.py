@@ -137,3 +137,26 @@ def _grid_bearing_of_true_north(x: np.ndarray, y: np.ndarray, source: CRS, targe
     x0, y0 = to_target.transform(lon, lat)
     x1, y1 = to_target.transform(lon, np.asarray(lat) + 1e-4)
     return np.degrees(np.arctan2(np.asarray(x1) - x0, np.asarray(y1) - y0))
+
+
+def interpolate_held_positions(time_s: np.ndarray, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+    """Replace positions a navigation system held over several pings by interpolation in time.
+
+    Sonars often ping faster than navigation updates, so the same fix is written into several
+    consecutive pings; placed as recorded, those pings stack on one spot and leave stripes of
+    empty cells between fixes. Each fix is taken to be valid at the first ping that carries it,
+    and the pings in between are interpolated linearly between fixes. Returns new x, y and the
+    number of pings whose position changed.
+    """
+    if x.size < 3:
+        return x.copy(), y.copy(), 0
+    new_fix = np.r_[True, (np.diff(x) != 0) | (np.diff(y) != 0)]
+    fix_idx = np.flatnonzero(new_fix)
+    if fix_idx.size < 2 or fix_idx.size == x.size:
+        return x.copy(), y.copy(), 0
+    # Pings after the last fix keep it: there is nothing to interpolate towards.
+    held = ~new_fix & (np.arange(x.size) < fix_idx[-1])
+    xi, yi = x.copy(), y.copy()
+    xi[held] = np.interp(time_s[held], time_s[fix_idx], x[fix_idx])
+    yi[held] = np.interp(time_s[held], time_s[fix_idx], y[fix_idx])
+    return xi, yi, int(held.sum())

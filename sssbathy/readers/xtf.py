@@ -14,7 +14,7 @@ from sssbathy.formats.xtf import PORT, STARBOARD, XtfChannel, XtfSonar, describe
 from sssbathy.options import InputGlobs, StageOptions, option
 from sssbathy.readers.paths import expand
 from sssbathy.stages.base import Reader
-from sssbathy.swath import Swath
+from sssbathy.swath import Swath, interpolate_held_positions
 
 log = logging.getLogger(__name__)
 
@@ -34,6 +34,11 @@ class XtfOptions(StageOptions):
         "auto",
         description="how SoundVelocity is stored: 'half' (the XTF convention, ~750), 'full' (~1500), "
         "or 'auto' (values below 1000 m/s are taken as half)",
+    )
+    interpolate_held_nav: bool = option(
+        True,
+        description="interpolate positions that the navigation held over several pings (fixes slower "
+        "than pings) linearly in time between fixes",
     )
     port_order: Literal["far-first", "nadir-first"] = option(
         "far-first",
@@ -125,7 +130,12 @@ class XtfReader(Reader):
             crs=crs,
             frequency_hz=frequency,
         )
-        return swath.subset(keep)
+        swath = swath.subset(keep)
+        if self.options.interpolate_held_nav:
+            swath.x, swath.y, changed = interpolate_held_positions(swath.time_s, swath.x, swath.y)
+            if changed:
+                log.info("%s: interpolated %d pings that repeated the previous navigation fix", path, changed)
+        return swath
 
     def _nav_crs(self, sonar: XtfSonar) -> CRS:
         units = sonar.header.NavUnits

@@ -53,10 +53,10 @@ def test_channels_nadir_first_match_pyxtf(scotsman_xtf: Path, pyxtf_pings) -> No
 
 
 def test_navigation_and_attitude_match_pyxtf(scotsman_xtf: Path, pyxtf_pings) -> None:
-    swath = _reader().read(scotsman_xtf)
+    swath = _reader(interpolate_held_nav=False).read(scotsman_xtf)
     good = pyxtf_pings[1:]
-    np.testing.assert_allclose(swath.x, [p.SensorXcoordinate for p in good])
-    np.testing.assert_allclose(swath.y, [p.SensorYcoordinate for p in good])
+    np.testing.assert_allclose(swath.x, [p.SensorXcoordinate for p in good], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(swath.y, [p.SensorYcoordinate for p in good], rtol=0, atol=1e-12)
     np.testing.assert_allclose(swath.heading_deg, [p.SensorHeading for p in good], atol=1e-4)
     np.testing.assert_allclose(swath.altitude_m, [p.SensorPrimaryAltitude for p in good], atol=1e-5)
     water = swath.sensor_depth_m + swath.altitude_m
@@ -99,3 +99,15 @@ def test_projected_navigation_requires_crs(scotsman_xtf: Path, tmp_path: Path) -
 def test_full_sound_velocity_convention(scotsman_xtf: Path) -> None:
     swath = _reader(sound_velocity="full").read(scotsman_xtf)
     np.testing.assert_allclose(swath.sound_speed_mps, 750.0)
+
+
+def test_held_navigation_is_interpolated(scotsman_xtf: Path, pyxtf_pings) -> None:
+    raw = _reader(interpolate_held_nav=False).read(scotsman_xtf)
+    smooth = _reader().read(scotsman_xtf)
+    # The navigation updates slower than the sonar pings: about half the pings repeat a fix.
+    assert len(np.unique(raw.x)) < 0.6 * raw.n_pings
+    assert len(np.unique(smooth.x)) > 0.95 * smooth.n_pings
+    fixes = np.r_[True, (np.diff(raw.x) != 0) | (np.diff(raw.y) != 0)]
+    np.testing.assert_array_equal(smooth.x[fixes], raw.x[fixes])  # fixes themselves untouched
+    inside = (smooth.x >= np.minimum.accumulate(raw.x) - 1) & (smooth.x <= raw.x.max())
+    assert inside.all()
