@@ -4,15 +4,19 @@ from __future__ import annotations
 
 import click
 
-from sssbathy.options import field_unit
-from sssbathy.registry import default_registry
+from sssbathy.registry import StageRegistry, default_registry
+from sssbathy.stage_docs import option_rows, stages_markdown
 
 
 @click.command("stages")
 @click.argument("stage_type", required=False, metavar="[TYPE]")
-def command(stage_type: str | None) -> None:
+@click.option("--markdown", is_flag=True, help="Print the reference of all stages as Markdown (docs/stages.md).")
+def command(stage_type: str | None, markdown: bool) -> None:
     """List all stages, or show the options of stage TYPE (e.g. estimators.flat)."""
-    registry = default_registry()
+    registry: StageRegistry = default_registry()
+    if markdown:
+        click.echo(stages_markdown(registry), nl=False)
+        return
     if stage_type is None:
         for name in registry.names():
             click.echo(f"{name:<22} {registry.get(name).summary()}")
@@ -20,16 +24,11 @@ def command(stage_type: str | None) -> None:
     cls = registry.get(stage_type)
     click.echo(f"{cls.name}  ({registry.origin(cls.name)})\n")
     click.echo(cls.description() + "\n")
-    fields = cls.Options.model_fields
-    if not fields:
+    rows = option_rows(cls)
+    if not rows:
         click.echo("(no options)")
         return
-    rows = []
-    for name, info in fields.items():
-        default = "required" if info.is_required() else repr(info.get_default())
-        type_name = getattr(info.annotation, "__name__", None) or str(info.annotation).replace("typing.", "")
-        rows.append((name, type_name, default, field_unit(info), info.description or ""))
-    widths = [max(len(r[i]) for r in rows + [("option", "type", "default", "unit", "")]) for i in range(4)]
     header = ("option", "type", "default", "unit", "description")
+    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(4)]
     for row in [header, *rows]:
-        click.echo("  ".join(str(c).ljust(w) for c, w in zip(row[:4], widths)) + "  " + row[4])
+        click.echo("  ".join(c.ljust(w) for c, w in zip(row[:4], widths)) + "  " + row[4])
