@@ -114,28 +114,30 @@ class Swath:
     def to_crs(self, crs: CRS) -> Swath:
         """Return the swath with navigation transformed to ``crs`` (a no-op when already there).
 
-        Headings are true headings; in a projected CRS they are turned into grid headings by the
-        local meridian convergence (grid north and true north differ by up to a few degrees at the
-        edge of a UTM zone, which would swing a 50 m swath by metres).
+        Headings are true headings in a geographic CRS and grid headings in a projected one;
+        they are converted by the local meridian convergence (grid north and true north differ
+        by up to a few degrees at the edge of a UTM zone, which would swing a 50 m swath by
+        metres).
         """
         target = CRS.from_user_input(crs)
         if target == self.crs:
             return self
         transformer = Transformer.from_crs(self.crs, target, always_xy=True)
         x, y = (np.asarray(v, dtype=np.float64) for v in transformer.transform(self.x, self.y))
-        heading = self.heading_deg + _grid_bearing_of_true_north(self.x, self.y, self.crs, target)
+        true_heading = self.heading_deg - _grid_bearing_of_true_north(self.x, self.y, self.crs)
+        heading = true_heading + _grid_bearing_of_true_north(x, y, target)
         return replace(self, x=x, y=y, heading_deg=np.mod(heading, 360.0), crs=target)
 
 
-def _grid_bearing_of_true_north(x: np.ndarray, y: np.ndarray, source: CRS, target: CRS) -> np.ndarray:
-    """Bearing (degrees clockwise from target grid north) of true north at each position."""
-    if target.is_geographic:
-        return np.zeros_like(x)
-    to_lonlat = Transformer.from_crs(source, source.geodetic_crs, always_xy=True)
+def _grid_bearing_of_true_north(x: np.ndarray, y: np.ndarray, crs: CRS) -> np.ndarray:
+    """Bearing (degrees clockwise from grid north) of true north at positions given in ``crs``."""
+    if crs.is_geographic:
+        return np.zeros_like(np.asarray(x, dtype=np.float64))
+    to_lonlat = Transformer.from_crs(crs, crs.geodetic_crs, always_xy=True)
     lon, lat = to_lonlat.transform(x, y)
-    to_target = Transformer.from_crs(source.geodetic_crs, target, always_xy=True)
-    x0, y0 = to_target.transform(lon, lat)
-    x1, y1 = to_target.transform(lon, np.asarray(lat) + 1e-4)
+    to_grid = Transformer.from_crs(crs.geodetic_crs, crs, always_xy=True)
+    x0, y0 = to_grid.transform(lon, lat)
+    x1, y1 = to_grid.transform(lon, np.asarray(lat) + 1e-4)
     return np.degrees(np.arctan2(np.asarray(x1) - x0, np.asarray(y1) - y0))
 
 

@@ -44,9 +44,9 @@ def cli(ctx: click.Context, verbose: int, quiet: bool, traceback: bool) -> None:
 
 
 def _register() -> None:
-    from sssbathy.cli import convert, info, plugins, run, stages, validate
+    from sssbathy.cli import convert, info, plugins, run, simulate, stages, validate
 
-    for module in (run, validate, stages, plugins, info, convert):
+    for module in (run, validate, stages, plugins, info, convert, simulate):
         cli.add_command(module.command)
 
 

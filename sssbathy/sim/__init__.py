@@ -1,0 +1,1 @@
+"""The sidescan survey simulator: terrain, survey tracks, sonar image formation, file output."""

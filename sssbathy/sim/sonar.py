@@ -1,0 +1,230 @@
+"""Sidescan image formation over a 3-D terrain, ping by ping.
+
+For each ping and side, the seabed is sampled along the across-track line of the fan (ground
+steps of half a range bin out to the maximum range). For every seabed sample ``j`` at ground
+distance ``a_j``:
+
+- slant range ``r_j = sqrt(a_j^2 + l_j^2 + dz_j^2)`` with ``dz_j`` the depth below the sonar and
+  ``l_j = dz_j tan(pitch)`` the along-track offset of the tilted fan;
+- occlusion: the sample is lit only if its depression angle ``atan(dz_j / a_j)`` is not above the
+  smallest depression angle of any nearer sample (a nearer sample standing higher blocks it);
+- local incidence angle ``theta`` between the ray and the 3-D terrain normal; backscatter
+  ``BS = m (cos^n theta + s exp(-theta^2 / 2 w^2))`` with the material strength ``m``, the
+  scattering-law exponent ``n`` (2 is Lambert's law) and a specular term of strength ``s`` and
+  width ``w`` that brightens the near-nadir return;
+- the vertical beam pattern ``b(beta) = 2^(-((beta - tilt - roll) / (width / 2))^2)`` at depression
+  ``beta`` (two-way: ``b^2``), roll moving the starboard beam down and the port beam up;
+- two-way spreading ``r^-4`` times the along-track footprint ``~ r`` (so ``r^-3``), two-way
+  absorption ``10^(-2 alpha r / 10)`` with ``alpha(f)`` from Ainslie and McColm (1998), and the
+  ground area of the sample ``a_{j+1} - a_j``.
+
+The energy of all lit samples whose range falls in a range bin is summed into that bin, so a bin
+that covers more ground (near nadir, slopes facing the sonar) is brighter. A time-varying gain
+``r^3 10^(2 alpha r / 10)`` with a residual error then compensates spreading and absorption,
+followed by multiplicative speckle (gamma, ``looks`` looks), additive electronic noise and
+quantisation to uint16 (saturating at the top). Bins before the first bottom return get only
+noise (the water-column gap).
+
+The per-pixel truth is the first lit seabed sample in each bin (depth, position) with a code:
+0 seabed, 1 water column (nadir gap), 2 shadow, 3 no seabed (beyond the terrain or the range).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sssbathy.sim.survey import Track
+from sssbathy.sim.terrain import Terrain
+
+SEABED, WATER_COLUMN, SHADOW, NO_SEABED = 0, 1, 2, 3
+SAMPLE_MAX = 65535
+
+
+@dataclass(frozen=True)
+class SonarSpec:
+    """The sidescan and how its image is formed (see the module docs for the equations)."""
+
+    range_m: float = 50.0
+    samples: int = 1024
+    frequency_hz: float = 400_000.0
+    sound_speed_mps: float = 1500.0
+    beam_tilt_deg: float = 15.0
+    beam_width_deg: float = 50.0
+    scatter_exponent: float = 2.0
+    specular_strength: float = 0.5
+    specular_width_deg: float = 6.0
+    tvg_error: float = 0.1
+    looks: float = 4.0
+    noise_level: float = 0.02
+    gain: float = 6000.0
+
+
+def absorption_db_per_m(frequency_hz: float, temperature_c: float = 10.0, salinity: float = 35.0,
+                        depth_km: float = 0.02, ph: float = 8.0) -> float:
+    """Sea-water absorption (dB/m), Ainslie and McColm (1998): boric acid, MgSO4 and pure water terms."""
+    f = frequency_hz / 1000.0
+    f1 = 0.78 * np.sqrt(salinity / 35.0) * np.exp(temperature_c / 26.0)
+    f2 = 42.0 * np.exp(temperature_c / 17.0)
+    boric = 0.106 * f1 * f**2 / (f1**2 + f**2) * np.exp((ph - 8.0) / 0.56)
+    mgso4 = 0.52 * (1 + temperature_c / 43.0) * (salinity / 35.0) * f2 * f**2 / (f2**2 + f**2) * np.exp(-depth_km / 6.0)
+    water = 0.00049 * f**2 * np.exp(-(temperature_c / 27.0 + depth_km / 17.0))
+    return float((boric + mgso4 + water) / 1000.0)
+
+
+class TerrainSampler:
+    """Bilinear depth and depth-gradient look-ups on a terrain (NaN outside it)."""
+
+    def __init__(self, terrain: Terrain) -> None:
+        self.terrain = terrain
+        gy, gx = np.gradient(terrain.depth_m.astype(np.float32), terrain.cell_m)
+        # np.gradient's first axis is rows (southwards): d depth / d north = -gy
+        self.planes = (terrain.depth_m.astype(np.float32), gx.astype(np.float32), (-gy).astype(np.float32))
+
+    def sample(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t = self.terrain
+        col = (x - t.x0) / t.cell_m - 0.5
+        row = (t.y1 - y) / t.cell_m - 0.5
+        rows, cols = t.shape
+        inside = (col >= 0) & (row >= 0) & (col <= cols - 1.001) & (row <= rows - 1.001)
+        c0 = np.clip(col, 0, cols - 2).astype(np.int64)
+        r0 = np.clip(row, 0, rows - 2).astype(np.int64)
+        fc = np.clip(col - c0, 0.0, 1.0)
+        fr = np.clip(row - r0, 0.0, 1.0)
+        out = []
+        for plane in self.planes:
+            v = ((plane[r0, c0] * (1 - fc) + plane[r0, c0 + 1] * fc) * (1 - fr)
+                 + (plane[r0 + 1, c0] * (1 - fc) + plane[r0 + 1, c0 + 1] * fc) * fr)
+            out.append(np.where(inside, v, np.nan))
+        return out[0], out[1], out[2]
+
+    def backscatter(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        t = self.terrain
+        col = np.clip(((x - t.x0) / t.cell_m).astype(np.int64), 0, t.shape[1] - 1)
+        row = np.clip(((t.y1 - y) / t.cell_m).astype(np.int64), 0, t.shape[0] - 1)
+        return t.backscatter[row, col]
+
+
+@dataclass
+class FormedLine:
+    """The simulated waterfall of one line and its per-pixel truth (both sides, nadir first)."""
+
+    port: np.ndarray
+    starboard: np.ndarray
+    truth_depth: dict[str, np.ndarray]
+    truth_x: dict[str, np.ndarray]
+    truth_y: dict[str, np.ndarray]
+    truth_code: dict[str, np.ndarray]
+
+
+def form_line(sampler: TerrainSampler, track: Track, sensor_depth_m: np.ndarray, sonar: SonarSpec,
+              rng: np.random.Generator, chunk: int = 96) -> FormedLine:
+    """Simulate both channels of a line flown along ``track`` (true motion) at ``sensor_depth_m``."""
+    n_pings, n = track.x.size, sonar.samples
+    dr = sonar.range_m / n
+    da = dr / 2.0
+    ground = (np.arange(int(np.ceil(sonar.range_m / da)) + 1) + 0.5) * da
+    alpha = absorption_db_per_m(sonar.frequency_hz)
+    r_bins = (np.arange(n) + 0.5) * dr
+    # Residual TVG error: a smooth random gain error over range, per line.
+    u = r_bins / sonar.range_m
+    tvg_residual = 1.0 + sonar.tvg_error * (rng.normal() * (u - 0.5) + rng.normal() * (u**2 - 1 / 3))
+    tvg = r_bins**3 * 10 ** (2 * alpha * r_bins / 10.0) * np.clip(tvg_residual, 0.2, None)
+
+    images = {side: np.zeros((n_pings, n)) for side in ("port", "starboard")}
+    truth = {key: {side: np.full((n_pings, n), np.nan) for side in ("port", "starboard")} for key in ("depth", "x", "y")}
+    codes = {side: np.full((n_pings, n), NO_SEABED, dtype=np.uint8) for side in ("port", "starboard")}
+    for start in range(0, n_pings, chunk):
+        sl = slice(start, min(start + chunk, n_pings))
+        for side_name, side in (("port", -1.0), ("starboard", 1.0)):
+            _form_chunk(sampler, track, sensor_depth_m, sonar, sl, side, ground, da, dr, alpha,
+                        images[side_name], truth["depth"][side_name], truth["x"][side_name],
+                        truth["y"][side_name], codes[side_name])
+
+    reference = None
+    quantised = {}
+    for side_name in ("port", "starboard"):
+        image = images[side_name] * tvg[None, :] / dr
+        image *= rng.gamma(sonar.looks, 1.0 / sonar.looks, image.shape)
+        image *= sonar.gain
+        if reference is None:
+            seabed = image[codes[side_name] == SEABED]
+            reference = float(np.median(seabed)) if seabed.size else sonar.gain
+        image += np.abs(rng.normal(0.0, sonar.noise_level * reference, image.shape))
+        quantised[side_name] = np.clip(np.rint(image), 0, SAMPLE_MAX).astype(np.uint16)
+    return FormedLine(quantised["port"], quantised["starboard"], truth["depth"], truth["x"], truth["y"], codes)
+
+
+def _form_chunk(sampler, track, sensor_depth, sonar, sl, side, ground, da, dr, alpha,
+                image, t_depth, t_x, t_y, codes) -> None:
+    heading = np.radians(track.heading_deg[sl])[:, None]
+    pitch = np.radians(track.pitch_deg[sl])[:, None]
+    roll = np.radians(track.roll_deg[sl])[:, None]
+    sx, sy = track.x[sl][:, None], track.y[sl][:, None]
+    ds = sensor_depth[sl][:, None]
+    fx, fy = np.sin(heading), np.cos(heading)
+    rx, ry = np.cos(heading) * side, -np.sin(heading) * side
+    a = ground[None, :]
+
+    # The fan is tilted by pitch: the along-track offset depends on the depth found, so iterate
+    # once from the depth under the sonar.
+    nadir_depth, _, _ = sampler.sample(sx[:, 0], sy[:, 0])
+    along = (np.nan_to_num(nadir_depth, nan=0.0)[:, None] - ds) * np.tan(pitch)
+    for _ in range(2):
+        gx = sx + along * fx + a * rx
+        gy = sy + along * fy + a * ry
+        depth, ddx, ddy = sampler.sample(gx, gy)
+        dz = depth - ds
+        along = np.nan_to_num(dz, nan=0.0) * np.tan(pitch)
+    r = np.sqrt(a**2 + along**2 + dz**2)
+
+    # Occlusion along the ray fan: lit if no nearer sample has a smaller depression angle.
+    depression = np.arctan2(dz, a)
+    finite = np.isfinite(depression)
+    running_min = np.minimum.accumulate(np.where(finite, depression, np.inf), axis=1)
+    lit = finite & (dz > 0) & (depression <= running_min + 1e-9)
+
+    norm = np.sqrt(ddx**2 + ddy**2 + 1.0)
+    vx, vy, vz = (gx - sx) / r, (gy - sy) / r, -dz / r  # unit ray, z up
+    cos_inc = -(vx * ddx + vy * ddy + vz * 1.0) / norm
+    cos_inc = np.clip(np.nan_to_num(cos_inc, nan=0.0), 0.0, 1.0)
+    lit &= cos_inc > 0
+    theta = np.arccos(cos_inc)
+    strength = sampler.backscatter(gx, gy)
+    bs = strength * (cos_inc**sonar.scatter_exponent
+                     + sonar.specular_strength * np.exp(-0.5 * (theta / np.radians(sonar.specular_width_deg)) ** 2))
+    beta = depression - (np.radians(sonar.beam_tilt_deg) + side * roll)
+    beam = 2.0 ** (-((beta / np.radians(sonar.beam_width_deg / 2)) ** 2))
+    energy = bs * beam**2 * 10 ** (-2 * alpha * r / 10.0) * da / np.maximum(r, 1e-3) ** 3
+
+    n = image.shape[1]
+    bins = np.floor(np.nan_to_num(r, nan=np.inf) / dr)
+    in_range = np.isfinite(bins) & (bins < n)
+    rows = np.broadcast_to(np.arange(sl.stop - sl.start)[:, None], bins.shape)
+    key = (rows * n + np.where(in_range, bins, 0)).astype(np.int64)
+    size = (sl.stop - sl.start) * n
+    use = in_range & lit
+    block = np.bincount(key[use], weights=energy[use], minlength=size).reshape(-1, n)
+    image[sl] += block
+
+    # Truth: first lit sample (nearest to nadir) in each bin.
+    flat_key = key[use]
+    first = np.unique(flat_key, return_index=True)
+    idx = np.flatnonzero(use.ravel())[first[1]]
+    k = first[0]
+    view = lambda arr: arr[sl].reshape(-1)  # noqa: E731
+    view(t_depth)[k] = depth.ravel()[idx]
+    view(t_x)[k] = gx.ravel()[idx]
+    view(t_y)[k] = gy.ravel()[idx]
+    code = np.full(size, NO_SEABED, dtype=np.uint8)
+    seabed_any = np.bincount(key[in_range & finite], minlength=size) > 0
+    code[seabed_any] = SHADOW
+    code[k] = SEABED
+    # Water column: bins nearer than the first bottom return of the ping.
+    first_return = np.nanmin(np.where(finite & in_range, r, np.nan), axis=1)
+    r_bins = (np.arange(n) + 0.5) * dr
+    wc = r_bins[None, :] < np.nan_to_num(first_return, nan=np.inf)[:, None]
+    code = code.reshape(-1, n)
+    code[wc & (code != SEABED)] = WATER_COLUMN
+    codes[sl] = code
