@@ -102,7 +102,8 @@ def simulate_survey(settings: SimSettings, out_dir: Path, seed: int, extra_manif
         write_xtf(swath, xtf_path)
         save_swath(swath, npz_path)
         with atomic_path(truth_path) as tmp, open(tmp, "wb") as handle:
-            np.savez_compressed(handle, format=np.array(TRUTH_FORMAT), **truth)
+            # Uncompressed: noise-like float truth barely compresses and zlib would dominate the run.
+            np.savez(handle, format=np.array(TRUTH_FORMAT), **truth)
         xtfs.append(xtf_path)
         npzs.append(npz_path)
         truths.append(truth_path)
@@ -168,10 +169,13 @@ def simulate_line(sampler: TerrainSampler, track: Track, settings: SimSettings, 
         "true_x": track.x, "true_y": track.y, "true_heading_deg": track.heading_deg,
         "nadir_depth_m": nadir_depth,
     }
+    # Positions are stored as float32 offsets from the line's first true position (mm precision
+    # over kilometres, and half the bytes of float64).
+    truth["origin_xy"] = np.array([track.x[0], track.y[0]])
     for side in ("port", "starboard"):
         truth[f"{side}_depth_m"] = formed.truth_depth[side].astype(np.float32)
-        truth[f"{side}_x"] = formed.truth_x[side]
-        truth[f"{side}_y"] = formed.truth_y[side]
+        truth[f"{side}_dx"] = (formed.truth_x[side] - track.x[0]).astype(np.float32)
+        truth[f"{side}_dy"] = (formed.truth_y[side] - track.y[0]).astype(np.float32)
         truth[f"{side}_code"] = formed.truth_code[side]
     return swath, truth
 
@@ -192,4 +196,9 @@ def write_terrain(terrain: Terrain, crs: CRS, path: Path, band: np.ndarray | Non
 def load_truth(path: Path) -> dict[str, np.ndarray]:
     """Per-pixel truth of a simulated line, as written by :func:`simulate_survey`."""
     with np.load(path, allow_pickle=False) as data:
-        return {key: data[key] for key in data.files if key != "format"}
+        truth = {key: data[key] for key in data.files if key != "format"}
+    x0, y0 = truth["origin_xy"]
+    for side in ("port", "starboard"):
+        truth[f"{side}_x"] = truth[f"{side}_dx"] + x0
+        truth[f"{side}_y"] = truth[f"{side}_dy"] + y0
+    return truth

@@ -79,8 +79,9 @@ class TerrainSampler:
     def __init__(self, terrain: Terrain) -> None:
         self.terrain = terrain
         gy, gx = np.gradient(terrain.depth_m.astype(np.float32), terrain.cell_m)
-        # np.gradient's first axis is rows (southwards): d depth / d north = -gy
-        self.planes = (terrain.depth_m.astype(np.float32), gx.astype(np.float32), (-gy).astype(np.float32))
+        # One (rows, cols, 3) array of depth, d depth / d east, d depth / d north, so that one
+        # gather fetches all three. np.gradient's first axis runs southwards: d/d north = -gy.
+        self.planes = np.stack([terrain.depth_m.astype(np.float32), gx, -gy], axis=-1).astype(np.float32)
 
     def sample(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         t = self.terrain
@@ -90,14 +91,12 @@ class TerrainSampler:
         inside = (col >= 0) & (row >= 0) & (col <= cols - 1.001) & (row <= rows - 1.001)
         c0 = np.clip(col, 0, cols - 2).astype(np.int64)
         r0 = np.clip(row, 0, rows - 2).astype(np.int64)
-        fc = np.clip(col - c0, 0.0, 1.0)
-        fr = np.clip(row - r0, 0.0, 1.0)
-        out = []
-        for plane in self.planes:
-            v = ((plane[r0, c0] * (1 - fc) + plane[r0, c0 + 1] * fc) * (1 - fr)
-                 + (plane[r0 + 1, c0] * (1 - fc) + plane[r0 + 1, c0 + 1] * fc) * fr)
-            out.append(np.where(inside, v, np.nan))
-        return out[0], out[1], out[2]
+        fc = np.clip(col - c0, 0.0, 1.0)[..., None]
+        fr = np.clip(row - r0, 0.0, 1.0)[..., None]
+        p = self.planes
+        v = (p[r0, c0] * (1 - fc) + p[r0, c0 + 1] * fc) * (1 - fr) + (p[r0 + 1, c0] * (1 - fc) + p[r0 + 1, c0 + 1] * fc) * fr
+        v = np.where(inside[..., None], v, np.nan)
+        return v[..., 0], v[..., 1], v[..., 2]
 
     def backscatter(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         t = self.terrain

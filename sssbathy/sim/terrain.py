@@ -100,15 +100,15 @@ def _smooth_field(shape: tuple[int, int], cell_m: float, wavelength_m: float, rn
     step = max(1, int(wavelength_m / cell_m / 4))
     coarse_shape = (shape[0] // step + 3, shape[1] // step + 3)
     coarse = spectral_noise(coarse_shape, cell_m * step, 3.0, rng, min_wavelength_m=wavelength_m / 2)
-    rows = (np.arange(shape[0]) + 0.5) / step
+    # Separable bilinear upsampling: along columns on the few coarse rows, then along rows.
     cols = (np.arange(shape[1]) + 0.5) / step
-    r0, c0 = rows.astype(int), cols.astype(int)
-    fr, fc = (rows - r0)[:, None], (cols - c0)[None, :]
-    a = coarse[np.ix_(r0, c0)]
-    b = coarse[np.ix_(r0, c0 + 1)]
-    c = coarse[np.ix_(r0 + 1, c0)]
-    d = coarse[np.ix_(r0 + 1, c0 + 1)]
-    return (a * (1 - fc) + b * fc) * (1 - fr) + (c * (1 - fc) + d * fc) * fr
+    c0 = cols.astype(int)
+    fc = (cols - c0)[None, :]
+    wide = coarse[:, c0] * (1 - fc) + coarse[:, c0 + 1] * fc
+    rows = (np.arange(shape[0]) + 0.5) / step
+    r0 = rows.astype(int)
+    fr = (rows - r0)[:, None]
+    return wide[r0] * (1 - fr) + wide[r0 + 1] * fr
 
 
 def generate_terrain(spec: TerrainSpec, width_m: float, height_m: float, cell_m: float,
