@@ -198,14 +198,26 @@ def _form_chunk(sampler, track, sensor_depth, sonar, sl, side, ground, da, dr, a
     energy = bs * beam**2 * 10 ** (-2 * alpha * r / 10.0) * da / np.maximum(r, 1e-3) ** 3
 
     n = image.shape[1]
+    rows = np.broadcast_to(np.arange(sl.stop - sl.start)[:, None], r.shape)
+    size = (sl.stop - sl.start) * n
+    # Each sample stands for the ground half a step either side of it, i.e. a range interval;
+    # its energy is shared between the (at most two) range bins that interval overlaps, so the
+    # image has no aliasing from where samples happen to fall (cloud-in-cell in range).
+    r_filled = np.where(np.isfinite(r), r, np.inf)
+    r_lo = np.minimum(r_filled, np.r_["1", r_filled[:, :1], 0.5 * (r_filled[:, 1:] + r_filled[:, :-1])])
+    r_hi = np.maximum(r_filled, np.r_["1", 0.5 * (r_filled[:, 1:] + r_filled[:, :-1]), r_filled[:, -1:]])
+    r_lo, r_hi = np.minimum(r_lo, r_hi), np.maximum(r_lo, r_hi)
+    b0 = np.floor(r_lo / dr)
+    share0 = np.where(r_hi > r_lo, np.clip(((b0 + 1) * dr - r_lo) / np.maximum(r_hi - r_lo, 1e-12), 0.0, 1.0), 1.0)
+    for bins, weight in ((b0, share0), (b0 + 1, 1.0 - share0)):
+        use = lit & np.isfinite(bins) & (bins < n) & (weight > 0)
+        key = (rows[use] * n + bins[use]).astype(np.int64)
+        image[sl] += np.bincount(key, weights=(energy * weight)[use], minlength=size).reshape(-1, n)
+
     bins = np.floor(np.nan_to_num(r, nan=np.inf) / dr)
     in_range = np.isfinite(bins) & (bins < n)
-    rows = np.broadcast_to(np.arange(sl.stop - sl.start)[:, None], bins.shape)
     key = (rows * n + np.where(in_range, bins, 0)).astype(np.int64)
-    size = (sl.stop - sl.start) * n
     use = in_range & lit
-    block = np.bincount(key[use], weights=energy[use], minlength=size).reshape(-1, n)
-    image[sl] += block
 
     # Truth: first lit sample (nearest to nadir) in each bin.
     flat_key = key[use]
@@ -225,5 +237,10 @@ def _form_chunk(sampler, track, sensor_depth, sonar, sl, side, ground, da, dr, a
     r_bins = (np.arange(n) + 0.5) * dr
     wc = r_bins[None, :] < np.nan_to_num(first_return, nan=np.inf)[:, None]
     code = code.reshape(-1, n)
+    # Bins with no seabed sample between the first return and the last seabed sample in range
+    # (behind a steep drop, where range jumps) get no echo either: they are shadow too.
+    last_return = np.nanmax(np.where(finite & in_range, r, np.nan), axis=1)
+    inside = r_bins[None, :] < np.nan_to_num(last_return, nan=-np.inf)[:, None]
+    code[inside & (code == NO_SEABED) & ~wc] = SHADOW
     code[wc & (code != SEABED)] = WATER_COLUMN
     codes[sl] = code

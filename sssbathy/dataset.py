@@ -1,0 +1,197 @@
+"""Training windows from draped survey lines: ``sssbathy dataset``.
+
+For every line of every survey: drape it on the survey's terrain (the ground truth), associate
+the sparse soundings of all lines of that survey into it, then for each side downsample across
+track to ``bins`` range bins, normalise the intensity (:mod:`sssbathy.intensity`) and cut
+``window`` x ``bins`` windows (pings x bins) with ``overlap`` along track.
+
+Layout of a dataset folder (all arrays are ``.npy``, memory-mappable with ``np.load(mmap_mode="r")``):
+
+- ``meta.json``: format name and version, window geometry, channel and target meaning,
+  normalisation, the surveys and lines it came from, the split of each line, window counts;
+- ``<split>/inputs.npy``: float16 ``(N, 2, window, bins)``; channel 0 the normalised intensity,
+  channel 1 the sparse depth below the sonar in metres (0 where none);
+- ``<split>/target.npy``: float16 ``(N, window, bins)``, seabed depth below the sonar (metres);
+- ``<split>/mask.npy``: uint8 ``(N, window, bins)``, 1 where the target is valid seabed (not the
+  nadir gap, shadow, outside the terrain or the range);
+- ``<split>/index.json``: per window its line (index into ``meta.json`` lines), side and first ping.
+
+Splits are by line, drawn reproducibly from the seed, so no line is in two splits. Along-track
+flips are applied when training (``sssbathy train`` flips each window at random), not stored.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import shutil
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sssbathy.association import associate, concat_soundings
+from sssbathy.drape import SEABED, drape_line
+from sssbathy.errors import ConfigError
+from sssbathy.intensity import downsample_bins, downsample_mean_valid, normalize
+from sssbathy.progress import progress
+from sssbathy.raster import Raster
+from sssbathy.stages.base import RunContext, SparseSource
+from sssbathy.survey_info import read_any
+from sssbathy.swath import Swath
+
+log = logging.getLogger(__name__)
+
+FORMAT = "sssbathy-dataset"
+VERSION = 1
+SPLITS = ("train", "val", "test")
+
+
+@dataclass
+class SurveyInput:
+    """One survey: its line files and the terrain raster to drape them on."""
+
+    lines: list[Path]
+    terrain: Path
+    name: str
+
+
+@dataclass
+class LineArrays:
+    """One side of a line, downsampled: inputs, target and mask, ``(pings, bins)``."""
+
+    intensity: np.ndarray
+    sparse: np.ndarray
+    target: np.ndarray
+    mask: np.ndarray
+
+
+def line_arrays(swath: Swath, terrain: Raster, sparse_image, bins: int) -> dict[str, LineArrays]:
+    """Draped target and network inputs of both sides of ``swath`` at ``bins`` range bins."""
+    draped = drape_line(swath, terrain)
+    out = {}
+    for side in ("port", "starboard"):
+        raw = getattr(swath, side)
+        intensity = normalize(downsample_bins(raw, bins))
+        sparse, _ = downsample_mean_valid(getattr(sparse_image, side), getattr(sparse_image, f"{side}_mask"), bins, min_share=1e-9)
+        valid = draped.code[side] == SEABED
+        target, mask = downsample_mean_valid(draped.altitude_m(swath, side), valid, bins)
+        out[side] = LineArrays(intensity, sparse, target, mask)
+    return out
+
+
+def window_starts(pings: int, window: int, stride: int) -> list[int]:
+    """First pings of the windows of a line (the last window is aligned with the line end)."""
+    if pings < window:
+        return []
+    starts = list(range(0, pings - window + 1, stride))
+    if starts[-1] != pings - window:
+        starts.append(pings - window)
+    return starts
+
+
+def assign_splits(n_lines: int, fractions: tuple[float, float, float], seed: int) -> list[str]:
+    """Split label per line, reproducible from ``seed``; every split gets a line when there are enough."""
+    rng = np.random.default_rng(seed)
+    order = rng.permutation(n_lines)
+    counts = np.floor(np.array(fractions) / sum(fractions) * n_lines).astype(int)
+    for i in range(3):
+        if counts[i] == 0 and fractions[i] > 0 and n_lines - counts.sum() > 0:
+            counts[i] = 1
+    counts[0] += n_lines - counts.sum()
+    labels = np.empty(n_lines, dtype=object)
+    edges = np.cumsum(counts)
+    for i, idx in enumerate(order):
+        labels[idx] = SPLITS[int(np.searchsorted(edges, i, side="right"))]
+    return list(labels)
+
+
+def build_dataset(surveys: list[SurveyInput], sparse: SparseSource, out_dir: Path, *, bins: int = 256,
+                  window: int = 256, overlap: float = 0.75, fractions: tuple[float, float, float] = (0.7, 0.15, 0.15),
+                  seed: int = 0) -> dict:
+    """Build a dataset folder (see the module docs); returns its metadata."""
+    if not 0 <= overlap < 1:
+        raise ConfigError(f"overlap must be in [0, 1), got {overlap}")
+    stride = max(1, int(round(window * (1 - overlap))))
+    tmp = Path(tempfile.mkdtemp(prefix=".dataset-", dir=out_dir.parent if out_dir.parent.exists() else None))
+    try:
+        lines_meta: list[dict] = []
+        for survey in surveys:
+            terrain = Raster.open(survey.terrain)
+            swaths = [read_any(path).to_crs(terrain.crs) for path in survey.lines]
+            soundings = concat_soundings([sparse.soundings(s) for s in swaths])
+            for path, swath in progress(list(zip(survey.lines, swaths)), desc=f"draping {survey.name}", unit="line"):
+                image = associate(swath, soundings)
+                arrays = line_arrays(swath, terrain, image, bins)
+                index = len(lines_meta)
+                for side, a in arrays.items():
+                    np.savez(tmp / f"{index}_{side}.npz", intensity=a.intensity, sparse=a.sparse, target=a.target, mask=a.mask)
+                lines_meta.append({"survey": survey.name, "file": str(path), "terrain": str(survey.terrain),
+                                   "pings": swath.n_pings, "samples": swath.n_samples, "soundings_associated": image.count})
+        labels = assign_splits(len(lines_meta), fractions, seed)
+        for meta, label in zip(lines_meta, labels):
+            meta["split"] = label
+        counts = _write_windows(tmp, lines_meta, out_dir, window, stride, bins)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    meta = {
+        "format": FORMAT,
+        "version": VERSION,
+        "window_pings": window,
+        "bins": bins,
+        "stride_pings": stride,
+        "overlap": overlap,
+        "channels": ["intensity: log(I / per-bin line median), clipped to +-3", "sparse depth below the sonar, m (0: none)"],
+        "target": "seabed depth below the sonar (altitude of the seabed point each pixel images), m",
+        "sparse_source": sparse.name,
+        "augmentation": "along-track flips at training time",
+        "seed": seed,
+        "splits": counts,
+        "lines": lines_meta,
+    }
+    (out_dir / "meta.json").write_text(json.dumps(meta, indent=2))
+    return meta
+
+
+def _write_windows(tmp: Path, lines_meta: list[dict], out_dir: Path, window: int, stride: int, bins: int) -> dict[str, int]:
+    plan: dict[str, list[tuple[int, str, int]]] = {s: [] for s in SPLITS}
+    for index, meta in enumerate(lines_meta):
+        for side in ("port", "starboard"):
+            for start in window_starts(meta["pings"], window, stride):
+                plan[meta["split"]].append((index, side, start))
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for split, items in plan.items():
+        folder = out_dir / split
+        folder.mkdir(exist_ok=True)
+        n = len(items)
+        inputs = np.lib.format.open_memmap(folder / "inputs.npy", mode="w+", dtype=np.float16, shape=(n, 2, window, bins))
+        target = np.lib.format.open_memmap(folder / "target.npy", mode="w+", dtype=np.float16, shape=(n, window, bins))
+        mask = np.lib.format.open_memmap(folder / "mask.npy", mode="w+", dtype=np.uint8, shape=(n, window, bins))
+        loaded: dict[tuple[int, str], dict] = {}
+        for w, (index, side, start) in enumerate(items):
+            key = (index, side)
+            if key not in loaded:
+                loaded.clear()
+                with np.load(tmp / f"{index}_{side}.npz") as data:
+                    loaded[key] = {k: data[k] for k in data.files}
+            a = loaded[key]
+            sl = slice(start, start + window)
+            inputs[w, 0] = a["intensity"][sl]
+            inputs[w, 1] = a["sparse"][sl]
+            target[w] = a["target"][sl]
+            mask[w] = a["mask"][sl]
+        for arr in (inputs, target, mask):
+            arr.flush()
+        del inputs, target, mask
+        (folder / "index.json").write_text(json.dumps([{"line": i, "side": s, "ping": p} for i, s, p in items]))
+    return {split: len(items) for split, items in plan.items()}
+
+
+def survey_from_folder(folder: Path) -> SurveyInput:
+    """A simulated survey folder (``lines/*.npz`` and ``terrain.tif``) as a dataset input."""
+    lines = sorted((folder / "lines").glob("*.npz")) or sorted((folder / "lines").glob("*.xtf"))
+    terrain = folder / "terrain.tif"
+    if not lines or not terrain.is_file():
+        raise ConfigError(f"{folder}: expected lines/*.npz (or *.xtf) and terrain.tif, as sssbathy simulate writes")
+    return SurveyInput(lines, terrain, folder.name)

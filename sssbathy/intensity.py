@@ -1,0 +1,55 @@
+"""Sonar-independent intensity: across-track downsampling and per-range-bin log-ratio normalisation.
+
+Raw sidescan intensities depend on the sonar as much as on the seabed: gain, time-varying gain,
+the vertical beam pattern, the source level and the sample type (8, 12, 16 bit) all change the
+numbers. What carries the seabed slope is how a pixel compares with the *typical* return at the
+same range. sssbathy therefore normalises each side of a line as
+
+    I_n(k, i) = clip(log(I(k, i) / m_i), -3, 3),   m_i = median over pings k of I(k, i)
+
+where ``m_i`` is the median (over the line's pings, zeros excluded) of range bin ``i``. Every
+range-only factor (gain, TVG, beam pattern, spreading and absorption left over, bit depth) is a
+multiplication per bin and cancels; what remains is the relative brightness of a pixel, which
+is what the incidence angle on the local slope changes. The log makes speckle additive and
+compresses saturated highlights.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+CLIP = 3.0
+
+
+def downsample_bins(image: np.ndarray, bins: int) -> np.ndarray:
+    """Average ``(pings, samples)`` into ``(pings, bins)`` across track (linear intensities)."""
+    samples = image.shape[1]
+    if samples == bins:
+        return image.astype(np.float32)
+    edges = np.floor(np.arange(bins + 1) * samples / bins).astype(np.int64)
+    sums = np.add.reduceat(image.astype(np.float64), edges[:-1], axis=1)
+    return (sums / np.diff(edges)[None, :]).astype(np.float32)
+
+
+def downsample_mean_valid(values: np.ndarray, valid: np.ndarray, bins: int, min_share: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+    """Mean of the valid samples in each across-track block, and whether enough of it was valid."""
+    samples = values.shape[1]
+    edges = np.floor(np.arange(bins + 1) * samples / bins).astype(np.int64)
+    width = np.diff(edges)[None, :]
+    filled = np.where(valid, values, 0.0).astype(np.float64)
+    sums = np.add.reduceat(filled, edges[:-1], axis=1)
+    counts = np.add.reduceat(valid.astype(np.float64), edges[:-1], axis=1)
+    mean = np.where(counts > 0, sums / np.maximum(counts, 1), 0.0)
+    return mean.astype(np.float32), counts >= min_share * width
+
+
+def normalize(image: np.ndarray) -> np.ndarray:
+    """Per-range-bin log-ratio normalisation of one side of a line (see the module docs)."""
+    data = image.astype(np.float32)
+    masked = np.where(data > 0, data, np.nan)
+    with np.errstate(all="ignore"):
+        median = np.nanmedian(masked, axis=0)
+    median = np.where(np.isfinite(median) & (median > 0), median, 1.0)
+    with np.errstate(divide="ignore"):
+        ratio = np.log(np.maximum(data, 1e-3) / median[None, :])
+    return np.clip(ratio, -CLIP, CLIP).astype(np.float32)
