@@ -17,33 +17,11 @@ seconds, not a loop over all pairs.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from scipy.spatial import cKDTree
 
-from sssbathy.products import Soundings
+from sssbathy.products import Soundings, SparseImage
 from sssbathy.swath import Swath
-
-
-@dataclass
-class SparseImage:
-    """Per-pixel sparse depth of a line: depth below the sonar (metres) where a sounding lies, else 0.
-
-    ``port``/``starboard`` are ``(pings, samples)`` float32 nadir first, with ``*_mask`` True where a
-    sounding was associated; ``count`` is the number of soundings placed.
-    """
-
-    port: np.ndarray
-    starboard: np.ndarray
-    port_mask: np.ndarray
-    starboard_mask: np.ndarray
-    count: int
-
-    @classmethod
-    def empty(cls, swath: Swath) -> SparseImage:
-        shape = swath.port.shape
-        return cls(np.zeros(shape, np.float32), np.zeros(shape, np.float32), np.zeros(shape, bool), np.zeros(shape, bool), 0)
 
 
 def concat_soundings(items: list[Soundings]) -> Soundings:

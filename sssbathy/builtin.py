@@ -8,6 +8,9 @@ from sssbathy.hookspecs import hookimpl
 from sssbathy.readers.npz import NpzReader
 from sssbathy.readers.xtf import XtfReader
 from sssbathy.sparse.altimeter import AltimeterSource
+from sssbathy.sparse.dvl import DvlSource
+from sssbathy.sparse.nadir import NadirSource
+from sssbathy.sparse.none import NoSparseSource
 from sssbathy.writers.coverage import CoverageWriter
 from sssbathy.writers.geotiff import GeoTiffWriter
 from sssbathy.writers.pointcloud import PointCloudWriter
@@ -20,6 +23,9 @@ def sssbathy_register_stages() -> list[type]:
         XtfReader,
         NpzReader,
         AltimeterSource,
+        NadirSource,
+        DvlSource,
+        NoSparseSource,
         FlatEstimator,
         WeightedFuser,
         MeanFuser,

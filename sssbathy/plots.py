@@ -72,10 +72,12 @@ def plot_altitude_series(time_s: np.ndarray, series: dict[str, np.ndarray], path
     axes[0].invert_yaxis()
     axes[0].set_ylabel("altitude (m)")
     axes[0].legend()
+    for name in names[1:]:
+        axes[1].plot(t, series[name] - series[names[0]], lw=0.8, label=f"{name} - {names[0]}")
     if len(names) >= 2:
-        axes[1].plot(t, series[names[1]] - series[names[0]], lw=0.8, color="k")
         axes[1].axhline(0, color="grey", lw=0.5)
-        axes[1].set_ylabel(f"{names[1]} - {names[0]} (m)")
+        axes[1].set_ylabel("difference (m)")
+        axes[1].legend(fontsize=7)
     axes[1].set_xlabel("time since first ping (s)")
     fig.suptitle(title)
     fig.tight_layout()

@@ -43,6 +43,34 @@ class Soundings:
 
 
 @dataclass
+class SparseImage:
+    """Per-pixel sparse depth of a line: depth below the sonar (metres) where a sounding lies, else 0.
+
+    ``port``/``starboard`` are ``(pings, samples)`` float32 nadir first, with ``*_mask`` True where a
+    sounding was associated; ``count`` is the number of soundings placed.
+    """
+
+    port: np.ndarray
+    starboard: np.ndarray
+    port_mask: np.ndarray
+    starboard_mask: np.ndarray
+    count: int
+
+    @classmethod
+    def empty(cls, swath: Swath) -> SparseImage:
+        shape = swath.port.shape
+        return cls(np.zeros(shape, np.float32), np.zeros(shape, np.float32), np.zeros(shape, bool), np.zeros(shape, bool), 0)
+
+
+@dataclass
+class SparseDepth:
+    """What an estimator gets besides the waterfall: the line's own soundings and the associated image."""
+
+    soundings: Soundings
+    image: SparseImage
+
+
+@dataclass
 class DepthEstimate:
     """Per-pixel seabed depth (below the surface, metres, positive down) and its one-sigma uncertainty.
 
@@ -78,6 +106,7 @@ class LineProduct:
     index: int
     swath: Swath
     soundings: Soundings
+    sparse_image: SparseImage
     estimate: DepthEstimate
     points: PlacedPoints
     footprint: BaseGeometry

@@ -7,7 +7,7 @@ import numpy as np
 from sssbathy.errors import DataError
 from sssbathy.geometry import slant_ranges
 from sssbathy.options import StageOptions, option
-from sssbathy.products import DepthEstimate, Soundings
+from sssbathy.products import DepthEstimate, SparseDepth, SparseImage
 from sssbathy.stages.base import Estimator
 from sssbathy.swath import Swath
 
@@ -31,19 +31,25 @@ class FlatOptions(StageOptions):
 class FlatEstimator(Estimator):
     """Every pixel of a ping at that ping's nadir depth; uncertainty grows with ground range.
 
-    The nadir depth comes from the sparse-depth source (e.g. ``sparse.altimeter``). Short gaps
-    are interpolated along track; pings in longer gaps get no estimate.
+    The nadir depth comes from the line's own soundings (e.g. ``sparse.altimeter``); a line that
+    has none (``fraction`` < 1) uses the nearest-to-nadir soundings of other lines associated
+    into its waterfall. Short gaps are interpolated along track; pings in longer gaps get no
+    estimate.
     """
 
     name = "estimators.flat"
     Options = FlatOptions
     options: FlatOptions
 
-    def estimate(self, swath: Swath, soundings: Soundings) -> DepthEstimate:
-        nadir = bridge_gaps(soundings.nadir_depth_m, self.options.max_gap_pings)
+    def estimate(self, swath: Swath, sparse: SparseDepth) -> DepthEstimate:
+        nadir = sparse.soundings.nadir_depth_m
+        if not np.isfinite(nadir).any():
+            nadir = nadir_from_image(swath, sparse.image)
+        nadir = bridge_gaps(nadir, self.options.max_gap_pings)
         if not np.isfinite(nadir).any():
             raise DataError(
-                f"estimators.flat: {swath.source}: no nadir depth for any ping from {soundings.source}"
+                f"estimators.flat: {swath.source}: no nadir depth for any ping from {sparse.soundings.source} "
+                "(and no associated soundings near nadir)"
             )
         depth = np.repeat(nadir[:, None], swath.n_samples, axis=1)
         dz = nadir - swath.sensor_depth_m
@@ -70,4 +76,16 @@ def bridge_gaps(values: np.ndarray, max_gap: int) -> np.ndarray:
     gap = finite[right] - finite[right - 1] - 1
     fill = missing[gap <= max_gap]
     out[fill] = np.interp(fill, finite, out[finite])
+    return out
+
+
+def nadir_from_image(swath: Swath, image: SparseImage) -> np.ndarray:
+    """Per ping, the seabed depth of the associated sounding nearest to nadir (NaN where none)."""
+    out = np.full(swath.n_pings, np.nan)
+    for values, mask in ((image.port, image.port_mask), (image.starboard, image.starboard_mask)):
+        has = mask.any(axis=1)
+        first = np.argmax(mask, axis=1)
+        depth = values[np.arange(swath.n_pings), first] + swath.sensor_depth_m
+        better = has & ~(np.isfinite(out) & (out <= depth))
+        out = np.where(better, depth, out)
     return out

@@ -21,7 +21,8 @@ from sssbathy.errors import DataError
 from sssbathy.footprint import line_footprint
 from sssbathy.geometry import place
 from sssbathy.pipeline.config import Pipeline
-from sssbathy.products import LineProduct, RunSummary
+from sssbathy.association import associate, concat_soundings
+from sssbathy.products import LineProduct, RunSummary, Soundings, SparseDepth
 from sssbathy.progress import progress
 from sssbathy.stages.base import Estimator, Fuser, Reader, RunContext, SparseSource, Writer
 from sssbathy.swath import Swath
@@ -43,25 +44,42 @@ def run_pipeline(pipeline: Pipeline) -> RunSummary:
     writers: list[Writer] = [spec.cls(spec.options, context) for spec in pipeline.writers]  # type: ignore[misc]
     fuser: Fuser | None = None
     summary = RunSummary(grid=None)
+    if pipeline.crs is not None:
+        context.aoi = _aoi_in(pipeline, pipeline.crs)
     paths = reader.paths()
     if not paths:
         raise DataError(f"{pipeline.path}: the reader matched no files")
     started = time.perf_counter()
     try:
-        for index, path in enumerate(progress(paths, desc="lines", total=len(paths), unit="line")):
+        # Pass 1: every line's soundings, so that each line can use the soundings of all lines
+        # that cross it. Only the (small) soundings are kept, not the lines.
+        sparse.select_lines(paths)
+        all_soundings: list[Soundings] = []
+        skipped: set[Path] = set()
+        for path in progress(paths, desc="soundings", total=len(paths), unit="line"):
             swath = reader.read(path)
             if context.crs is None:
                 context.crs = auto_crs(swath.x, swath.y, swath.crs)
                 log.info("output CRS: %s (%s)", context.crs.to_string(), context.crs.name)
-            if fuser is None:
                 context.aoi = _aoi_in(pipeline, context.crs)
-                fuser = pipeline.fuser.cls(pipeline.fuser.options, context)  # type: ignore[assignment]
             swath = swath.to_crs(context.crs)
             if context.aoi is not None and not _may_touch(swath, context.aoi):
                 log.info("%s: outside the area of interest, skipped", path)
+                skipped.add(path)
                 summary.skipped_lines.append(path)
                 continue
-            product = process_line(index, swath, sparse, estimator)
+            all_soundings.append(sparse.soundings(swath))
+        survey_soundings = concat_soundings(all_soundings)
+        log.info("%d soundings from %d lines", survey_soundings.count, len(all_soundings))
+        fuser = pipeline.fuser.cls(pipeline.fuser.options, context)  # type: ignore[assignment]
+        own = iter(all_soundings)
+
+        # Pass 2: estimate, place, fuse and write line by line.
+        for index, path in enumerate(progress(paths, desc="lines", total=len(paths), unit="line")):
+            if path in skipped:
+                continue
+            swath = reader.read(path).to_crs(context.crs)
+            product = process_line(index, swath, next(own), survey_soundings, estimator)
             fuser.add(product.points)  # type: ignore[union-attr]
             for writer in writers:
                 writer.write_line(product)
@@ -70,14 +88,15 @@ def run_pipeline(pipeline: Pipeline) -> RunSummary:
                     "file": str(path),
                     "pings": swath.n_pings,
                     "soundings": product.soundings.count,
+                    "associated": product.sparse_image.count,
                     "points": product.points.count,
                     "footprint_m2": float(product.footprint.area),
                     "duration_s": swath.duration_s,
                 }
             )
             log.info(
-                "%s: %d pings, %d soundings, %d points placed", path, swath.n_pings,
-                product.soundings.count, product.points.count,
+                "%s: %d pings, %d own soundings, %d associated, %d points placed", path, swath.n_pings,
+                product.soundings.count, product.sparse_image.count, product.points.count,
             )
         summary.grid = fuser.result() if fuser is not None else None
         for writer in writers:
@@ -90,13 +109,13 @@ def run_pipeline(pipeline: Pipeline) -> RunSummary:
     return summary
 
 
-def process_line(index: int, swath: Swath, sparse: SparseSource, estimator: Estimator) -> LineProduct:
-    """Soundings, per-pixel estimate, placed points and footprint of one line (in the output CRS)."""
-    soundings = sparse.soundings(swath)
-    estimate = estimator.estimate(swath, soundings)
+def process_line(index: int, swath: Swath, soundings: Soundings, survey_soundings: Soundings, estimator: Estimator) -> LineProduct:
+    """Associated sparse image, per-pixel estimate, placed points and footprint of one line (output CRS)."""
+    image = associate(swath, survey_soundings)
+    estimate = estimator.estimate(swath, SparseDepth(soundings, image))
     points = place(swath, estimate)
     footprint = line_footprint(swath, estimate)
-    return LineProduct(index, swath, soundings, estimate, points, footprint)
+    return LineProduct(index, swath, soundings, image, estimate, points, footprint)
 
 
 def _aoi_in(pipeline: Pipeline, crs: CRS) -> BaseGeometry | None:

@@ -57,6 +57,9 @@ class SimSettings(BaseModel):
     heading_noise_deg: float = _f(0.2, "RMS noise of the recorded heading", "deg", ge=0)
     altimeter_noise_m: float = _f(0.03, "RMS altimeter noise", "m", ge=0)
     altimeter_dropout: float = _f(0.02, "share of pings with no altimeter reading", "-", ge=0, le=1)
+    dvl: bool = _f(False, "simulate a four-beam Janus DVL and store its beam ranges in the npz lines")
+    dvl_beam_angle_deg: float = _f(30.0, "DVL beam angle from vertical", "deg", gt=0, lt=90)
+    dvl_noise_m: float = _f(0.02, "RMS noise of a DVL beam range", "m", ge=0)
     # sonar
     range_m: float = _f(50.0, "slant range per side", "m", gt=0)
     samples: int = _f(1024, "samples per side", "samples", ge=16)

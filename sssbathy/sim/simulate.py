@@ -165,6 +165,8 @@ def simulate_line(sampler: TerrainSampler, track: Track, settings: SimSettings, 
         crs=crs,
         frequency_hz=settings.frequency_hz,
     )
+    if settings.dvl:
+        swath.extra["dvl_range_m"] = dvl_ranges(sampler, track, sensor_depth, settings, rng)
     truth: dict[str, np.ndarray] = {
         "true_x": track.x, "true_y": track.y, "true_heading_deg": track.heading_deg,
         "nadir_depth_m": nadir_depth,
@@ -178,6 +180,19 @@ def simulate_line(sampler: TerrainSampler, track: Track, settings: SimSettings, 
         truth[f"{side}_dy"] = (formed.truth_y[side] - track.y[0]).astype(np.float32)
         truth[f"{side}_code"] = formed.truth_code[side]
     return swath, truth
+
+
+def dvl_ranges(sampler: TerrainSampler, track: Track, sensor_depth: np.ndarray, settings: SimSettings,
+               rng: np.random.Generator) -> np.ndarray:
+    """Range along each of four Janus beams (45 deg mounting) to the terrain, plus noise; ``(pings, 4)``."""
+    from sssbathy.sparse.dvl import beam_directions
+
+    d = beam_directions(track.heading_deg, track.pitch_deg, track.roll_deg, settings.dvl_beam_angle_deg, 45.0)
+    t = np.full(d.shape[:2], 10.0)
+    for _ in range(30):  # fixed point: range at which the beam's depth equals the terrain depth there
+        depth, _, _ = sampler.sample(track.x[:, None] + t * d[..., 0], track.y[:, None] + t * d[..., 1])
+        t = (depth - sensor_depth[:, None]) / d[..., 2]
+    return t + rng.normal(0.0, settings.dvl_noise_m, t.shape)
 
 
 def write_terrain(terrain: Terrain, crs: CRS, path: Path, band: np.ndarray | None = None,

@@ -19,7 +19,7 @@ from pyproj import CRS
 from shapely.geometry.base import BaseGeometry
 
 from sssbathy.options import StageOptions
-from sssbathy.products import DepthEstimate, FusedGrid, LineProduct, PlacedPoints, RunSummary, Soundings
+from sssbathy.products import DepthEstimate, FusedGrid, LineProduct, PlacedPoints, RunSummary, Soundings, SparseDepth
 from sssbathy.swath import Swath
 
 ROLE_PREFIX: dict[str, str] = {
@@ -93,6 +93,10 @@ class SparseSource(Stage, ABC):
 
     role = "sparse_depth"
 
+    def select_lines(self, paths: list[Path]) -> list[Path]:
+        """Which of the survey's lines contribute soundings (default: all)."""
+        return list(paths)
+
     @abstractmethod
     def soundings(self, swath: Swath) -> Soundings:
         """Soundings of ``swath`` (already in the output CRS)."""
@@ -104,8 +108,13 @@ class Estimator(Stage, ABC):
     role = "estimator"
 
     @abstractmethod
-    def estimate(self, swath: Swath, soundings: Soundings) -> DepthEstimate:
-        """Depth below the surface and sigma for every pixel of both sides (NaN where none)."""
+    def estimate(self, swath: Swath, sparse: SparseDepth) -> DepthEstimate:
+        """Depth below the surface and sigma for every pixel of both sides (NaN where none).
+
+        ``sparse.soundings`` are the line's own soundings (e.g. its altimeter under the track);
+        ``sparse.image`` holds the soundings of every line of the survey associated into this
+        line's waterfall (depth below the sonar, see :mod:`sssbathy.association`).
+        """
 
 
 class Fuser(Stage, ABC):

@@ -8,6 +8,8 @@ import pytest
 from sssbathy.errors import DataError
 from sssbathy.estimators.flat import FlatEstimator, FlatOptions, bridge_gaps
 from sssbathy.sparse.altimeter import AltimeterOptions, AltimeterSource
+from sssbathy.association import associate
+from sssbathy.products import SparseDepth
 from sssbathy.stages.base import RunContext
 from tests.helpers import flat_swath
 
@@ -15,7 +17,7 @@ from tests.helpers import flat_swath
 def _run(swath, **options):
     ctx = RunContext(crs=swath.crs, resolution_m=1.0)
     soundings = AltimeterSource(AltimeterOptions(), ctx).soundings(swath)
-    return FlatEstimator(FlatOptions(**options), ctx).estimate(swath, soundings)
+    return FlatEstimator(FlatOptions(**options), ctx).estimate(swath, SparseDepth(soundings, associate(swath, soundings)))
 
 
 def test_depth_and_sigma() -> None:
@@ -39,3 +41,17 @@ def test_no_nadir_depth_is_an_error() -> None:
     swath.altitude_m[:] = np.nan
     with pytest.raises(DataError, match="no nadir depth for any ping from sparse.altimeter"):
         _run(swath)
+
+
+def test_line_without_own_soundings_uses_associated_ones() -> None:
+    swath = flat_swath(pings=20, samples=400, slant_range_m=40.0, altitude_m=10.0, sensor_depth_m=5.0)
+    ctx = RunContext(crs=swath.crs, resolution_m=1.0)
+    own = AltimeterSource(AltimeterOptions(), ctx).soundings(swath)
+    crossing = AltimeterSource(AltimeterOptions(), ctx).soundings(swath)  # stands in for another line's soundings
+    crossing.x = crossing.x + 12.0  # 12 m to starboard: seen mid-swath by this line
+    image = associate(swath, crossing)
+    none = AltimeterSource(AltimeterOptions(fraction=0.0), ctx)
+    none.select_lines([swath.source])
+    est = FlatEstimator(FlatOptions(), ctx).estimate(swath, SparseDepth(none.soundings(swath), image))
+    assert image.count > 0 and own.count == 20
+    np.testing.assert_allclose(est.starboard_depth_m[np.isfinite(est.starboard_depth_m)], 15.0, atol=1e-4)

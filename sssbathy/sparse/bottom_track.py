@@ -1,0 +1,166 @@
+"""Bottom tracking: the first seabed return in each ping of a sidescan waterfall.
+
+Per ping and side (nadir-first samples):
+
+1. intensities are log-compressed, the transmit ring-down (the leading run of saturated samples
+   plus ``blanking_m``) is ignored, and the image is smoothed over a few pings and samples;
+2. a step detector, the mean of the next ``persist_m`` of range minus the mean of the previous
+   ``edge_m``, finds edges (the seabed stays bright once it starts, a fish or a ring-down tail
+   does not); the first edge stronger than ``edge_fraction`` of the ping's
+   strongest edge is taken (water-column targets and a wreck further out do not win: the
+   first *strong* rise does), and located at its half-rise point between the water-column
+   level before it and the seabed level after it;
+3. the port and starboard picks are combined (their mean where they agree, otherwise the
+   nearer, since the first return is the nearest seabed), then along track a running median
+   rejects gross outliers (beyond 3 robust sigmas, 3 bins and 3 % of the range), short gaps are interpolated and a short
+   running median smooths the result.
+
+The pick is a slant range to the nearest seabed point in the (pitch-tilted) fan, so the altitude
+is ``r cos(pitch)``. The uncertainty combines the bin size, the port/starboard disagreement and
+the local scatter of the picks around the along-track median.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sssbathy.swath import Swath
+
+
+@dataclass(frozen=True)
+class TrackerSettings:
+    """Tuning of the bottom tracker (see the module docs)."""
+
+    blanking_m: float = 0.5
+    edge_m: float = 0.3
+    persist_m: float = 1.0
+    edge_fraction: float = 0.5
+    ping_smoothing: int = 5
+    median_pings: int = 15
+    max_gap_pings: int = 50
+
+
+@dataclass
+class BottomTrack:
+    """Altitude per ping from the first seabed return, with its uncertainty; NaN where none."""
+
+    altitude_m: np.ndarray
+    sigma_m: np.ndarray
+    first_return_m: np.ndarray
+    port_pick_m: np.ndarray
+    starboard_pick_m: np.ndarray
+
+
+def _running(values: np.ndarray, width: int, func) -> np.ndarray:
+    """Running statistic (nan-aware) over ``width`` pings, centred."""
+    half = width // 2
+    # NaN padding: at the ends the statistic uses only the pings that exist (edge padding would
+    # let one bad first ping fill half the window).
+    padded = np.pad(values.astype(np.float64), half, mode="constant", constant_values=np.nan)
+    windows = np.lib.stride_tricks.sliding_window_view(padded, width)
+    with np.errstate(all="ignore"):
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return func(windows, axis=1)
+
+
+def _box_smooth(image: np.ndarray, pings: int, samples: int) -> np.ndarray:
+    out = image
+    for axis, width in ((0, pings), (1, samples)):
+        if width <= 1:
+            continue
+        kernel = np.ones(width) / width
+        out = np.apply_along_axis(lambda v: np.convolve(np.pad(v, width // 2, mode="edge"), kernel, mode="valid")[: v.size], axis, out)
+    return out
+
+
+def pick_side(image: np.ndarray, spacing_m: np.ndarray, settings: TrackerSettings) -> np.ndarray:
+    """Slant range (m) of the first seabed return in each ping of one side; NaN where none."""
+    data = image.astype(np.float64)
+    top = np.iinfo(image.dtype).max if np.issubdtype(image.dtype, np.integer) else np.inf
+    saturated_top = min(top, float(np.max(data)))
+    n = data.shape[1]
+    log_image = np.log1p(np.maximum(data, 0.0))
+    # Ring-down: the leading run of saturated (or top-valued) samples of each ping, plus blanking.
+    ring = np.argmax(data < 0.999 * saturated_top, axis=1)
+    smooth = _box_smooth(log_image, settings.ping_smoothing, 3)
+    picks = np.full(data.shape[0], np.nan)
+    for k in range(data.shape[0]):
+        dr = spacing_m[k]
+        w = max(2, int(round(settings.edge_m / dr)))
+        after = max(w, int(round(settings.persist_m / dr)))
+        start = ring[k] + int(round(settings.blanking_m / dr)) + w
+        row = smooth[k]
+        if start + after + w >= n:
+            continue
+        c = np.r_[0.0, np.cumsum(row)]
+        i = np.arange(start, n - after)
+        # The seabed stays bright once it starts: compare the next persist_m with the last edge_m,
+        # so short bright blips (ring-down tails, fish) make weak edges.
+        edge = (c[i + after] - c[i]) / after - (c[i] - c[i - w]) / w
+        strongest = edge.max()
+        if not strongest > 0:
+            continue
+        over = np.flatnonzero(edge >= settings.edge_fraction * strongest)
+        # The first strong edge: run of samples over the threshold, take its peak.
+        first = over[0]
+        run_end = first
+        while run_end + 1 < over.size + first and run_end + 1 - first < over.size and over[run_end + 1 - first] == run_end + 1:
+            run_end += 1
+        peak = first + int(np.argmax(edge[first : run_end + 1]))
+        centre = int(i[peak])
+        before = row[max(0, centre - 2 * w) : centre - w].mean() if centre - w > 0 else row[:centre].mean()
+        after = row[centre + w // 2 : centre + 2 * w].max()
+        half = 0.5 * (before + after)
+        lo = max(start - w, centre - 2 * w)
+        seg = row[lo : centre + w]
+        above = np.flatnonzero(seg >= half)
+        onset = lo + (above[0] if above.size else centre - lo)
+        picks[k] = (onset + 0.5) * dr
+    return picks
+
+
+def _clean(picks: np.ndarray, spacing: np.ndarray, s: TrackerSettings) -> tuple[np.ndarray, np.ndarray]:
+    """Reject picks far from the along-track running median; return cleaned picks and the local MAD."""
+    median = _running(picks, s.median_pings, np.nanmedian)
+    residual = picks - median
+    mad = _running(np.abs(residual), s.median_pings * 3, np.nanmedian)
+    # Only gross outliers are rejected: beyond 3 robust sigmas, and never within 3 range bins or
+    # 3 % of the range (a running median lags a steep but real change, e.g. while diving).
+    limit = np.maximum(3.0 * 1.4826 * mad, np.maximum(3.0 * spacing, 0.03 * np.abs(median)))
+    good = np.isfinite(picks) & (np.abs(residual) <= limit)
+    return np.where(good, picks, np.nan), 1.4826 * mad
+
+
+def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edge_depression_deg: float = 90.0) -> BottomTrack:
+    """Bottom-track both sides of ``swath`` and combine them along track (module docs).
+
+    ``beam_edge_depression_deg`` is the depression angle (below horizontal, in the fan) at which
+    the sonar's first seabed echo begins. 90 means the echo starts straight below the sonar, so
+    the first return is at the altitude itself; sonars whose vertical beam does not reach nadir
+    see the first echo where the inner edge of the beam meets the seabed, at
+    ``altitude / sin(edge)``.
+    """
+    s = settings or TrackerSettings()
+    spacing = swath.sample_spacing_m
+    port_raw = pick_side(swath.port, spacing, s)
+    starboard_raw = pick_side(swath.starboard, spacing, s)
+    port, port_mad = _clean(port_raw, spacing, s)
+    starboard, starboard_mad = _clean(starboard_raw, spacing, s)
+    # Where both sides have a pick use their mean (the first return is the same nadir seabed seen
+    # from both sides); where one side failed, the other.
+    combined = np.where(np.isfinite(port) & np.isfinite(starboard), 0.5 * (port + starboard), np.fmin(port, starboard))
+    combined, mad = _clean(combined, spacing, s)
+    from sssbathy.estimators.flat import bridge_gaps
+
+    filled = bridge_gaps(combined, s.max_gap_pings)
+    first_return = np.where(np.isfinite(filled), _running(filled, 5, np.nanmedian), np.nan)
+    altitude = first_return * np.cos(np.radians(swath.pitch_deg)) * np.sin(np.radians(beam_edge_depression_deg))
+    disagreement = np.abs(port - starboard) / 2.0
+    sigma = np.sqrt(spacing**2 + np.nan_to_num(disagreement) ** 2 + np.nan_to_num(mad) ** 2)
+    sigma = np.where(np.isfinite(altitude), sigma, np.nan)
+    return BottomTrack(altitude, sigma, first_return, port_raw, starboard_raw)
