@@ -32,3 +32,7 @@ writers:
   - type: writers.coverage
     options:
       path: out/quickstart/coverage.geojson
+  - type: writers.soundings
+    options:
+      csv_path: out/quickstart/soundings.csv
+      geojson_path: out/quickstart/soundings.geojson

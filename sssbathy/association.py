@@ -10,8 +10,8 @@ the track itself (|across| below one range bin, e.g. the line's own altimeter) g
 bottom return on both sides. Several soundings in one pixel are averaged.
 
 The candidate ping of each sounding comes from a k-d tree over the ping positions (the nearest
-ping to a point beside a track is the one whose fan passes through it), refined over the
-neighbouring pings; so a survey of tens of lines and hundreds of thousands of soundings takes
+ping to a point beside a track is the one whose fan passes through it; for a pitched fan the
+point is first moved back by the fan's offset), refined over the neighbouring pings; so a survey of tens of lines and hundreds of thousands of soundings takes
 seconds, not a loop over all pairs.
 """
 
@@ -54,8 +54,13 @@ def associate(swath: Swath, soundings: Soundings, beamwidth_deg: float = 1.0, ne
         return image
     sx, sy, sd = soundings.x[close], soundings.y[close], soundings.depth_m[close]
     k0 = nearest[close]
-
     heading = np.radians(swath.heading_deg)
+    # A pitched fan passes dz tan(pitch) ahead of the sonar: look again from the point moved back
+    # by that offset (taken at the first guess), which finds the right ping even for an AUV
+    # pitched 20 deg, where the offset spans tens of pings.
+    shift = (sd - swath.sensor_depth_m[k0]) * np.tan(np.radians(swath.pitch_deg[k0]))
+    _, k0 = tree.query(np.c_[sx - shift * np.sin(heading[k0]), sy - shift * np.cos(heading[k0])], k=1)
+
     spacing = np.r_[np.hypot(*np.diff(positions, axis=0).T), 0.0]
     spacing[-1] = spacing[-2]
     best_k = k0.copy()

@@ -14,6 +14,7 @@ from sssbathy.sparse.none import NoSparseSource
 from sssbathy.writers.coverage import CoverageWriter
 from sssbathy.writers.geotiff import GeoTiffWriter
 from sssbathy.writers.pointcloud import PointCloudWriter
+from sssbathy.writers.soundings import SoundingsWriter
 
 
 @hookimpl
@@ -33,4 +34,5 @@ def sssbathy_register_stages() -> list[type]:
         GeoTiffWriter,
         PointCloudWriter,
         CoverageWriter,
+        SoundingsWriter,
     ]

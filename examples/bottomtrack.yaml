@@ -1,0 +1,19 @@
+# The quickstart line with the depth under the track taken from the sidescan itself
+# (sparse.nadir bottom tracking) instead of the recorded altitude.
+#   sssbathy run examples/bottomtrack.yaml
+# beam_edge_depression_deg: the Sea Scan HDS's first echo starts about 64 deg below horizontal,
+# not straight down; see docs/sparse.md for how that was measured and what it does.
+version: 1
+crs: auto
+reader: {type: readers.xtf, options: {paths: [data/scotsman-iver2.xtf]}}
+sparse_depth:
+  type: sparse.nadir
+  options: {beam_edge_depression_deg: 64.0}
+estimator: {type: estimators.flat}
+fuser: {type: fusers.weighted}
+grid: {resolution_m: 0.5}
+writers:
+  - type: writers.geotiff
+    options: {depth_path: out/bottomtrack/depth.tif, confidence_path: out/bottomtrack/confidence.tif}
+  - type: writers.soundings
+    options: {csv_path: out/bottomtrack/soundings.csv, geojson_path: out/bottomtrack/soundings.geojson}
