@@ -72,8 +72,10 @@ class PipelineSource:
         for i, part in enumerate(parts[:-1]):
             nxt = parts[i + 1]
             if isinstance(target, list):
-                if not isinstance(part, int) or part >= len(target):
+                if not isinstance(part, int) or part > len(target):
                     raise ConfigError(f"--set {assignment!r}: no list item {part} at {'.'.join(map(str, parts[:i]))}")
+                if part == len(target):  # one past the end appends, e.g. a new writer
+                    target.append({})
                 if not isinstance(target[part], (dict, list)):
                     target[part] = [] if isinstance(nxt, int) else {}
                 target = target[part]
