@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+from sssbathy.estimators.fcn import FcnEstimator
 from sssbathy.estimators.flat import FlatEstimator
+from sssbathy.estimators.shading import ShadingEstimator
+from sssbathy.estimators.sparse_interp import SparseInterpEstimator
 from sssbathy.fusers.cellwise import MeanFuser, ThresholdFuser, WeightedFuser
 from sssbathy.hookspecs import hookimpl
 from sssbathy.readers.npz import NpzReader
@@ -28,6 +31,9 @@ def sssbathy_register_stages() -> list[type]:
         DvlSource,
         NoSparseSource,
         FlatEstimator,
+        FcnEstimator,
+        SparseInterpEstimator,
+        ShadingEstimator,
         WeightedFuser,
         MeanFuser,
         ThresholdFuser,

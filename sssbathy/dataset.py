@@ -14,7 +14,8 @@ Layout of a dataset folder (all arrays are ``.npy``, memory-mappable with ``np.l
 - ``<split>/target.npy``: float16 ``(N, window, bins)``, seabed depth below the sonar (metres);
 - ``<split>/mask.npy``: uint8 ``(N, window, bins)``, 1 where the target is valid seabed (not the
   nadir gap, shadow, outside the terrain or the range);
-- ``<split>/index.json``: per window its line (index into ``meta.json`` lines), side and first ping.
+- ``<split>/index.json``: per window its line (index into ``meta.json`` lines), side, first ping
+  and the line's slant range (m).
 
 Splits are by line, drawn reproducibly from the seed, so no line is in two splits. Along-track
 flips are applied when training (``sssbathy train`` flips each window at random), not stored.
@@ -128,7 +129,8 @@ def build_dataset(surveys: list[SurveyInput], sparse: SparseSource, out_dir: Pat
                 for side, a in arrays.items():
                     np.savez(tmp / f"{index}_{side}.npz", intensity=a.intensity, sparse=a.sparse, target=a.target, mask=a.mask)
                 lines_meta.append({"survey": survey.name, "file": str(path), "terrain": str(survey.terrain),
-                                   "pings": swath.n_pings, "samples": swath.n_samples, "soundings_associated": image.count})
+                                   "pings": swath.n_pings, "samples": swath.n_samples, "soundings_associated": image.count,
+                                   "range_m": float(np.median(swath.slant_range_m))})
         labels = assign_splits(len(lines_meta), fractions, seed)
         for meta, label in zip(lines_meta, labels):
             meta["split"] = label
@@ -184,7 +186,8 @@ def _write_windows(tmp: Path, lines_meta: list[dict], out_dir: Path, window: int
         for arr in (inputs, target, mask):
             arr.flush()
         del inputs, target, mask
-        (folder / "index.json").write_text(json.dumps([{"line": i, "side": s, "ping": p} for i, s, p in items]))
+        (folder / "index.json").write_text(json.dumps(
+            [{"line": i, "side": s, "ping": p, "range_m": lines_meta[i]["range_m"]} for i, s, p in items]))
     return {split: len(items) for split, items in plan.items()}
 
 

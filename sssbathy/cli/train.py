@@ -1,0 +1,37 @@
+"""``sssbathy train DATASET --out DIR``: train the depth network (or an ensemble)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+from sssbathy.nn.train import TrainSettings, train
+
+
+@click.command("train")
+@click.argument("dataset", type=click.Path(path_type=Path, file_okay=False, exists=True))
+@click.option("--out", "out_dir", required=True, type=click.Path(path_type=Path, file_okay=False), help="Folder for checkpoints.")
+@click.option("--epochs", default=10, show_default=True)
+@click.option("--steps", "steps_per_epoch", default=200, show_default=True, help="Batches per epoch.")
+@click.option("--batch", default=8, show_default=True)
+@click.option("--crop", "crop_pings", default=128, show_default=True, help="Pings per training crop (all range bins kept).")
+@click.option("--lr", default=2e-3, show_default=True)
+@click.option("--width", default=16, show_default=True, help="Channels of the first layer (x2, x4 deeper).")
+@click.option("--blocks", default=7, show_default=True, help="Residual blocks.")
+@click.option("--seed", default=0, show_default=True)
+@click.option("--ensemble", default=1, show_default=True, help="Members to train (seeds seed, seed+1, ...): member_0/, member_1/, ...")
+@click.option("--zero-sparse", is_flag=True, help="Zero the sparse-depth channel: the sidescan-only variant.")
+@click.option("--max-minutes", type=float, default=None, help="Stop each member after the epoch that passes this time.")
+@click.option("--device", default="auto", show_default=True, help="auto, cpu, cuda, cuda:1 ...")
+@click.option("--resume", is_flag=True, help="Continue from last.pt in each member's folder.")
+def command(dataset: Path, out_dir: Path, ensemble: int, resume: bool, **options) -> None:
+    """Train on DATASET (from `sssbathy dataset`), keeping the best validation NLL per member."""
+    base_seed = options.pop("seed")
+    for member in range(ensemble):
+        settings = TrainSettings(seed=base_seed + member, **options)
+        folder = out_dir / f"member_{member}" if ensemble > 1 else out_dir
+        result = train(dataset, folder, settings, resume=resume)
+        click.echo(f"{folder}: best validation NLL {result['best_val_nll']:.4f} after {result['epochs']} epochs")
+    (out_dir / "train_command.json").write_text(json.dumps({"dataset": str(dataset), "ensemble": ensemble, **options}, indent=1))

@@ -1,0 +1,1 @@
+"""The depth network: model, inputs, checkpoints, training and tiled inference."""

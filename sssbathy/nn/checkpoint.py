@@ -1,0 +1,98 @@
+"""Checkpoints: the state dict plus metadata, loaded safely and checked against what the pipeline needs.
+
+A checkpoint is a dict of ``{"state_dict": ..., "meta": <JSON string>}``; the metadata holds the
+architecture, the input definition, the window size, what the output means, the training data
+provenance, the training history and the sssbathy version. It is read with
+``torch.load(weights_only=True)``, which refuses anything but tensors and plain containers, so an
+untrusted checkpoint cannot run code.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from sssbathy import __version__
+from sssbathy.atomic import atomic_path
+from sssbathy.errors import DataFileError
+from sssbathy.nn.inputs import IN_CHANNELS, OUTPUT_MEANING
+from sssbathy.nn.model import Architecture, DepthFCN
+
+FORMAT = "sssbathy-fcn"
+FORMAT_VERSION = 1
+INPUTS = "intensity log-ratio | sparse depth below sonar / slant range | slant range / max range"
+
+
+@dataclass
+class LoadedModel:
+    """A network ready for inference and the metadata it came with."""
+
+    model: DepthFCN
+    meta: dict[str, Any]
+    path: Path
+    sha256: str
+
+
+def sha256_of(path: Path) -> str:
+    """Hex sha256 of a file."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def save_checkpoint(model: DepthFCN, path: Path, meta: dict[str, Any]) -> str:
+    """Write ``model`` with ``meta`` (atomically); return the file's sha256."""
+    full = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "sssbathy_version": __version__,
+        "architecture": model.arch.to_dict(),
+        "inputs": INPUTS,
+        "output": OUTPUT_MEANING,
+        **meta,
+    }
+    state = {k: v.detach().cpu().contiguous() for k, v in model.state_dict().items()}
+    with atomic_path(path) as tmp:
+        torch.save({"state_dict": state, "meta": json.dumps(full, sort_keys=True)}, tmp)
+    return sha256_of(path)
+
+
+def load_checkpoint(path: Path, expected_sha256: str | None = None, window: int | None = None,
+                    bins: int | None = None) -> LoadedModel:
+    """Load a checkpoint safely; DataFileError (one line, naming the file) when it does not fit."""
+    if not path.is_file():
+        raise DataFileError(f"{path}: weights file not found")
+    digest = sha256_of(path)
+    if expected_sha256 is not None and digest != expected_sha256:
+        raise DataFileError(f"{path}: weights sha256 {digest[:12]}... does not match the registered {expected_sha256[:12]}...")
+    try:
+        blob = torch.load(path, map_location="cpu", weights_only=True)
+        meta = json.loads(blob["meta"])
+        state = blob["state_dict"]
+    except Exception as error:  # pickle, zip and key errors all mean "not our checkpoint"
+        raise DataFileError(f"{path}: not an sssbathy checkpoint ({type(error).__name__}: {error})") from error
+    if meta.get("format") != FORMAT:
+        raise DataFileError(f"{path}: not an sssbathy FCN checkpoint (format {meta.get('format')!r})")
+    if meta.get("format_version", 0) > FORMAT_VERSION:
+        raise DataFileError(f"{path}: checkpoint format {meta['format_version']} is newer than this sssbathy reads")
+    if meta.get("inputs") != INPUTS or meta.get("architecture", {}).get("in_channels") != IN_CHANNELS:
+        raise DataFileError(f"{path}: checkpoint expects inputs {meta.get('inputs')!r}, this pipeline makes {INPUTS!r}")
+    if meta.get("output") != OUTPUT_MEANING:
+        raise DataFileError(f"{path}: checkpoint output is {meta.get('output')!r}, expected {OUTPUT_MEANING!r}")
+    if bins is not None and meta.get("bins") not in (None, bins):
+        raise DataFileError(f"{path}: checkpoint was trained on {meta.get('bins')} range bins, the estimator uses {bins}")
+    arch = Architecture(**meta["architecture"])
+    model = DepthFCN(arch)
+    try:
+        model.load_state_dict(state, strict=True)
+    except RuntimeError as error:
+        raise DataFileError(f"{path}: weights do not fit the architecture in their metadata ({error})") from error
+    model.eval()
+    return LoadedModel(model, meta, path, digest)

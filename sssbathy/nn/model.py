@@ -1,0 +1,103 @@
+"""The fully convolutional depth network with a Laplacian uncertainty head (Xie, Bore, Folkesson).
+
+Architecture (as in the paper, widths and depth are options):
+
+- three conv-InstanceNorm-ReLU modules: a 7x7 convolution at full resolution, then two 3x3
+  convolutions of stride 2 (so the feature maps are a quarter of the window on each side);
+- ``blocks`` residual blocks (two 3x3 conv-InstanceNorm layers with a skip connection);
+- two transposed convolutions (stride 2) back to full resolution;
+- a final 7x7 convolution to two outputs per pixel: the depth mean and a raw scale, made
+  positive by ``softplus(.) + 1e-6``.
+
+The outputs are in units of the ping's slant range (see :mod:`sssbathy.nn.inputs`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+EPS = 1e-6
+
+
+@dataclass(frozen=True)
+class Architecture:
+    """Size of the network; stored in every checkpoint so that it is rebuilt exactly."""
+
+    in_channels: int = 3
+    width: int = 16
+    blocks: int = 7
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def _conv_norm_relu(cin: int, cout: int, kernel: int, stride: int) -> nn.Sequential:
+    return nn.Sequential(
+        nn.Conv2d(cin, cout, kernel, stride=stride, padding=kernel // 2, padding_mode="reflect" if stride == 1 else "zeros"),
+        nn.InstanceNorm2d(cout, affine=True),
+        nn.ReLU(inplace=True),
+    )
+
+
+class ResidualBlock(nn.Module):
+    """Two 3x3 conv-InstanceNorm layers with a skip connection."""
+
+    def __init__(self, channels: int) -> None:
+        super().__init__()
+        self.body = nn.Sequential(
+            nn.Conv2d(channels, channels, 3, padding=1, padding_mode="reflect"),
+            nn.InstanceNorm2d(channels, affine=True),
+            nn.ReLU(inplace=True),
+            nn.Conv2d(channels, channels, 3, padding=1, padding_mode="reflect"),
+            nn.InstanceNorm2d(channels, affine=True),
+        )
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x + self.body(x)
+
+
+class DepthFCN(nn.Module):
+    """Input ``(N, in_channels, H, W)`` with H, W multiples of 4; output mean and scale ``(N, 1, H, W)`` each."""
+
+    def __init__(self, arch: Architecture) -> None:
+        super().__init__()
+        w = arch.width
+        self.arch = arch
+        self.down = nn.Sequential(
+            _conv_norm_relu(arch.in_channels, w, 7, 1),
+            _conv_norm_relu(w, 2 * w, 3, 2),
+            _conv_norm_relu(2 * w, 4 * w, 3, 2),
+        )
+        self.blocks = nn.Sequential(*[ResidualBlock(4 * w) for _ in range(arch.blocks)])
+        self.up = nn.Sequential(
+            nn.ConvTranspose2d(4 * w, 2 * w, 3, stride=2, padding=1, output_padding=1),
+            nn.InstanceNorm2d(2 * w, affine=True),
+            nn.ReLU(inplace=True),
+            nn.ConvTranspose2d(2 * w, w, 3, stride=2, padding=1, output_padding=1),
+            nn.InstanceNorm2d(w, affine=True),
+            nn.ReLU(inplace=True),
+        )
+        self.head = nn.Conv2d(w, 2, 7, padding=3, padding_mode="reflect")
+
+    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        out = self.head(self.up(self.blocks(self.down(x))))
+        mean = out[:, :1]
+        scale = F.softplus(out[:, 1:]) + EPS
+        return mean, scale
+
+
+def laplace_nll(mean: torch.Tensor, scale: torch.Tensor, target: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """The paper's loss, ``|d - mu| / s + log s`` averaged over valid pixels (``s`` the Laplace scale).
+
+    This is the negative log-likelihood of a Laplace distribution with scale ``s`` up to the
+    constant ``log 2``; the paper calls ``s`` the variance ``sigma^2``.
+    """
+    valid = mask.bool()
+    if not valid.any():
+        return mean.sum() * 0.0
+    loss = torch.abs(target - mean) / scale + torch.log(scale)
+    return loss[valid].mean()

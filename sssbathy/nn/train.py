@@ -1,0 +1,187 @@
+"""Training the depth network on a dataset folder (``sssbathy train``).
+
+Each step draws windows at random, crops ``crop_pings`` consecutive pings (all range bins, so
+the range coordinate stays exact), flips half of them along track, and minimises the Laplace
+negative log-likelihood over valid pixels. After each epoch the validation split is scored; the
+checkpoint with the best validation NLL is kept (``best.pt``), the latest (``last.pt``, with the
+optimiser state) lets a run resume. ``ensemble`` members differ in their seed.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from sssbathy.errors import ConfigError, DataFileError
+from sssbathy.nn.checkpoint import save_checkpoint
+from sssbathy.nn.model import Architecture, DepthFCN, laplace_nll
+from sssbathy.progress import progress
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class TrainSettings:
+    """Hyper-parameters of one training run."""
+
+    epochs: int = 10
+    steps_per_epoch: int = 200
+    batch: int = 8
+    crop_pings: int = 128
+    lr: float = 2e-3
+    weight_decay: float = 1e-4
+    width: int = 16
+    blocks: int = 7
+    seed: int = 0
+    zero_sparse: bool = False
+    max_minutes: float | None = None
+    val_windows: int = 64
+    device: str = "auto"
+
+
+class WindowSet:
+    """One split of a dataset folder, memory-mapped."""
+
+    def __init__(self, folder: Path, split: str) -> None:
+        base = folder / split
+        if not (base / "inputs.npy").is_file():
+            raise DataFileError(f"{base}: no inputs.npy (not an sssbathy dataset split)")
+        self.inputs = np.load(base / "inputs.npy", mmap_mode="r")
+        self.target = np.load(base / "target.npy", mmap_mode="r")
+        self.mask = np.load(base / "mask.npy", mmap_mode="r")
+        index = json.loads((base / "index.json").read_text())
+        self.range_m = np.array([item["range_m"] for item in index], dtype=np.float32)
+
+    def __len__(self) -> int:
+        return int(self.inputs.shape[0])
+
+    def batch(self, idx: np.ndarray, crop: int | None, rng: np.random.Generator | None, zero_sparse: bool) -> tuple[torch.Tensor, ...]:
+        """Network inputs, target (per slant range) and mask for windows ``idx``."""
+        window, bins = self.inputs.shape[2], self.inputs.shape[3]
+        xs, ys, ms = [], [], []
+        coord = ((np.arange(bins) + 0.5) / bins).astype(np.float32)
+        for i in idx:
+            start = 0 if crop is None or rng is None else int(rng.integers(0, window - crop + 1))
+            sl = slice(start, start + (crop or window))
+            r = self.range_m[i]
+            intensity = np.asarray(self.inputs[i, 0, sl], dtype=np.float32)
+            sparse = np.zeros_like(intensity) if zero_sparse else np.asarray(self.inputs[i, 1, sl], dtype=np.float32) / r
+            x = np.stack([intensity, sparse, np.broadcast_to(coord, intensity.shape)])
+            y = np.asarray(self.target[i, sl], dtype=np.float32)[None] / r
+            m = np.asarray(self.mask[i, sl], dtype=np.float32)[None]
+            if rng is not None and rng.random() < 0.5:  # along-track flip
+                x, y, m = x[:, ::-1], y[:, ::-1], m[:, ::-1]
+            xs.append(np.ascontiguousarray(x))
+            ys.append(np.ascontiguousarray(y))
+            ms.append(np.ascontiguousarray(m))
+        return torch.from_numpy(np.stack(xs)), torch.from_numpy(np.stack(ys)), torch.from_numpy(np.stack(ms))
+
+
+def pick_device(name: str) -> torch.device:
+    """``auto``: CUDA when available, else CPU."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    try:
+        return torch.device(name)
+    except RuntimeError as error:
+        raise ConfigError(f"--device {name!r}: {error}") from error
+
+
+def evaluate(model: DepthFCN, data: WindowSet, settings: TrainSettings, device: torch.device) -> dict[str, float]:
+    """Validation NLL and MAE (metres) over up to ``val_windows`` windows (the same ones each epoch)."""
+    count = min(len(data), settings.val_windows)
+    idx = np.linspace(0, len(data) - 1, count).astype(int) if count else np.zeros(0, int)
+    nll_sum, abs_sum, pixels = 0.0, 0.0, 0.0
+    model.eval()
+    with torch.inference_mode():
+        for chunk in np.array_split(idx, max(1, math.ceil(count / settings.batch))):
+            if chunk.size == 0:
+                continue
+            x, y, m = (t.to(device) for t in data.batch(chunk, None, None, settings.zero_sparse))
+            mean, scale = model(x)
+            valid = m.bool()
+            n = float(valid.sum())
+            if n == 0:
+                continue
+            nll_sum += float(laplace_nll(mean, scale, y, m)) * n
+            r = torch.from_numpy(data.range_m[chunk]).to(device).view(-1, 1, 1, 1)
+            abs_sum += float((torch.abs(mean - y) * r)[valid].sum())
+            pixels += n
+    model.train()
+    return {"nll": nll_sum / max(pixels, 1), "mae_m": abs_sum / max(pixels, 1)}
+
+
+def train(dataset: Path, out_dir: Path, settings: TrainSettings, resume: bool = False) -> dict[str, Any]:
+    """Train one model into ``out_dir`` (best.pt, last.pt, history.json); return its summary."""
+    torch.manual_seed(settings.seed)
+    rng = np.random.default_rng(settings.seed)
+    device = pick_device(settings.device)
+    meta = json.loads((dataset / "meta.json").read_text())
+    train_set, val_set = WindowSet(dataset, "train"), WindowSet(dataset, "val")
+    if len(train_set) == 0:
+        raise DataFileError(f"{dataset}: the train split has no windows")
+    crop = min(settings.crop_pings, train_set.inputs.shape[2])
+    arch = Architecture(width=settings.width, blocks=settings.blocks)
+    model = DepthFCN(arch).to(device)
+    optimiser = torch.optim.AdamW(model.parameters(), lr=settings.lr, weight_decay=settings.weight_decay)
+    total_steps = settings.epochs * settings.steps_per_epoch
+    schedule = torch.optim.lr_scheduler.LambdaLR(optimiser, lambda step: 0.5 * (1 + math.cos(math.pi * min(step, total_steps) / total_steps)))
+    out_dir.mkdir(parents=True, exist_ok=True)
+    history: list[dict[str, float]] = []
+    best = math.inf
+    start_epoch = 0
+    last = out_dir / "last.pt"
+    if resume and last.is_file():
+        blob = torch.load(last, map_location="cpu", weights_only=True)
+        model.load_state_dict(blob["state_dict"])
+        optimiser.load_state_dict(blob["optimiser"])
+        schedule.load_state_dict(blob["schedule"])
+        state = json.loads(blob["progress"])
+        history, best, start_epoch = state["history"], state["best"], state["epoch"]
+        log.info("resuming %s at epoch %d", out_dir, start_epoch)
+    started = time.perf_counter()
+    provenance = {"dataset": str(dataset), "surveys": sorted({line["survey"] for line in meta["lines"]}),
+                  "lines": len(meta["lines"]), "windows": meta["splits"], "sparse_source": meta.get("sparse_source")}
+    for epoch in range(start_epoch, settings.epochs):
+        losses = []
+        bar = progress(range(settings.steps_per_epoch), desc=f"epoch {epoch + 1}/{settings.epochs}", total=settings.steps_per_epoch, unit="step")
+        for _ in bar:
+            idx = rng.integers(0, len(train_set), settings.batch)
+            x, y, m = (t.to(device) for t in train_set.batch(idx, crop, rng, settings.zero_sparse))
+            mean, scale = model(x)
+            loss = laplace_nll(mean, scale, y, m)
+            optimiser.zero_grad(set_to_none=True)
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(model.parameters(), 5.0)
+            optimiser.step()
+            schedule.step()
+            losses.append(float(loss))
+            if hasattr(bar, "set_postfix"):
+                bar.set_postfix(loss=f"{np.mean(losses[-20:]):.3f}")
+        scores = evaluate(model, val_set, settings, device) if len(val_set) else {"nll": float(np.mean(losses)), "mae_m": float("nan")}
+        record = {"epoch": epoch + 1, "train_nll": float(np.mean(losses)), "val_nll": scores["nll"], "val_mae_m": scores["mae_m"],
+                  "minutes": (time.perf_counter() - started) / 60.0}
+        history.append(record)
+        log.info("epoch %d: train NLL %.4f, val NLL %.4f, val MAE %.3f m", epoch + 1, record["train_nll"], record["val_nll"], record["val_mae_m"])
+        ck_meta = {"bins": meta["bins"], "window_pings": meta["window_pings"], "training": asdict(settings),
+                   "history": history, "provenance": provenance, "sparse_channel": "zeroed" if settings.zero_sparse else "used"}
+        if scores["nll"] < best:
+            best = scores["nll"]
+            save_checkpoint(model.to("cpu"), out_dir / "best.pt", {**ck_meta, "best_epoch": epoch + 1, "best_val_nll": best})
+            model.to(device)
+        progress_state = json.dumps({"history": history, "best": best, "epoch": epoch + 1})
+        torch.save({"state_dict": {k: v.detach().cpu() for k, v in model.state_dict().items()},
+                    "optimiser": optimiser.state_dict(), "schedule": schedule.state_dict(), "progress": progress_state}, last)
+        (out_dir / "history.json").write_text(json.dumps(history, indent=1))
+        if settings.max_minutes is not None and (time.perf_counter() - started) / 60.0 > settings.max_minutes:
+            log.warning("stopping after epoch %d: time budget of %.0f minutes used", epoch + 1, settings.max_minutes)
+            break
+    return {"out_dir": str(out_dir), "best_val_nll": best, "epochs": len(history), "history": history}
