@@ -14,4 +14,5 @@ for seed in 201 202 203; do
 done
 args=()
 for d in "$out"/goth_* "$out"/lake_*; do args+=(--survey "$d"); done
+rm -rf "$out/data"
 sssbathy -q dataset "${args[@]}" --out "$out/data" --seed 1

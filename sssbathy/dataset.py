@@ -14,6 +14,8 @@ Layout of a dataset folder (all arrays are ``.npy``, memory-mappable with ``np.l
 - ``<split>/target.npy``: float16 ``(N, window, bins)``, seabed depth below the sonar (metres);
 - ``<split>/mask.npy``: uint8 ``(N, window, bins)``, 1 where the target is valid seabed (not the
   nadir gap, shadow, outside the terrain or the range);
+- ``<split>/prior.npy``: float32 ``(N, window)``, each ping's own seabed depth below the sonar
+  under the track (m) from the sparse source, 0 where unknown (see :mod:`sssbathy.nn.inputs`);
 - ``<split>/index.json``: per window its line (index into ``meta.json`` lines), side, first ping
   and the line's slant range (m).
 
@@ -38,7 +40,9 @@ from sssbathy.errors import ConfigError
 from sssbathy.intensity import downsample_bins, downsample_mean_valid, normalize
 from sssbathy.progress import progress
 from sssbathy.raster import Raster
-from sssbathy.stages.base import RunContext, SparseSource
+from sssbathy.nn.inputs import nadir_prior
+from sssbathy.products import SparseDepth
+from sssbathy.stages.base import SparseSource
 from sssbathy.survey_info import read_any
 from sssbathy.swath import Swath
 
@@ -66,19 +70,22 @@ class LineArrays:
     sparse: np.ndarray
     target: np.ndarray
     mask: np.ndarray
+    prior: np.ndarray
 
 
-def line_arrays(swath: Swath, terrain: Raster, sparse_image, bins: int) -> dict[str, LineArrays]:
+def line_arrays(swath: Swath, terrain: Raster, sparse: SparseDepth, bins: int) -> dict[str, LineArrays]:
     """Draped target and network inputs of both sides of ``swath`` at ``bins`` range bins."""
     draped = drape_line(swath, terrain)
+    sparse_image = sparse.image
+    prior = nadir_prior(swath, sparse)
     out = {}
     for side in ("port", "starboard"):
         raw = getattr(swath, side)
         intensity = normalize(downsample_bins(raw, bins))
-        sparse, _ = downsample_mean_valid(getattr(sparse_image, side), getattr(sparse_image, f"{side}_mask"), bins, min_share=1e-9)
+        sparse_bins, _ = downsample_mean_valid(getattr(sparse_image, side), getattr(sparse_image, f"{side}_mask"), bins, min_share=1e-9)
         valid = draped.code[side] == SEABED
         target, mask = downsample_mean_valid(draped.altitude_m(swath, side), valid, bins)
-        out[side] = LineArrays(intensity, sparse, target, mask)
+        out[side] = LineArrays(intensity, sparse_bins, target, mask, np.nan_to_num(prior, nan=0.0).astype(np.float32))
     return out
 
 
@@ -121,13 +128,15 @@ def build_dataset(surveys: list[SurveyInput], sparse: SparseSource, out_dir: Pat
         for survey in surveys:
             terrain = Raster.open(survey.terrain)
             swaths = [read_any(path).to_crs(terrain.crs) for path in survey.lines]
-            soundings = concat_soundings([sparse.soundings(s) for s in swaths])
-            for path, swath in progress(list(zip(survey.lines, swaths)), desc=f"draping {survey.name}", unit="line"):
+            own = [sparse.soundings(s) for s in swaths]
+            soundings = concat_soundings(own)
+            for path, swath, mine in progress(list(zip(survey.lines, swaths, own)), desc=f"draping {survey.name}", unit="line"):
                 image = associate(swath, soundings)
-                arrays = line_arrays(swath, terrain, image, bins)
+                arrays = line_arrays(swath, terrain, SparseDepth(mine, image), bins)
                 index = len(lines_meta)
                 for side, a in arrays.items():
-                    np.savez(tmp / f"{index}_{side}.npz", intensity=a.intensity, sparse=a.sparse, target=a.target, mask=a.mask)
+                    np.savez(tmp / f"{index}_{side}.npz", intensity=a.intensity, sparse=a.sparse, target=a.target, mask=a.mask,
+                             prior=a.prior)
                 lines_meta.append({"survey": survey.name, "file": str(path), "terrain": str(survey.terrain),
                                    "pings": swath.n_pings, "samples": swath.n_samples, "soundings_associated": image.count,
                                    "range_m": float(np.median(swath.slant_range_m))})
@@ -170,6 +179,7 @@ def _write_windows(tmp: Path, lines_meta: list[dict], out_dir: Path, window: int
         inputs = np.lib.format.open_memmap(folder / "inputs.npy", mode="w+", dtype=np.float16, shape=(n, 2, window, bins))
         target = np.lib.format.open_memmap(folder / "target.npy", mode="w+", dtype=np.float16, shape=(n, window, bins))
         mask = np.lib.format.open_memmap(folder / "mask.npy", mode="w+", dtype=np.uint8, shape=(n, window, bins))
+        prior = np.lib.format.open_memmap(folder / "prior.npy", mode="w+", dtype=np.float32, shape=(n, window))
         loaded: dict[tuple[int, str], dict] = {}
         for w, (index, side, start) in enumerate(items):
             key = (index, side)
@@ -183,9 +193,10 @@ def _write_windows(tmp: Path, lines_meta: list[dict], out_dir: Path, window: int
             inputs[w, 1] = a["sparse"][sl]
             target[w] = a["target"][sl]
             mask[w] = a["mask"][sl]
-        for arr in (inputs, target, mask):
+            prior[w] = a["prior"][sl]
+        for arr in (inputs, target, mask, prior):
             arr.flush()
-        del inputs, target, mask
+        del inputs, target, mask, prior
         (folder / "index.json").write_text(json.dumps(
             [{"line": i, "side": s, "ping": p, "range_m": lines_meta[i]["range_m"]} for i, s, p in items]))
     return {split: len(items) for split, items in plan.items()}

@@ -117,3 +117,19 @@ def error_by_track_distance(c: Comparison, track_x: np.ndarray, track_y: np.ndar
         if sel.any():
             table.append({"from_m": float(lo), "to_m": float(hi), "cells": int(sel.sum()), "mae_m": float(err[sel].mean())})
     return table
+
+
+def tracks_from_coverage(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices of the track lines in a coverage GeoJSON written by ``writers.coverage``."""
+    import json
+
+    doc = json.loads(Path(path).read_text())
+    xs, ys = [], []
+    for feature in doc.get("features", []):
+        if feature.get("properties", {}).get("kind") == "track":
+            coords = np.asarray(feature["geometry"]["coordinates"], dtype=np.float64)
+            xs.append(coords[:, 0])
+            ys.append(coords[:, 1])
+    if not xs:
+        raise DataFileError(f"{path}: no track lines (written by writers.coverage)")
+    return np.concatenate(xs), np.concatenate(ys)

@@ -47,7 +47,7 @@ def predict_side(models: list[DepthFCN], inputs: np.ndarray, window: int = 256, 
             x = torch.from_numpy(np.stack([data[:, s : s + window] for s in chunk]).astype(np.float32))
             for m, model in enumerate(models):
                 mean, scale = model(x)
-                mean = mean[:, 0].double().numpy()
+                mean = (x[:, 2] + mean[:, 0]).double().numpy()  # prior + correction (sssbathy.nn.inputs)
                 var = (LAPLACE_STD * scale[:, 0].double().numpy()) ** 2
                 for j, s in enumerate(chunk):
                     mean_sum[m, s : s + window] += taper * mean[j]

@@ -27,7 +27,7 @@ EPS = 1e-6
 class Architecture:
     """Size of the network; stored in every checkpoint so that it is rebuilt exactly."""
 
-    in_channels: int = 3
+    in_channels: int = 4
     width: int = 16
     blocks: int = 7
 

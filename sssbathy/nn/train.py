@@ -57,6 +57,7 @@ class WindowSet:
         self.inputs = np.load(base / "inputs.npy", mmap_mode="r")
         self.target = np.load(base / "target.npy", mmap_mode="r")
         self.mask = np.load(base / "mask.npy", mmap_mode="r")
+        self.prior = np.load(base / "prior.npy", mmap_mode="r")
         index = json.loads((base / "index.json").read_text())
         self.range_m = np.array([item["range_m"] for item in index], dtype=np.float32)
 
@@ -74,7 +75,8 @@ class WindowSet:
             r = self.range_m[i]
             intensity = np.asarray(self.inputs[i, 0, sl], dtype=np.float32)
             sparse = np.zeros_like(intensity) if zero_sparse else np.asarray(self.inputs[i, 1, sl], dtype=np.float32) / r
-            x = np.stack([intensity, sparse, np.broadcast_to(coord, intensity.shape)])
+            prior = np.zeros(intensity.shape[0], np.float32) if zero_sparse else np.asarray(self.prior[i, sl], dtype=np.float32) / r
+            x = np.stack([intensity, sparse, np.broadcast_to(prior[:, None], intensity.shape), np.broadcast_to(coord, intensity.shape)])
             y = np.asarray(self.target[i, sl], dtype=np.float32)[None] / r
             m = np.asarray(self.mask[i, sl], dtype=np.float32)[None]
             if rng is not None and rng.random() < 0.5:  # along-track flip
@@ -83,6 +85,12 @@ class WindowSet:
             ys.append(np.ascontiguousarray(y))
             ms.append(np.ascontiguousarray(m))
         return torch.from_numpy(np.stack(xs)), torch.from_numpy(np.stack(ys)), torch.from_numpy(np.stack(ms))
+
+
+def predict(model: DepthFCN, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Depth below the sonar (per slant range) = nadir prior (channel 2) + the network's correction."""
+    mean, scale = model(x)
+    return x[:, 2:3] + mean, scale
 
 
 def pick_device(name: str) -> torch.device:
@@ -106,7 +114,7 @@ def evaluate(model: DepthFCN, data: WindowSet, settings: TrainSettings, device: 
             if chunk.size == 0:
                 continue
             x, y, m = (t.to(device) for t in data.batch(chunk, None, None, settings.zero_sparse))
-            mean, scale = model(x)
+            mean, scale = predict(model, x)
             valid = m.bool()
             n = float(valid.sum())
             if n == 0:
@@ -156,14 +164,14 @@ def train(dataset: Path, out_dir: Path, settings: TrainSettings, resume: bool = 
         for _ in bar:
             idx = rng.integers(0, len(train_set), settings.batch)
             x, y, m = (t.to(device) for t in train_set.batch(idx, crop, rng, settings.zero_sparse))
-            mean, scale = model(x)
+            mean, scale = predict(model, x)
             loss = laplace_nll(mean, scale, y, m)
             optimiser.zero_grad(set_to_none=True)
             loss.backward()
             torch.nn.utils.clip_grad_norm_(model.parameters(), 5.0)
             optimiser.step()
             schedule.step()
-            losses.append(float(loss))
+            losses.append(float(loss.detach()))
             if hasattr(bar, "set_postfix"):
                 bar.set_postfix(loss=f"{np.mean(losses[-20:]):.3f}")
         scores = evaluate(model, val_set, settings, device) if len(val_set) else {"nll": float(np.mean(losses)), "mae_m": float("nan")}

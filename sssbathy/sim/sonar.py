@@ -208,7 +208,8 @@ def _form_chunk(sampler, track, sensor_depth, sonar, sl, side, ground, da, dr, a
     r_hi = np.maximum(r_filled, np.r_["1", 0.5 * (r_filled[:, 1:] + r_filled[:, :-1]), r_filled[:, -1:]])
     r_lo, r_hi = np.minimum(r_lo, r_hi), np.maximum(r_lo, r_hi)
     b0 = np.floor(r_lo / dr)
-    share0 = np.where(r_hi > r_lo, np.clip(((b0 + 1) * dr - r_lo) / np.maximum(r_hi - r_lo, 1e-12), 0.0, 1.0), 1.0)
+    with np.errstate(invalid="ignore"):  # r_hi = r_lo = inf beyond the terrain
+        share0 = np.where(r_hi > r_lo, np.clip(((b0 + 1) * dr - r_lo) / np.maximum(r_hi - r_lo, 1e-12), 0.0, 1.0), 1.0)
     for bins, weight in ((b0, share0), (b0 + 1, 1.0 - share0)):
         use = lit & np.isfinite(bins) & (bins < n) & (weight > 0)
         key = (rows[use] * n + bins[use]).astype(np.int64)

@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from shapely.geometry import mapping
+from shapely.geometry import LineString, mapping
 
 from sssbathy.atomic import atomic_path
 from sssbathy.options import OutputPath, StageOptions, option
@@ -24,7 +24,9 @@ def _iso(seconds: float) -> str:
 
 
 class CoverageWriter(Writer):
-    """Write one feature per survey line: its footprint (nadir gap excluded) with file, pings, times, area.
+    """Write each survey line's footprint (nadir gap excluded; file, pings, times, area) and its track.
+
+    Features carry ``kind``: ``footprint`` (polygon) or ``track`` (the sonar's path, a line).
 
     The file declares the output CRS in a ``crs`` member (as QGIS and GDAL read it), since the
     coordinates are projected, not WGS84.
@@ -37,17 +39,24 @@ class CoverageWriter(Writer):
     def __init__(self, options: CoverageOptions, context: RunContext) -> None:
         super().__init__(options, context)
         self._features: list[dict[str, Any]] = []
+        self._tracks: list[dict[str, Any]] = []
 
     def outputs(self) -> list[Path]:
         return [self.options.path]
 
     def write_line(self, product: LineProduct) -> None:
         swath = product.swath
+        step = max(1, swath.n_pings // 500)  # the track decimated to at most ~500 vertices
+        track = LineString(list(zip(swath.x[::step], swath.y[::step]))) if swath.n_pings > 1 else None
+        if track is not None:
+            self._tracks.append({"type": "Feature", "geometry": mapping(track),
+                                 "properties": {"kind": "track", "line": product.index, "file": str(swath.source)}})
         self._features.append(
             {
                 "type": "Feature",
                 "geometry": mapping(product.footprint),
                 "properties": {
+                    "kind": "footprint",
                     "line": product.index,
                     "file": str(swath.source),
                     "pings": swath.n_pings,
@@ -65,7 +74,7 @@ class CoverageWriter(Writer):
         collection: dict[str, Any] = {"type": "FeatureCollection", "name": "sssbathy coverage"}
         if epsg:
             collection["crs"] = {"type": "name", "properties": {"name": f"urn:ogc:def:crs:EPSG::{epsg}"}}
-        collection["features"] = self._features
+        collection["features"] = self._features + self._tracks
         with atomic_path(self.options.path) as tmp:
             tmp.write_text(json.dumps(collection, indent=1))
         return [self.options.path]

@@ -40,7 +40,10 @@ def test_flat_survey_outputs(pipeline_file: Path) -> None:
     assert set(np.unique(cloud.point.line.numpy())) == {0, 1}
     coverage = json.loads((out / "coverage.geojson").read_text())
     assert coverage["crs"]["properties"]["name"] == "urn:ogc:def:crs:EPSG::32633"
-    assert [f["properties"]["pings"] for f in coverage["features"]] == [80, 80]
+    footprints = [f for f in coverage["features"] if f["properties"]["kind"] == "footprint"]
+    tracks = [f for f in coverage["features"] if f["properties"]["kind"] == "track"]
+    assert [f["properties"]["pings"] for f in footprints] == [80, 80]
+    assert [f["geometry"]["type"] for f in tracks] == ["LineString", "LineString"]
     assert not list(out.glob(".*"))  # no temporary files left behind
 
 

@@ -1,0 +1,89 @@
+"""Training end to end on a tiny simulated dataset: checkpoints, resume, and the estimator using them."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from sssbathy.cli.main import cli
+from sssbathy.errors import ConfigError
+from sssbathy.estimators.fcn import FcnEstimator, FcnOptions
+from sssbathy.formats.npz import load_swath
+from sssbathy.nn.checkpoint import load_checkpoint
+from sssbathy.nn.train import TrainSettings, train
+from sssbathy.association import associate, concat_soundings
+from sssbathy.products import SparseDepth
+from sssbathy.sim.settings import resolve_settings
+from sssbathy.sim.simulate import simulate_survey
+from sssbathy.sparse.altimeter import AltimeterOptions, AltimeterSource
+from sssbathy.stages.base import RunContext
+
+FAST = dict(steps_per_epoch=4, batch=2, crop_pings=32, width=4, blocks=1, val_windows=4)
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    root = tmp_path_factory.mktemp("train")
+    settings, _ = resolve_settings("tiny", {"lines": 2, "crossing_lines": 1, "randomize": True}, seed=12)
+    simulate_survey(settings, root / "survey", seed=12)
+    result = CliRunner().invoke(cli, ["-q", "dataset", "--survey", str(root / "survey"), "--out", str(root / "data"),
+                                      "--bins", "64", "--window", "64", "--split", "2,1,0"])
+    assert result.exit_code == 0, result.output
+    return root / "survey", root / "data"
+
+
+def test_train_writes_checkpoints_and_resumes(data, tmp_path: Path) -> None:
+    _, dataset = data
+    out = tmp_path / "model"
+    result = train(dataset, out, TrainSettings(epochs=2, **FAST))
+    assert result["epochs"] == 2 and (out / "best.pt").is_file() and (out / "last.pt").is_file()
+    history = json.loads((out / "history.json").read_text())
+    assert [h["epoch"] for h in history] == [1, 2] and all(np.isfinite(h["val_nll"]) for h in history)
+    loaded = load_checkpoint(out / "best.pt", bins=64)
+    assert loaded.meta["provenance"]["lines"] == 3 and loaded.meta["sparse_channel"] == "used"
+    resumed = train(dataset, out, TrainSettings(epochs=3, **FAST), resume=True)
+    assert [h["epoch"] for h in resumed["history"]] == [1, 2, 3]
+
+
+def test_training_reduces_the_loss(data, tmp_path: Path) -> None:
+    _, dataset = data
+    result = train(dataset, tmp_path / "m", TrainSettings(epochs=6, **{**FAST, "steps_per_epoch": 10, "width": 8, "lr": 3e-3}))
+    nll = [h["train_nll"] for h in result["history"]]
+    assert nll[-1] < nll[0] - 0.5
+
+
+def test_sidescan_only_flag_and_ensemble_cli(data, tmp_path: Path) -> None:
+    _, dataset = data
+    out = tmp_path / "ens"
+    result = CliRunner().invoke(cli, ["-q", "train", str(dataset), "--out", str(out), "--epochs", "1", "--steps", "2",
+                                      "--batch", "2", "--crop", "32", "--width", "4", "--blocks", "1", "--ensemble", "2",
+                                      "--zero-sparse"])
+    assert result.exit_code == 0, result.output
+    for member in ("member_0", "member_1"):
+        assert load_checkpoint(out / member / "best.pt").meta["sparse_channel"] == "zeroed"
+
+
+def test_estimator_with_trained_weights(data, tmp_path: Path) -> None:
+    survey, dataset = data
+    out = tmp_path / "m"
+    train(dataset, out, TrainSettings(epochs=1, **FAST))
+    swath = load_swath(sorted((survey / "lines").glob("*.npz"))[0])
+    ctx = RunContext(crs=swath.crs, resolution_m=1.0)
+    soundings = AltimeterSource(AltimeterOptions(), ctx).soundings(swath)
+    estimator = FcnEstimator(FcnOptions(weights=f"{out / 'best.pt'},{out / 'best.pt'}"), ctx)
+    estimate = estimator.estimate(swath, SparseDepth(soundings, associate(swath, concat_soundings([soundings]))))
+    assert estimate.port_depth_m.shape == swath.port.shape
+    valid = np.isfinite(estimate.starboard_depth_m)
+    assert valid.any() and (estimate.starboard_sigma_m[valid] > 0).all()
+    again = estimator.estimate(swath, SparseDepth(soundings, associate(swath, concat_soundings([soundings]))))
+    np.testing.assert_array_equal(np.nan_to_num(again.starboard_depth_m), np.nan_to_num(estimate.starboard_depth_m))
+
+
+def test_unknown_builtin_name() -> None:
+    estimator = FcnEstimator(FcnOptions(weights="builtin-nope"), RunContext(crs=None, resolution_m=1.0))
+    with pytest.raises(ConfigError, match="no shipped weights named 'builtin-nope'"):
+        estimator.members()
