@@ -5,6 +5,6 @@
 set -euo pipefail
 data=${1:-/tmp/sssbathy-train/data}
 out=${2:-/tmp/sssbathy-weights}
-common=(--epochs 20 --steps 100 --batch 8 --crop 128 --width 8 --blocks 7 --lr 2e-3 --max-minutes 11)
+common=(--epochs 20 --steps 100 --batch 8 --crop 128 --width 8 --blocks 7 --lr 1e-3 --max-minutes 11)
 sssbathy -v train "$data" --out "$out/ensemble" --ensemble 3 --seed 0 "${common[@]}"
 sssbathy -v train "$data" --out "$out/sidescan-only" --seed 10 --zero-sparse "${common[@]}"

@@ -32,6 +32,10 @@ writers:
   - type: writers.coverage
     options:
       path: out/quickstart/coverage.geojson
+  - type: writers.quicklook
+    options:
+      path: out/quickstart/quicklook.png
+      title: "scotsman-iver2.xtf, flat-seabed estimator"
   - type: writers.soundings
     options:
       csv_path: out/quickstart/soundings.csv

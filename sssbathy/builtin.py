@@ -17,6 +17,7 @@ from sssbathy.sparse.none import NoSparseSource
 from sssbathy.writers.coverage import CoverageWriter
 from sssbathy.writers.geotiff import GeoTiffWriter
 from sssbathy.writers.pointcloud import PointCloudWriter
+from sssbathy.writers.quicklook import QuicklookWriter
 from sssbathy.writers.soundings import SoundingsWriter
 
 
@@ -41,4 +42,5 @@ def sssbathy_register_stages() -> list[type]:
         PointCloudWriter,
         CoverageWriter,
         SoundingsWriter,
+        QuicklookWriter,
     ]

@@ -14,8 +14,8 @@ Layout of a dataset folder (all arrays are ``.npy``, memory-mappable with ``np.l
 - ``<split>/target.npy``: float16 ``(N, window, bins)``, seabed depth below the sonar (metres);
 - ``<split>/mask.npy``: uint8 ``(N, window, bins)``, 1 where the target is valid seabed (not the
   nadir gap, shadow, outside the terrain or the range);
-- ``<split>/prior.npy``: float32 ``(N, window)``, each ping's own seabed depth below the sonar
-  under the track (m) from the sparse source, 0 where unknown (see :mod:`sssbathy.nn.inputs`);
+- ``<split>/prior.npy``: float16 ``(N, window, bins)``, the sparse depths interpolated over the
+  window (m below the sonar), 0 where nothing is known (see :mod:`sssbathy.nn.inputs`);
 - ``<split>/index.json``: per window its line (index into ``meta.json`` lines), side, first ping
   and the line's slant range (m).
 
@@ -40,7 +40,7 @@ from sssbathy.errors import ConfigError
 from sssbathy.intensity import downsample_bins, downsample_mean_valid, normalize
 from sssbathy.progress import progress
 from sssbathy.raster import Raster
-from sssbathy.nn.inputs import nadir_prior
+from sssbathy.nn.inputs import sparse_prior
 from sssbathy.products import SparseDepth
 from sssbathy.stages.base import SparseSource
 from sssbathy.survey_info import read_any
@@ -77,7 +77,6 @@ def line_arrays(swath: Swath, terrain: Raster, sparse: SparseDepth, bins: int) -
     """Draped target and network inputs of both sides of ``swath`` at ``bins`` range bins."""
     draped = drape_line(swath, terrain)
     sparse_image = sparse.image
-    prior = nadir_prior(swath, sparse)
     out = {}
     for side in ("port", "starboard"):
         raw = getattr(swath, side)
@@ -85,7 +84,7 @@ def line_arrays(swath: Swath, terrain: Raster, sparse: SparseDepth, bins: int) -
         sparse_bins, _ = downsample_mean_valid(getattr(sparse_image, side), getattr(sparse_image, f"{side}_mask"), bins, min_share=1e-9)
         valid = draped.code[side] == SEABED
         target, mask = downsample_mean_valid(draped.altitude_m(swath, side), valid, bins)
-        out[side] = LineArrays(intensity, sparse_bins, target, mask, np.nan_to_num(prior, nan=0.0).astype(np.float32))
+        out[side] = LineArrays(intensity, sparse_bins, target, mask, sparse_prior(swath, sparse, side, bins))
     return out
 
 
@@ -179,7 +178,7 @@ def _write_windows(tmp: Path, lines_meta: list[dict], out_dir: Path, window: int
         inputs = np.lib.format.open_memmap(folder / "inputs.npy", mode="w+", dtype=np.float16, shape=(n, 2, window, bins))
         target = np.lib.format.open_memmap(folder / "target.npy", mode="w+", dtype=np.float16, shape=(n, window, bins))
         mask = np.lib.format.open_memmap(folder / "mask.npy", mode="w+", dtype=np.uint8, shape=(n, window, bins))
-        prior = np.lib.format.open_memmap(folder / "prior.npy", mode="w+", dtype=np.float32, shape=(n, window))
+        prior = np.lib.format.open_memmap(folder / "prior.npy", mode="w+", dtype=np.float16, shape=(n, window, bins))
         loaded: dict[tuple[int, str], dict] = {}
         for w, (index, side, start) in enumerate(items):
             key = (index, side)

@@ -8,6 +8,7 @@ import matplotlib
 
 matplotlib.use("Agg")  # files only; never needs a display
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 
 from sssbathy.atomic import atomic_path  # noqa: E402
@@ -83,4 +84,99 @@ def plot_altitude_series(time_s: np.ndarray, series: dict[str, np.ndarray], path
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=90, format="png")
+    plt.close(fig)
+
+
+def _scale_bar(ax, extent_m: float) -> None:
+    """A scale bar of a round length at the lower left of a map axis in metres."""
+    nice = [1, 2, 5, 10, 20, 25, 50, 100, 200, 250, 500, 1000, 2000, 5000]
+    length = max([n for n in nice if n <= extent_m / 4] or [nice[0]])
+    x0, x1 = ax.get_xlim()
+    y0, y1 = ax.get_ylim()
+    bx, by = x0 + 0.05 * (x1 - x0), y0 + 0.05 * (y1 - y0)
+    ax.plot([bx, bx + length], [by, by], color="k", lw=3, solid_capstyle="butt")
+    ax.text(bx + length / 2, by + 0.02 * (y1 - y0), f"{length} m", ha="center", va="bottom", fontsize=8)
+
+
+def _north_arrow(ax) -> None:
+    ax.annotate("N", xy=(0.95, 0.95), xytext=(0.95, 0.83), xycoords="axes fraction", ha="center", fontsize=10,
+                arrowprops=dict(facecolor="k", width=2, headwidth=8, headlength=8))
+
+
+def _extent(transform, shape) -> list[float]:
+    rows, cols = shape
+    return [transform.c, transform.c + cols * transform.a, transform.f + rows * transform.e, transform.f]
+
+
+def hillshade(depth: np.ndarray, cell_m: float, azimuth_deg: float = 315.0, altitude_deg: float = 45.0) -> np.ndarray:
+    """Hillshade (0-1) of a depth grid (positive down), NaN kept."""
+    elevation = -np.nan_to_num(depth, nan=float(np.nanmean(depth)) if np.isfinite(depth).any() else 0.0)
+    gy, gx = np.gradient(elevation, cell_m)
+    slope = np.arctan(np.hypot(gx, gy))
+    aspect = np.arctan2(-gx, gy)
+    az, alt = np.radians(azimuth_deg), np.radians(altitude_deg)
+    shade = np.sin(alt) * np.cos(slope) + np.cos(alt) * np.sin(slope) * np.cos(az - aspect)
+    return np.where(np.isfinite(depth), np.clip(shade, 0, 1), np.nan)
+
+
+def plot_evaluation(comparison, result: dict, path: Path, title: str = "") -> None:
+    """Four panels like the paper's Fig. 9: estimate, truth, normalised confidence, absolute error."""
+    c = comparison
+    extent = _extent(c.transform, c.estimate.shape)
+    both = np.isfinite(c.estimate) & np.isfinite(c.truth)
+    lo, hi = np.nanpercentile(np.r_[c.estimate[both], c.truth[both]], [1, 99]) if both.any() else (0, 1)
+    fig, axes = plt.subplots(1, 4, figsize=(18, 5), sharex=True, sharey=True)
+    for ax, data, name in ((axes[0], c.estimate, "estimate"), (axes[1], np.where(np.isfinite(c.estimate), c.truth, np.nan), "truth (covered cells)")):
+        shown = ax.imshow(data, extent=extent, cmap="viridis_r", vmin=lo, vmax=hi)
+        ax.set_title(name)
+    fig.colorbar(shown, ax=axes[:2], label="depth (m)", shrink=0.8)
+    if c.confidence is not None:
+        conf = c.confidence / np.nanmax(c.confidence)
+        shown = axes[2].imshow(conf, extent=extent, cmap="magma", vmin=0, vmax=1)
+        fig.colorbar(shown, ax=axes[2], label="confidence / max", shrink=0.8)
+    axes[2].set_title("normalised confidence")
+    error = np.abs(c.estimate - c.truth)
+    shown = axes[3].imshow(error, extent=extent, cmap="inferno", vmin=0, vmax=float(np.nanpercentile(error, 99)) if both.any() else 1)
+    fig.colorbar(shown, ax=axes[3], label="|error| (m)", shrink=0.8)
+    axes[3].set_title(f"absolute error (MAE {result['mae_m']:.3f} m)")
+    for ax in axes:
+        _scale_bar(ax, extent[1] - extent[0])
+    _north_arrow(axes[0])
+    crs_name = c.crs.to_string() if hasattr(c.crs, "to_string") else str(c.crs)
+    fig.suptitle(f"{title}  -  {crs_name}, cells {abs(c.transform.a):g} m")
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=80, format="png")
+    plt.close(fig)
+
+
+def plot_quicklook(grid, footprints: list, tracks: list, path: Path, title: str = "") -> None:
+    """Hillshaded depth with a colour bar, the confidence map, tracks and footprints, scale bar, north arrow."""
+    extent = _extent(grid.transform, grid.depth_m.shape)
+    fig, axes = plt.subplots(1, 2, figsize=(14, 6.5), sharex=True, sharey=True)
+    depth = grid.depth_m.astype(np.float64)
+    axes[0].imshow(hillshade(depth, grid.resolution_m), extent=extent, cmap="gray", vmin=0, vmax=1)
+    shown = axes[0].imshow(depth, extent=extent, cmap="viridis_r", alpha=0.65)
+    fig.colorbar(shown, ax=axes[0], label="depth below surface (m)", shrink=0.8)
+    axes[0].set_title("hillshaded depth")
+    conf = axes[1].imshow(np.log10(np.where(grid.confidence > 0, grid.confidence, np.nan)), extent=extent, cmap="magma")
+    fig.colorbar(conf, ax=axes[1], label="log10 confidence (1/m^2)", shrink=0.8)
+    axes[1].set_title("confidence (mean 1/sigma^2)")
+    for ax in axes:
+        for geom in footprints:
+            for poly in getattr(geom, "geoms", [geom]):
+                if hasattr(poly, "exterior"):
+                    x, y = poly.exterior.xy
+                    ax.plot(x, y, color="white", lw=0.6, alpha=0.8)
+        for line in tracks:
+            x, y = line.xy
+            ax.plot(x, y, color="red", lw=0.8)
+        _scale_bar(ax, extent[1] - extent[0])
+        ax.set_xlabel("easting (m)")
+        ax.xaxis.set_major_locator(matplotlib.ticker.MaxNLocator(4))
+        ax.ticklabel_format(useOffset=False, style="plain")
+    axes[0].set_ylabel("northing (m)")
+    _north_arrow(axes[0])
+    fig.suptitle(f"{title}  -  {grid.crs.to_string()} ({grid.crs.name}), {grid.resolution_m:g} m cells; red: tracks, white: footprints")
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=80, format="png")
     plt.close(fig)

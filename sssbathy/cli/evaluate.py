@@ -9,7 +9,7 @@ import click
 
 from sssbathy.atomic import atomic_path
 from sssbathy.evaluate import load_comparison, metrics
-from sssbathy.figures import plot_evaluation
+from sssbathy.plots import plot_evaluation
 
 
 @click.command("evaluate")

@@ -12,7 +12,7 @@ from sssbathy.errors import ConfigError
 from sssbathy.intensity import downsample_bins, downsample_mean_valid, normalize
 from sssbathy.nn.checkpoint import LoadedModel, load_checkpoint
 from sssbathy.nn.infer import predict_side
-from sssbathy.nn.inputs import nadir_prior, to_metres, window_inputs
+from sssbathy.nn.inputs import sparse_prior, to_metres, window_inputs
 from sssbathy.options import StageOptions, option
 from sssbathy.products import DepthEstimate, SparseDepth
 from sssbathy.stages.base import Estimator, RunContext
@@ -77,13 +77,13 @@ class FcnEstimator(Estimator):
         out = {}
         r_native = (np.arange(swath.n_samples) + 0.5) / swath.n_samples
         r_bins = (np.arange(bins) + 0.5) / bins
-        prior = np.full(swath.n_pings, np.nan) if zero_sparse else nadir_prior(swath, sparse)
         for side in ("port", "starboard"):
             intensity = normalize(downsample_bins(getattr(swath, side), bins))
             if zero_sparse:
                 sp = np.zeros_like(intensity)
             else:
                 sp, _ = downsample_mean_valid(getattr(sparse.image, side), getattr(sparse.image, f"{side}_mask"), bins, 1e-9)
+            prior = np.zeros_like(intensity) if zero_sparse else sparse_prior(swath, sparse, side, bins)
             x = window_inputs(intensity, sp, prior, swath.slant_range_m)
             mean, std = predict_side([m.model for m in members], x, window=window, overlap=self.options.overlap,
                                      batch=self.options.batch)

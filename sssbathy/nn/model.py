@@ -82,6 +82,12 @@ class DepthFCN(nn.Module):
             nn.ReLU(inplace=True),
         )
         self.head = nn.Conv2d(w, 2, 7, padding=3, padding_mode="reflect")
+        # The mean is a correction to a prior (sssbathy.nn.inputs): start it at exactly zero, and
+        # the scale near 1 % of the range, so training starts from the prior, not from noise.
+        with torch.no_grad():
+            self.head.weight[0].zero_()
+            self.head.bias[0] = 0.0
+            self.head.bias[1] = -4.6  # softplus(-4.6) = 0.01
 
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         out = self.head(self.up(self.blocks(self.down(x))))

@@ -75,8 +75,8 @@ class WindowSet:
             r = self.range_m[i]
             intensity = np.asarray(self.inputs[i, 0, sl], dtype=np.float32)
             sparse = np.zeros_like(intensity) if zero_sparse else np.asarray(self.inputs[i, 1, sl], dtype=np.float32) / r
-            prior = np.zeros(intensity.shape[0], np.float32) if zero_sparse else np.asarray(self.prior[i, sl], dtype=np.float32) / r
-            x = np.stack([intensity, sparse, np.broadcast_to(prior[:, None], intensity.shape), np.broadcast_to(coord, intensity.shape)])
+            prior = np.zeros_like(intensity) if zero_sparse else np.asarray(self.prior[i, sl], dtype=np.float32) / r
+            x = np.stack([intensity, sparse, prior, np.broadcast_to(coord, intensity.shape)])
             y = np.asarray(self.target[i, sl], dtype=np.float32)[None] / r
             m = np.asarray(self.mask[i, sl], dtype=np.float32)[None]
             if rng is not None and rng.random() < 0.5:  # along-track flip

@@ -1,0 +1,135 @@
+"""The paper's ablation tables on held-out simulated surveys: sparse-depth quantity, fusion, baselines, resolution.
+
+    python benchmarks/ablation.py [--out docs/results] [--weights builtin] [--quick]
+
+Simulates two held-out surveys (seeds never used for training):
+- D1, "gothenburg"-like (9-25 m, hills, boulders), lines east-west: orthogonal to the
+  north-south lines of the training surveys, as in the paper's Dataset 1;
+- D2, "flat-lake"-like (10-14 m), lines north-south, as the paper's Dataset 2.
+Runs every combination through the real pipeline (readers.npz -> sparse.altimeter ->
+estimator -> fuser -> writers.geotiff), evaluates each depth raster against the simulated
+terrain with `sssbathy.evaluate`, and writes results.json, results.md (the tables) and the
+four-panel figures into --out.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+from sssbathy.evaluate import load_comparison, metrics
+from sssbathy.pipeline import load_pipeline, run_pipeline
+from sssbathy.plots import plot_evaluation
+from sssbathy.sim.settings import resolve_settings
+from sssbathy.sim.simulate import simulate_survey
+
+PAPER = {  # Xie, Bore, Folkesson, IEEE JOE: MAE (m) on their Dataset 1 / Dataset 2
+    "fcn 100%": (0.059, 0.043), "fcn 50%": (0.074, 0.053), "fcn 30%": (0.082, 0.060), "fcn 0% (sidescan only)": (0.734, 0.200),
+    "fcn 100%, plain mean": (0.071, None),
+}
+
+SURVEYS = {
+    "D1": ("gothenburg", 901, {"width_m": 200.0, "height_m": 200.0, "lines": 6, "line_spacing_m": 25.0,
+                               "crossing_lines": 0, "line_direction_deg": 90.0}),
+    "D2": ("flat-lake", 902, {"width_m": 200.0, "height_m": 200.0, "lines": 6, "line_spacing_m": 25.0,
+                              "crossing_lines": 0, "line_direction_deg": 0.0}),
+}
+
+
+def runs(weights: str) -> list[tuple[str, dict]]:
+    """(row name, pipeline overrides) of every combination."""
+    fcn = {"type": "estimators.fcn", "options": {"weights": weights}}
+    return [
+        ("fcn 100%", {"estimator": fcn}),
+        ("fcn 50%", {"estimator": fcn, "sparse_fraction": 0.5}),
+        ("fcn 30%", {"estimator": fcn, "sparse_fraction": 0.3}),
+        ("fcn 0% (sidescan only)", {"estimator": {"type": "estimators.fcn", "options": {"weights": f"{weights}-sidescan-only"}},
+                                    "sparse": "sparse.none"}),
+        ("fcn 100%, plain mean", {"estimator": fcn, "fuser": {"type": "fusers.mean"}}),
+        ("fcn 100%, thresholded (sigma <= 0.3 m)", {"estimator": fcn, "fuser": {"type": "fusers.threshold", "options": {"max_sigma_m": 0.3}}}),
+        ("fcn 100%, 0.25 m grid", {"estimator": fcn, "resolution": 0.25}),
+        ("sparse interpolation", {"estimator": {"type": "estimators.sparse_interp"}}),
+        ("flat seabed", {"estimator": {"type": "estimators.flat"}}),
+        ("shape from shading", {"estimator": {"type": "estimators.shading"}}),
+        ("sparse interpolation, 0.25 m grid", {"estimator": {"type": "estimators.sparse_interp"}, "resolution": 0.25}),
+    ]
+
+
+def pipeline_for(survey: Path, name: str, spec: dict, out: Path) -> Path:
+    slug = "".join(ch if ch.isalnum() else "_" for ch in name)
+    sparse_type = spec.get("sparse", "sparse.altimeter")
+    sparse = {"type": sparse_type, "options": {"fraction": spec["sparse_fraction"], "seed": 1}} if "sparse_fraction" in spec else {"type": sparse_type}
+    doc = {
+        "version": 1, "crs": "auto",
+        "reader": {"type": "readers.npz", "options": {"paths": [str(survey / "lines" / "*.npz")]}},
+        "sparse_depth": sparse,
+        "estimator": spec["estimator"],
+        "fuser": spec.get("fuser", {"type": "fusers.weighted"}),
+        "grid": {"resolution_m": spec.get("resolution", 0.5)},
+        "writers": [{"type": "writers.geotiff", "options": {"depth_path": str(out / f"{slug}.tif"),
+                                                           "confidence_path": str(out / f"{slug}.conf.tif")}}],
+    }
+    path = out / f"{slug}.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("docs/results"))
+    parser.add_argument("--weights", default="builtin")
+    parser.add_argument("--work", type=Path, default=None, help="keep the simulated surveys and rasters here")
+    args = parser.parse_args()
+    started = time.perf_counter()
+    args.out.mkdir(parents=True, exist_ok=True)
+    work = args.work or Path(tempfile.mkdtemp(prefix="sssbathy-ablation-"))
+    results: dict[str, dict[str, dict]] = {}
+    for key, (preset, seed, overrides) in SURVEYS.items():
+        settings, _ = resolve_settings(preset, overrides, seed)
+        survey = simulate_survey(settings, work / key, seed)
+        out = work / key / "runs"
+        out.mkdir(exist_ok=True)
+        results[key] = {}
+        for name, spec in runs(args.weights):
+            t0 = time.perf_counter()
+            path = pipeline_for(survey.out_dir, name, spec, out)
+            run_pipeline(load_pipeline(path))
+            slug = path.stem
+            comparison = load_comparison(out / f"{slug}.tif", survey.terrain_path, out / f"{slug}.conf.tif")
+            m = metrics(comparison)
+            m["seconds"] = round(time.perf_counter() - t0, 1)
+            results[key][name] = {k: v for k, v in m.items() if k != "error_by_sigma"}
+            print(f"{key} {name:<40} MAE {m['mae_m']:.3f} m  RMSE {m['rmse_m']:.3f}  cells {m['cells']}  ({m['seconds']} s)", flush=True)
+            if name in ("fcn 100%", "sparse interpolation"):
+                plot_evaluation(comparison, m, args.out / f"{key}_{slug}.png", title=f"{key} ({preset}, seed {seed}): {name}")
+    total = time.perf_counter() - started
+    (args.out / "results.json").write_text(json.dumps({"seconds": round(total, 1), "weights": args.weights, "results": results}, indent=1))
+    (args.out / "results.md").write_text(tables(results, total, args.weights))
+    print(f"done in {total / 60:.1f} min; tables in {args.out / 'results.md'}")
+
+
+def tables(results: dict, seconds: float, weights: str) -> str:
+    """The Markdown tables of results.md (generated, never typed in)."""
+    lines = [f"Generated by `python benchmarks/ablation.py --weights {weights}` in {seconds / 60:.1f} min on this 2-core CPU machine.", ""]
+    lines += ["| run | D1 MAE (m) | D2 MAE (m) | D1 RMSE | D2 RMSE | paper D1 / D2 MAE |", "| --- | --- | --- | --- | --- | --- |"]
+    names = list(next(iter(results.values())))
+    for name in names:
+        d1, d2 = results["D1"][name], results["D2"][name]
+        paper = PAPER.get(name)
+        ref = " / ".join("-" if v is None else f"{v:.3f}" for v in paper) if paper else "-"
+        lines.append(f"| {name} | {d1['mae_m']:.3f} | {d2['mae_m']:.3f} | {d1['rmse_m']:.3f} | {d2['rmse_m']:.3f} | {ref} |")
+    lines += ["", "| run | D1 sigma ratio (top / bottom 10 %) | D2 sigma ratio | D1 coverage m^2 | D2 coverage m^2 |", "| --- | --- | --- | --- | --- |"]
+    for name in names:
+        d1, d2 = results["D1"][name], results["D2"][name]
+        lines.append(f"| {name} | {d1.get('sigma_informativeness_ratio', float('nan')):.2f} | {d2.get('sigma_informativeness_ratio', float('nan')):.2f} "
+                     f"| {d1['coverage_area_m2']:.0f} | {d2['coverage_area_m2']:.0f} |")
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    main()

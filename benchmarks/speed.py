@@ -1,0 +1,140 @@
+"""Throughput of each stage, the real-time factor of a whole run, peak memory, and fusion against GMT blockmean.
+
+    python benchmarks/speed.py [--lines 8] [--samples 2048] [--weights builtin]
+
+Simulates a survey (flat-lake terrain, 50 m range, --samples per side), then in this process:
+XTF read (pings/s), association (soundings/s), FCN inference (windows/s), fusion (points/s),
+GeoTIFF write (MB/s); then the whole pipeline (XTF -> altimeter -> FCN -> weighted fusion ->
+GeoTIFF) in a child process, timed, with its peak memory (ru_maxrss), once on the survey and
+once on a survey with twice the lines. Fusion is compared with `gmt blockmean -W` on the same
+points (binary input, same 0.5 m cells), when GMT is installed (Debian package gmt).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from sssbathy.association import associate, concat_soundings
+from sssbathy.estimators.fcn import FcnEstimator, FcnOptions
+from sssbathy.fusers.accumulator import CellAccumulator
+from sssbathy.geometry import place
+from sssbathy.products import SparseDepth
+from sssbathy.readers.xtf import XtfOptions, XtfReader
+from sssbathy.sim.settings import resolve_settings
+from sssbathy.sim.simulate import simulate_survey
+from sssbathy.sparse.altimeter import AltimeterOptions, AltimeterSource
+from sssbathy.stages.base import RunContext
+from sssbathy.writers.geotiff import write_raster
+
+PIPELINE = """version: 1
+crs: auto
+reader: {{type: readers.xtf, options: {{paths: ["{lines}/*.xtf"]}}}}
+sparse_depth: {{type: sparse.altimeter}}
+estimator: {{type: estimators.fcn, options: {{weights: {weights}}}}}
+fuser: {{type: fusers.weighted}}
+grid: {{resolution_m: 0.5}}
+writers: [{{type: writers.geotiff, options: {{depth_path: "{out}/depth.tif", confidence_path: "{out}/confidence.tif"}}}}]
+"""
+
+
+def simulate(root: Path, lines: int, samples: int) -> Path:
+    overrides = {"lines": lines, "crossing_lines": 0, "samples": samples, "width_m": 20.0 * lines + 80.0, "height_m": 200.0,
+                 "line_spacing_m": 20.0}
+    settings, _ = resolve_settings("flat-lake", overrides, seed=77)
+    return simulate_survey(settings, root, seed=77).out_dir
+
+
+def whole_run(survey: Path, weights: str, out: Path) -> dict:
+    out.mkdir(parents=True, exist_ok=True)
+    pipeline = out / "pipeline.yaml"
+    pipeline.write_text(PIPELINE.format(lines=survey / "lines", weights=weights, out=out))
+    code = ("import resource, time, sys; from pathlib import Path; from sssbathy.pipeline import load_pipeline, run_pipeline; "
+            "t=time.perf_counter(); s=run_pipeline(load_pipeline(Path(sys.argv[1]))); el=time.perf_counter()-t; "
+            "dur=sum(l['duration_s'] for l in s.lines); print(el, dur, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, "
+            "sum(l['pings'] for l in s.lines), sum(l['points'] for l in s.lines))")
+    result = subprocess.run([sys.executable, "-c", code, str(pipeline)], capture_output=True, text=True, check=True)
+    seconds, duration, rss_kb, pings, points = result.stdout.split()[-5:]
+    return {"seconds": float(seconds), "survey_s": float(duration), "peak_mb": int(rss_kb) / 1024,
+            "pings": int(pings), "points": int(points), "real_time_factor": float(duration) / float(seconds)}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--lines", type=int, default=8)
+    parser.add_argument("--samples", type=int, default=2048)
+    parser.add_argument("--weights", default="builtin")
+    args = parser.parse_args()
+    report: dict = {"lines": args.lines, "samples_per_side": args.samples}
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        survey = simulate(root / "survey", args.lines, args.samples)
+        files = sorted((survey / "lines").glob("*.xtf"))
+        ctx = RunContext(crs=None, resolution_m=0.5)
+        reader = XtfReader(XtfOptions(paths=["x"]), ctx)
+        t = time.perf_counter()
+        swaths = [reader.read(p) for p in files]
+        read_s = time.perf_counter() - t
+        pings = sum(s.n_pings for s in swaths)
+        report["xtf_read_pings_per_s"] = pings / read_s
+        from sssbathy.crs import auto_crs
+
+        crs = auto_crs(swaths[0].x, swaths[0].y, swaths[0].crs)
+        swaths = [s.to_crs(crs) for s in swaths]
+        ctx.crs = crs
+        source = AltimeterSource(AltimeterOptions(), ctx)
+        own = [source.soundings(s) for s in swaths]
+        everything = concat_soundings(own)
+        t = time.perf_counter()
+        images = [associate(s, everything) for s in swaths]
+        assoc_s = time.perf_counter() - t
+        report["association_soundings_per_s"] = everything.count * len(swaths) / assoc_s
+        estimator = FcnEstimator(FcnOptions(weights=args.weights), ctx)
+        estimator.members()
+        t = time.perf_counter()
+        estimates = [estimator.estimate(s, SparseDepth(o, i)) for s, o, i in zip(swaths[:2], own[:2], images[:2])]
+        fcn_s = time.perf_counter() - t
+        window = int(estimator.members()[0].meta["window_pings"])
+        windows = sum(2 * int(np.ceil(s.n_pings / (window * (1 - 0.5)))) for s in swaths[:2]) * len(estimator.members())
+        report["fcn_windows_per_s"] = windows / fcn_s
+        points = [place(s, e) for s, e in zip(swaths[:2], estimates)]
+        x = np.concatenate([p.x for p in points]); y = np.concatenate([p.y for p in points])
+        z = np.concatenate([p.depth_m for p in points]); w = 1.0 / np.concatenate([p.sigma_m for p in points]) ** 2
+        acc = CellAccumulator(0.5)
+        t = time.perf_counter()
+        acc.add(x, y, z, w, w)
+        grid = acc.grid(crs)
+        fuse_s = time.perf_counter() - t
+        report["fusion_points"] = int(x.size)
+        report["fusion_points_per_s"] = x.size / fuse_s
+        t = time.perf_counter()
+        write_raster(root / "d.tif", np.nan_to_num(grid.depth_m, nan=-9999.0), grid, "depth", {})
+        report["geotiff_write_mb_per_s"] = grid.depth_m.nbytes / 1e6 / (time.perf_counter() - t)
+        if shutil.which("gmt"):
+            table = np.c_[x, y, z, w].astype(np.float64)
+            table.tofile(root / "points.bin")
+            region = f"{x.min():.2f}/{x.max():.2f}/{y.min():.2f}/{y.max():.2f}"
+            t = time.perf_counter()
+            subprocess.run(["gmt", "blockmean", str(root / "points.bin"), "-bi4d", "-bo3d", f"-R{region}", "-I0.5", "-W"],
+                           stdout=open(root / "gmt.bin", "wb"), check=True)
+            gmt_s = time.perf_counter() - t
+            report["gmt_blockmean_s"] = gmt_s
+            report["sssbathy_fusion_s"] = fuse_s
+            report["fusion_speedup_vs_gmt"] = gmt_s / fuse_s
+        report["whole_run"] = whole_run(survey, args.weights, root / "run1")
+        bigger = simulate(root / "survey2", 2 * args.lines, args.samples)
+        report["whole_run_twice_the_lines"] = whole_run(bigger, args.weights, root / "run2")
+    print(json.dumps(report, indent=1))
+
+
+if __name__ == "__main__":
+    main()
