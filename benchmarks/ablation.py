@@ -109,8 +109,8 @@ def main() -> None:
                 plot_evaluation(comparison, m, args.out / f"{key}_{slug}.png", title=f"{key} ({preset}, seed {seed}): {name}")
     total = time.perf_counter() - started
     (args.out / "results.json").write_text(json.dumps({"seconds": round(total, 1), "weights": args.weights, "results": results}, indent=1))
-    (args.out / "results.md").write_text(tables(results, total, args.weights))
-    print(f"done in {total / 60:.1f} min; tables in {args.out / 'results.md'}")
+    (args.out / "tables.md").write_text(tables(results, total, args.weights))
+    print(f"done in {total / 60:.1f} min; tables in {args.out / 'tables.md'}; run benchmarks/write_results.py for docs/results.md")
 
 
 def tables(results: dict, seconds: float, weights: str) -> str:

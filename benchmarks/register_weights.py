@@ -42,6 +42,35 @@ def entry(files: list[Path], name: str, description: str) -> dict:
                          "python benchmarks/register_weights.py /tmp/sssbathy-weights"]}
 
 
+def plot_curves(registry: dict, path: Path) -> None:
+    """Training and validation NLL, and validation MAE, per epoch for every shipped member."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    for name, value in registry.items():
+        for member in value["members"]:
+            meta = load_checkpoint(WEIGHTS_DIR / member["file"]).meta
+            history = meta["history"]
+            epochs = [h["epoch"] for h in history]
+            label = member["file"]
+            axes[0].plot(epochs, [h["train_nll"] for h in history], "--", label=f"{label} train")
+            axes[0].plot(epochs, [h["val_nll"] for h in history], "-", label=f"{label} val")
+            axes[1].plot(epochs, [h["val_mae_m"] for h in history], "-o", ms=3, label=label)
+    axes[0].set_xlabel("epoch (100 steps of 8 crops)")
+    axes[0].set_ylabel("Laplace NLL (per-range units)")
+    axes[1].set_xlabel("epoch")
+    axes[1].set_ylabel("validation MAE (m)")
+    axes[0].legend(fontsize=6)
+    axes[1].legend(fontsize=6)
+    fig.suptitle("training of the shipped weights (CPU, benchmarks/train_shipped_weights.sh)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
 def main() -> None:
     root = Path(sys.argv[1])
     registry = {
@@ -51,6 +80,7 @@ def main() -> None:
                                        "the same FCN trained with the sparse-depth channel zeroed (the no-sparse ablation)"),
     }
     REGISTRY.write_text(json.dumps(registry, indent=1) + "\n")
+    plot_curves(registry, Path(__file__).resolve().parents[1] / "docs" / "figures" / "training_curves.png")
     for name, value in registry.items():
         print(name, [m["file"] for m in value["members"]], [m["sha256"][:12] for m in value["members"]])
 

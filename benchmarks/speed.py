@@ -134,6 +134,9 @@ def main() -> None:
         bigger = simulate(root / "survey2", 2 * args.lines, args.samples)
         report["whole_run_twice_the_lines"] = whole_run(bigger, args.weights, root / "run2")
     print(json.dumps(report, indent=1))
+    out = Path(__file__).resolve().parents[1] / "docs" / "results" / "speed.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(report, indent=1))
 
 
 if __name__ == "__main__":

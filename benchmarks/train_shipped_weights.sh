@@ -5,6 +5,10 @@
 set -euo pipefail
 data=${1:-/tmp/sssbathy-train/data}
 out=${2:-/tmp/sssbathy-weights}
-common=(--epochs 20 --steps 100 --batch 8 --crop 128 --width 8 --blocks 7 --lr 1e-3 --max-minutes 11)
-sssbathy -v train "$data" --out "$out/ensemble" --ensemble 3 --seed 0 "${common[@]}"
+resume=(${RESUME:+--resume})
+common=(--epochs 20 --steps 100 --batch 8 --crop 128 --width 8 --blocks 7 --lr 1e-3 --max-minutes 5)
+sssbathy -v train "$data" --out "$out/ensemble" --ensemble 3 --seed 0 "${common[@]}" "${resume[@]}"
 sssbathy -v train "$data" --out "$out/sidescan-only" --seed 10 --zero-sparse "${common[@]}"
+# The shipped ensemble members 1 and 2 were then trained on (resumed) to 11 minutes each:
+#   sssbathy -v train "$data" --out "$out/ensemble/member_1" --seed 1 --epochs 20 --steps 100 --batch 8 \
+#       --crop 128 --width 8 --blocks 7 --lr 1e-3 --max-minutes 11 --resume      (and member_2 with --seed 2)

@@ -62,3 +62,10 @@ def test_quickstart_rasters_and_point_cloud(quickstart: Path) -> None:
     assert len(cloud.points) > 500_000 and cloud.has_colors()
     z = np.asarray(cloud.points)[:, 2]
     assert 25.0 <= z.min() and z.max() <= 27.5
+
+
+def test_quickstart_quicklook_and_soundings(quickstart: Path) -> None:
+    png = (quickstart / "quicklook.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 50_000
+    rows = (quickstart / "soundings.csv").read_text().splitlines()
+    assert rows[0].startswith("easting,northing,depth_m") and len(rows) == 461  # header + one per ping

@@ -155,7 +155,8 @@ def train(dataset: Path, out_dir: Path, settings: TrainSettings, resume: bool = 
         state = json.loads(blob["progress"])
         history, best, start_epoch = state["history"], state["best"], state["epoch"]
         log.info("resuming %s at epoch %d", out_dir, start_epoch)
-    started = time.perf_counter()
+    # Minutes count the whole training, across resumes, so max_minutes is a total budget.
+    started = time.perf_counter() - (history[-1]["minutes"] * 60.0 if history else 0.0)
     provenance = {"dataset": str(dataset), "surveys": sorted({line["survey"] for line in meta["lines"]}),
                   "lines": len(meta["lines"]), "windows": meta["splits"], "sparse_source": meta.get("sparse_source")}
     for epoch in range(start_epoch, settings.epochs):

@@ -1,0 +1,57 @@
+"""Assemble docs/results.md from what the benchmarks wrote (never typed in).
+
+    python benchmarks/write_results.py
+
+Reads docs/results/results.json and tables.md (benchmarks/ablation.py) and
+docs/results/speed.json (benchmarks/speed.py).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+
+
+def main() -> None:
+    results = json.loads((DOCS / "results" / "results.json").read_text())
+    tables = (DOCS / "results" / "tables.md").read_text()
+    parts = ["# Results", "",
+             "All figures below were produced by the commands named, on this project's 2-core CPU machine; nothing is typed in.", "",
+             "## Ablation on held-out simulated surveys", "",
+             "D1: gothenburg-like (9-25 m, hills, boulder fields), seed 901, 6 east-west lines (orthogonal to the north-south",
+             "lines of every training survey). D2: flat-lake-like (10-14 m), seed 902, 6 north-south lines. Both 200 x 200 m,",
+             "50 m range, default (not randomised) sonar parameters, navigation errors on. 0.5 m grid and confidence-weighted",
+             "fusion unless the row says otherwise; MAE over the cells with an estimate, against the simulated terrain averaged",
+             "over each cell. The paper's column is its real-data result (different data: it is a reference, not a target",
+             "reached).", "", tables, "",
+             "![D1 fcn](results/D1_fcn_100_.png)", "", "![D1 sparse interpolation](results/D1_sparse_interpolation.png)", "",
+             "![D2 fcn](results/D2_fcn_100_.png)", ""]
+    speed = DOCS / "results" / "speed.json"
+    if speed.is_file():
+        s = json.loads(speed.read_text())
+        w1, w2 = s["whole_run"], s["whole_run_twice_the_lines"]
+        parts += ["## Speed (`python benchmarks/speed.py`)", "",
+                  f"Survey: {s['lines']} lines (flat-lake terrain), {s['samples_per_side']} samples per side, 50 m range.", "",
+                  "| stage | throughput |", "| --- | --- |",
+                  f"| XTF read | {s['xtf_read_pings_per_s']:,.0f} pings/s |",
+                  f"| association | {s['association_soundings_per_s']:,.0f} soundings/s (sounding-line pairs) |",
+                  f"| FCN inference (ensemble members x windows) | {s['fcn_windows_per_s']:,.1f} windows/s |",
+                  f"| fusion | {s['fusion_points_per_s']:,.0f} points/s ({s['fusion_points']:,} points) |",
+                  f"| GeoTIFF write | {s['geotiff_write_mb_per_s']:,.1f} MB/s |", ""]
+        if "fusion_speedup_vs_gmt" in s:
+            parts += [f"Fusion of the same {s['fusion_points']:,} points at 0.5 m: sssbathy {s['sssbathy_fusion_s']:.2f} s, "
+                      f"`gmt blockmean -W` (binary input) {s['gmt_blockmean_s']:.2f} s: **{s['fusion_speedup_vs_gmt']:.1f}x** (target 5x).", ""]
+        parts += ["| whole run (XTF -> altimeter -> FCN -> weighted fusion -> GeoTIFF) | survey | processing | real-time factor | peak memory |",
+                  "| --- | --- | --- | --- | --- |",
+                  f"| {s['lines']} lines, {w1['pings']:,} pings | {w1['survey_s']:.0f} s | {w1['seconds']:.1f} s | {w1['real_time_factor']:.1f}x | {w1['peak_mb']:.0f} MB |",
+                  f"| {2 * s['lines']} lines, {w2['pings']:,} pings | {w2['survey_s']:.0f} s | {w2['seconds']:.1f} s | {w2['real_time_factor']:.1f}x | {w2['peak_mb']:.0f} MB |",
+                  "", "Target: at least 20x real time; peak memory bounded by the grid and one line, not the survey size.", ""]
+    parts += [f"Ablation run time: {results['seconds'] / 60:.1f} min (`python benchmarks/ablation.py --weights {results['weights']}`)."]
+    (DOCS / "results.md").write_text("\n".join(parts) + "\n")
+    print("wrote", DOCS / "results.md")
+
+
+if __name__ == "__main__":
+    main()
