@@ -1,5 +1,5 @@
 # Set-up and the two everyday commands. Each target installs whatever is missing first:
-#   make demo   run the quickstart pipeline on the shipped example survey
+#   make demo   run the shipped network (and the flat-seabed quickstart) on the shipped example survey
 #   make test   run the test suite
 # Override the interpreter with `make PYTHON=python3.12 ...`.
 
@@ -11,6 +11,7 @@ STAMP  := $(VENV)/.sssbathy-installed
 .PHONY: demo test install system-deps clean
 
 demo: $(STAMP)
+	$(BIN)/sssbathy run examples/fcn.yaml
 	$(BIN)/sssbathy run examples/quickstart.yaml
 
 test: $(STAMP)

@@ -51,7 +51,7 @@ def runs(weights: str) -> list[tuple[str, dict]]:
         ("fcn 0% (sidescan only)", {"estimator": {"type": "estimators.fcn", "options": {"weights": f"{weights}-sidescan-only"}},
                                     "sparse": "sparse.none"}),
         ("fcn 100%, plain mean", {"estimator": fcn, "fuser": {"type": "fusers.mean"}}),
-        ("fcn 100%, thresholded (sigma <= 0.3 m)", {"estimator": fcn, "fuser": {"type": "fusers.threshold", "options": {"max_sigma_m": 0.3}}}),
+        ("fcn 100%, thresholded (sigma <= 0.9 m)", {"estimator": fcn, "fuser": {"type": "fusers.threshold", "options": {"max_sigma_m": 0.9}}}),
         ("fcn 100%, 0.25 m grid", {"estimator": fcn, "resolution": 0.25}),
         ("sparse interpolation", {"estimator": {"type": "estimators.sparse_interp"}}),
         ("flat seabed", {"estimator": {"type": "estimators.flat"}}),
