@@ -73,11 +73,13 @@ def main() -> None:
     parser.add_argument("--lines", type=int, default=8)
     parser.add_argument("--samples", type=int, default=2048)
     parser.add_argument("--weights", default="builtin")
+    parser.add_argument("--work", type=Path, default=None, help="keep (and reuse) the simulated surveys here")
     args = parser.parse_args()
     report: dict = {"lines": args.lines, "samples_per_side": args.samples}
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        survey = simulate(root / "survey", args.lines, args.samples)
+        keep = args.work or root
+        survey = keep / "survey" if (keep / "survey" / "manifest.json").is_file() else simulate(keep / "survey", args.lines, args.samples)
         files = sorted((survey / "lines").glob("*.xtf"))
         ctx = RunContext(crs=None, resolution_m=0.5)
         reader = XtfReader(XtfOptions(paths=["x"]), ctx)
@@ -122,16 +124,25 @@ def main() -> None:
         if shutil.which("gmt"):
             table = np.c_[x, y, z, w].astype(np.float64)
             table.tofile(root / "points.bin")
-            region = f"{x.min():.2f}/{x.max():.2f}/{y.min():.2f}/{y.max():.2f}"
+            # GMT wants the region on the cell lattice: snap outward to multiples of 0.5 m.
+            lo_x, hi_x = np.floor(x.min() / 0.5) * 0.5, np.ceil(x.max() / 0.5) * 0.5
+            lo_y, hi_y = np.floor(y.min() / 0.5) * 0.5, np.ceil(y.max() / 0.5) * 0.5
+            region = f"{lo_x:.1f}/{hi_x:.1f}/{lo_y:.1f}/{hi_y:.1f}"
             t = time.perf_counter()
-            subprocess.run(["gmt", "blockmean", str(root / "points.bin"), "-bi4d", "-bo3d", f"-R{region}", "-I0.5", "-W"],
-                           stdout=open(root / "gmt.bin", "wb"), check=True)
+            with open(root / "gmt.bin", "wb") as sink:
+                subprocess.run(["gmt", "blockmean", str(root / "points.bin"), "-bi4d", "-bo3d", f"-R{region}", "-I0.5", "-W"],
+                               stdout=sink, check=True)
             gmt_s = time.perf_counter() - t
+            gmt_cells = (root / "gmt.bin").stat().st_size // 32  # -W writes x, y, z, w
+            if gmt_cells == 0:
+                raise RuntimeError("gmt blockmean wrote no cells")
+            report["gmt_cells"] = int(gmt_cells)
+            report["sssbathy_cells"] = int((grid.count > 0).sum())
             report["gmt_blockmean_s"] = gmt_s
             report["sssbathy_fusion_s"] = fuse_s
             report["fusion_speedup_vs_gmt"] = gmt_s / fuse_s
         report["whole_run"] = whole_run(survey, args.weights, root / "run1")
-        bigger = simulate(root / "survey2", 2 * args.lines, args.samples)
+        bigger = keep / "survey2" if (keep / "survey2" / "manifest.json").is_file() else simulate(keep / "survey2", 2 * args.lines, args.samples)
         report["whole_run_twice_the_lines"] = whole_run(bigger, args.weights, root / "run2")
     print(json.dumps(report, indent=1))
     out = Path(__file__).resolve().parents[1] / "docs" / "results" / "speed.json"

@@ -19,6 +19,7 @@ from shapely.geometry.base import BaseGeometry
 from sssbathy.products import FusedGrid
 
 TILE = 256
+DENSE_LIMIT = 16_000_000  # cells of one line's bounding box summed densely (128 MB of float64 sums)
 
 
 @dataclass
@@ -31,6 +32,13 @@ class _Tile:
     @classmethod
     def empty(cls) -> _Tile:
         return cls(*(np.zeros(TILE * TILE, dtype=np.float64) for _ in range(4)))
+
+
+def _offsets(values: np.ndarray, inv: float, origin: int) -> np.ndarray:
+    """``floor(values * inv) - origin`` for values at or above ``origin / inv``, as int64."""
+    scaled = np.multiply(values, inv)
+    np.subtract(scaled, origin, out=scaled)
+    return scaled.astype(np.int64)
 
 
 class CellAccumulator:
@@ -47,8 +55,48 @@ class CellAccumulator:
         """Add points (all 1-D arrays of equal length)."""
         if x.size == 0:
             return
-        ix = np.floor(x / self.resolution_m).astype(np.int64)
-        iy = np.floor(y / self.resolution_m).astype(np.int64)
+        inv = 1.0 / self.resolution_m
+        x0, y0 = int(np.floor(x.min() * inv)), int(np.floor(y.min() * inv))
+        # Cell offsets from the box corner: non-negative, so truncation is floor. Done in place to
+        # keep the passes over ten-million-point lines few.
+        cx = _offsets(x, inv, x0)
+        cy = _offsets(y, inv, y0)
+        width, height = int(cx.max()) + 1, int(cy.max()) + 1
+        if width * height <= DENSE_LIMIT:
+            self._add_dense(cx, cy, x0, y0, width, height, depth, weight, inv_var)
+        else:
+            self._add_sorted(cx + x0, cy + y0, depth, weight, inv_var)
+        self.points_added += int(x.size)
+
+    def _add_dense(self, cx, cy, x0, y0, width, height, depth, weight, inv_var) -> None:
+        # One line covers a compact area: sum its points over their bounding box with four
+        # bincounts (no sort), then add the box into the tiles it overlaps.
+        flat = cy * width
+        flat += cx
+        size = width * height
+        same = weight is inv_var or np.shares_memory(weight, inv_var) and np.array_equal(weight, inv_var)
+        sums = [
+            np.bincount(flat, minlength=size).astype(np.float64),
+            np.bincount(flat, weights=weight, minlength=size),
+            np.bincount(flat, weights=weight * depth, minlength=size),
+        ]
+        sums.append(sums[1] if same else np.bincount(flat, weights=inv_var, minlength=size))
+        planes = [v.reshape(height, width) for v in sums]
+        for ty in range(y0 // TILE, (y0 + height - 1) // TILE + 1):
+            for tx in range(x0 // TILE, (x0 + width - 1) // TILE + 1):
+                gx0, gy0 = max(x0, tx * TILE), max(y0, ty * TILE)
+                gx1, gy1 = min(x0 + width, (tx + 1) * TILE), min(y0 + height, (ty + 1) * TILE)
+                box = (slice(gy0 - y0, gy1 - y0), slice(gx0 - x0, gx1 - x0))
+                if not planes[0][box].any():
+                    continue
+                tile = self._tiles.get((tx, ty))
+                if tile is None:
+                    tile = self._tiles[(tx, ty)] = _Tile.empty()
+                inner = (slice(gy0 - ty * TILE, gy1 - ty * TILE), slice(gx0 - tx * TILE, gx1 - tx * TILE))
+                for target, plane in zip((tile.count, tile.sum_w, tile.sum_wz, tile.sum_inv_var), planes):
+                    target.reshape(TILE, TILE)[inner] += plane[box]
+
+    def _add_sorted(self, ix, iy, depth, weight, inv_var) -> None:
         tx, ty = ix // TILE, iy // TILE
         local = (iy - ty * TILE) * TILE + (ix - tx * TILE)
         # One key per tile; sorting groups the points of each tile together.
@@ -57,6 +105,7 @@ class CellAccumulator:
         key_sorted = key[order]
         starts = np.flatnonzero(np.r_[True, key_sorted[1:] != key_sorted[:-1]])
         ends = np.r_[starts[1:], key_sorted.size]
+        n = TILE * TILE
         for start, end in zip(starts, ends):
             idx = order[start:end]
             tile_key = (int(tx[idx[0]]), int(ty[idx[0]]))
@@ -64,12 +113,10 @@ class CellAccumulator:
             if tile is None:
                 tile = self._tiles[tile_key] = _Tile.empty()
             cells = local[idx]
-            n = TILE * TILE
             tile.count += np.bincount(cells, minlength=n)
             tile.sum_w += np.bincount(cells, weights=weight[idx], minlength=n)
             tile.sum_wz += np.bincount(cells, weights=weight[idx] * depth[idx], minlength=n)
             tile.sum_inv_var += np.bincount(cells, weights=inv_var[idx], minlength=n)
-        self.points_added += int(x.size)
 
     @property
     def memory_bytes(self) -> int:

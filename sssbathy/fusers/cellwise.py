@@ -55,7 +55,7 @@ class _CellFuser(Fuser):
             keep &= sigma <= limit
         self.dropped += int(points.count - keep.sum())
         inv_var = 1.0 / sigma[keep] ** 2
-        weight = inv_var if self.weighted else np.ones_like(inv_var)
+        weight = inv_var if self.weighted else np.ones_like(inv_var)  # the same array: summed once
         self.accumulator.add(points.x[keep], points.y[keep], points.depth_m[keep], weight, inv_var)
 
     def result(self) -> FusedGrid | None:
