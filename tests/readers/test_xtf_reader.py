@@ -39,7 +39,10 @@ def test_counts_range_and_samples(scotsman_xtf: Path) -> None:
 
 
 def test_dropped_ping_is_warned(scotsman_xtf: Path, caplog: pytest.LogCaptureFixture) -> None:
-    _reader().read(scotsman_xtf)
+    import logging
+
+    with caplog.at_level(logging.WARNING):  # a CLI test earlier may have raised the root level
+        _reader().read(scotsman_xtf)
     assert "dropped 1 of 461 pings" in caplog.text
 
 
