@@ -53,3 +53,16 @@ def normalize(image: np.ndarray) -> np.ndarray:
     with np.errstate(divide="ignore"):
         ratio = np.log(np.maximum(data, 1e-3) / median[None, :])
     return np.clip(ratio, -CLIP, CLIP).astype(np.float32)
+
+
+def running_mean(image: np.ndarray, width: int, axis: int) -> np.ndarray:
+    """Centred running mean of ``width`` samples along ``axis`` (edges padded with their value)."""
+    if width <= 1:
+        return image
+    kernel = np.ones(width) / width
+    half = width // 2
+
+    def smooth(v: np.ndarray) -> np.ndarray:
+        return np.convolve(np.pad(v, half, mode="edge"), kernel, mode="valid")[: v.size]
+
+    return np.apply_along_axis(smooth, axis, image)

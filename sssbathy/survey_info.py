@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import datetime as dt
 from pathlib import Path
 from typing import Any
 
@@ -11,6 +10,7 @@ from pyproj import Transformer
 
 from sssbathy.errors import DataFileError
 from sssbathy.formats.npz import load_swath
+from sssbathy.geojson import iso_utc
 from sssbathy.readers.xtf import XtfOptions, XtfReader
 from sssbathy.stages.base import RunContext
 from sssbathy.swath import Swath
@@ -27,10 +27,6 @@ def read_any(path: Path, nav_crs: str | None = None) -> Swath:
     if suffix == ".npz":
         return load_swath(path)
     raise DataFileError(f"{path}: unknown survey file type {suffix!r} (expected .xtf or .npz)")
-
-
-def _iso(seconds: float) -> str:
-    return dt.datetime.fromtimestamp(seconds, tz=dt.timezone.utc).isoformat(timespec="milliseconds")
 
 
 def _span(values: np.ndarray, unit: str, digits: int = 2) -> str:
@@ -54,7 +50,7 @@ def describe(swath: Swath) -> dict[str, Any]:
         "sample spacing": _span(swath.sample_spacing_m, "m", 4),
         "sound speed": _span(swath.sound_speed_mps, "m/s", 1),
         "frequency": f"{swath.frequency_hz / 1000:.0f} kHz" if swath.frequency_hz else "unknown",
-        "time span": f"{_iso(swath.time_s[0])} to {_iso(swath.time_s[-1])} ({swath.duration_s:.1f} s)",
+        "time span": f"{iso_utc(swath.time_s[0])} to {iso_utc(swath.time_s[-1])} ({swath.duration_s:.1f} s)",
         "navigation crs": swath.crs.to_string(),
         "longitude": _span(lon, "deg", 6),
         "latitude": _span(lat, "deg", 6),

@@ -22,7 +22,7 @@ import numpy as np
 
 from sssbathy.errors import DataError
 from sssbathy.estimators.flat import bridge_gaps, nadir_from_image
-from sssbathy.intensity import downsample_bins, normalize
+from sssbathy.intensity import downsample_bins, normalize, running_mean
 from sssbathy.options import StageOptions, option
 from sssbathy.products import DepthEstimate, SparseDepth
 from sssbathy.stages.base import Estimator
@@ -66,8 +66,7 @@ class ShadingEstimator(Estimator):
             # Smooth in the log domain: the per-bin median then maps to q = 1 and speckle averages out
             # symmetrically instead of biasing every slope towards the sonar.
             log_q = normalize(downsample_bins(getattr(swath, side), o.bins)).astype(np.float64)
-            kernel = np.ones(o.smoothing_pings) / o.smoothing_pings
-            log_q = np.apply_along_axis(lambda v: np.convolve(np.pad(v, o.smoothing_pings // 2, mode="edge"), kernel, "valid")[: v.size], 0, log_q)
+            log_q = running_mean(log_q, o.smoothing_pings, axis=0)
             q = np.exp(log_q)
             dz = np.full(r_bins.shape, np.nan)
             ground = np.zeros(swath.n_pings)

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sssbathy.intensity import running_mean
 from sssbathy.swath import Swath
 
 
@@ -69,13 +70,7 @@ def _running(values: np.ndarray, width: int, func) -> np.ndarray:
 
 
 def _box_smooth(image: np.ndarray, pings: int, samples: int) -> np.ndarray:
-    out = image
-    for axis, width in ((0, pings), (1, samples)):
-        if width <= 1:
-            continue
-        kernel = np.ones(width) / width
-        out = np.apply_along_axis(lambda v: np.convolve(np.pad(v, width // 2, mode="edge"), kernel, mode="valid")[: v.size], axis, out)
-    return out
+    return running_mean(running_mean(image, pings, axis=0), samples, axis=1)
 
 
 def pick_side(image: np.ndarray, spacing_m: np.ndarray, settings: TrackerSettings) -> np.ndarray:

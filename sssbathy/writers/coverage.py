@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import datetime as dt
 import json
 from pathlib import Path
 from typing import Any
@@ -10,6 +9,7 @@ from typing import Any
 from shapely.geometry import LineString, mapping
 
 from sssbathy.atomic import atomic_path
+from sssbathy.geojson import feature_collection, iso_utc
 from sssbathy.options import OutputPath, StageOptions, option
 from sssbathy.products import FusedGrid, LineProduct, RunSummary
 from sssbathy.stages.base import RunContext, Writer
@@ -17,10 +17,6 @@ from sssbathy.stages.base import RunContext, Writer
 
 class CoverageOptions(StageOptions):
     path: OutputPath = option(description="GeoJSON file of line footprints")
-
-
-def _iso(seconds: float) -> str:
-    return dt.datetime.fromtimestamp(seconds, tz=dt.timezone.utc).isoformat(timespec="milliseconds")
 
 
 class CoverageWriter(Writer):
@@ -60,8 +56,8 @@ class CoverageWriter(Writer):
                     "line": product.index,
                     "file": str(swath.source),
                     "pings": swath.n_pings,
-                    "start": _iso(swath.time_s[0]),
-                    "end": _iso(swath.time_s[-1]),
+                    "start": iso_utc(swath.time_s[0]),
+                    "end": iso_utc(swath.time_s[-1]),
                     "area_m2": round(float(product.footprint.area), 1),
                     "points": product.points.count,
                 },
@@ -69,12 +65,7 @@ class CoverageWriter(Writer):
         )
 
     def finish(self, grid: FusedGrid | None, summary: RunSummary) -> list[Path]:
-        crs = self.context.crs
-        epsg = crs.to_epsg() if crs is not None else None
-        collection: dict[str, Any] = {"type": "FeatureCollection", "name": "sssbathy coverage"}
-        if epsg:
-            collection["crs"] = {"type": "name", "properties": {"name": f"urn:ogc:def:crs:EPSG::{epsg}"}}
-        collection["features"] = self._features + self._tracks
+        collection = feature_collection("sssbathy coverage", self.context.crs, self._features + self._tracks)
         with atomic_path(self.options.path) as tmp:
             tmp.write_text(json.dumps(collection, indent=1))
         return [self.options.path]

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import csv
-import datetime as dt
 import json
 from pathlib import Path
 from typing import Any
 
 from sssbathy.atomic import atomic_path
+from sssbathy.geojson import feature_collection, iso_utc
 from sssbathy.options import OutputPath, StageOptions, option
 from sssbathy.products import FusedGrid, LineProduct, RunSummary
 from sssbathy.stages.base import RunContext, Writer
@@ -43,7 +43,7 @@ class SoundingsWriter(Writer):
         s, swath = product.soundings, product.swath
         for i in range(s.count):
             k = int(s.ping[i])
-            stamp = dt.datetime.fromtimestamp(swath.time_s[k], tz=dt.timezone.utc).isoformat(timespec="milliseconds")
+            stamp = iso_utc(swath.time_s[k])
             self._rows.append((round(float(s.x[i]), 3), round(float(s.y[i]), 3), round(float(s.depth_m[i]), 3),
                                round(float(s.sigma_m[i]), 4), s.source, str(swath.source), k, stamp))
 
@@ -56,15 +56,11 @@ class SoundingsWriter(Writer):
                 table.writerows(self._rows)
             written.append(self.options.csv_path)
         if self.options.geojson_path is not None:
-            epsg = self.context.crs.to_epsg() if self.context.crs is not None else None
-            doc: dict[str, Any] = {"type": "FeatureCollection", "name": "sssbathy soundings"}
-            if epsg:
-                doc["crs"] = {"type": "name", "properties": {"name": f"urn:ogc:def:crs:EPSG::{epsg}"}}
-            doc["features"] = [
+            doc = feature_collection("sssbathy soundings", self.context.crs, [
                 {"type": "Feature", "geometry": {"type": "Point", "coordinates": [row[0], row[1]]},
                  "properties": dict(zip(COLUMNS[2:], row[2:]))}
                 for row in self._rows
-            ]
+            ])
             with atomic_path(self.options.geojson_path) as tmp:
                 tmp.write_text(json.dumps(doc))
             written.append(self.options.geojson_path)
