@@ -8,6 +8,7 @@ extent of the survey need not be known before the first line is read.
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,6 +21,7 @@ from sssbathy.products import FusedGrid
 
 TILE = 256
 DENSE_LIMIT = 16_000_000  # cells of one line's bounding box summed densely (128 MB of float64 sums)
+PARALLEL_POINTS = 2_000_000  # lines with more points are summed on two threads
 
 
 @dataclass
@@ -57,31 +59,50 @@ class CellAccumulator:
             return
         inv = 1.0 / self.resolution_m
         x0, y0 = int(np.floor(x.min() * inv)), int(np.floor(y.min() * inv))
-        # Cell offsets from the box corner: non-negative, so truncation is floor. Done in place to
-        # keep the passes over ten-million-point lines few.
-        cx = _offsets(x, inv, x0)
-        cy = _offsets(y, inv, y0)
-        width, height = int(cx.max()) + 1, int(cy.max()) + 1
+        width = int(np.floor(x.max() * inv)) - x0 + 1
+        height = int(np.floor(y.max() * inv)) - y0 + 1
         if width * height <= DENSE_LIMIT:
-            self._add_dense(cx, cy, x0, y0, width, height, depth, weight, inv_var)
+            planes = self._dense_sums(x, y, depth, weight, inv_var, inv, x0, y0, width, height)
+            self._add_planes(planes, x0, y0, width, height)
         else:
+            cx, cy = _offsets(x, inv, x0), _offsets(y, inv, y0)
             self._add_sorted(cx + x0, cy + y0, depth, weight, inv_var)
         self.points_added += int(x.size)
 
-    def _add_dense(self, cx, cy, x0, y0, width, height, depth, weight, inv_var) -> None:
-        # One line covers a compact area: sum its points over their bounding box with four
-        # bincounts (no sort), then add the box into the tiles it overlaps.
-        flat = cy * width
-        flat += cx
+    @staticmethod
+    def _dense_sums(x, y, depth, weight, inv_var, inv, x0, y0, width, height) -> list[np.ndarray]:
+        """Per-cell count, sum w, sum w z, sum 1/sigma^2 over the points' bounding box.
+
+        Large lines are split in two halves summed on two threads (numpy releases the GIL in
+        these loops), then added in a fixed order, so the result does not depend on timing.
+        """
         size = width * height
-        same = weight is inv_var or np.shares_memory(weight, inv_var) and np.array_equal(weight, inv_var)
-        sums = [
-            np.bincount(flat, minlength=size).astype(np.float64),
-            np.bincount(flat, weights=weight, minlength=size),
-            np.bincount(flat, weights=weight * depth, minlength=size),
-        ]
-        sums.append(sums[1] if same else np.bincount(flat, weights=inv_var, minlength=size))
-        planes = [v.reshape(height, width) for v in sums]
+        same = weight is inv_var
+
+        def part(sl: slice) -> list[np.ndarray]:
+            flat = _offsets(y[sl], inv, y0)
+            flat *= width
+            flat += _offsets(x[sl], inv, x0)
+            w = weight[sl]
+            sums = [np.bincount(flat, minlength=size).astype(np.float64),
+                    np.bincount(flat, weights=w, minlength=size),
+                    np.bincount(flat, weights=w * depth[sl], minlength=size)]
+            sums.append(sums[1] if same else np.bincount(flat, weights=inv_var[sl], minlength=size))
+            return sums
+
+        n = x.size
+        if n < PARALLEL_POINTS:
+            parts = [part(slice(None))]
+        else:
+            with ThreadPoolExecutor(2) as pool:
+                parts = list(pool.map(part, [slice(0, n // 2), slice(n // 2, n)]))
+        total = parts[0]
+        for other in parts[1:]:
+            total = [a + b for a, b in zip(total, other)]
+        return [v.reshape(height, width) for v in total]
+
+    def _add_planes(self, planes: list[np.ndarray], x0: int, y0: int, width: int, height: int) -> None:
+        """Add a dense block of per-cell sums (corner cell ``x0, y0``) into the tiles it overlaps."""
         for ty in range(y0 // TILE, (y0 + height - 1) // TILE + 1):
             for tx in range(x0 // TILE, (x0 + width - 1) // TILE + 1):
                 gx0, gy0 = max(x0, tx * TILE), max(y0, ty * TILE)
