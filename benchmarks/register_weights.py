@@ -33,6 +33,7 @@ def entry(files: list[Path], name: str, description: str) -> dict:
             "val_mae_m": [round(h["val_mae_m"], 4) for h in meta.get("history", [])],
             "minutes": round(meta["history"][-1]["minutes"], 1) if meta.get("history") else None,
             "training": meta.get("training"),
+            "source": str(source.parent),
         })
     first = load_checkpoint(WEIGHTS_DIR / members[0]["file"]).meta
     return {"description": description, "members": members, "architecture": first["architecture"],
@@ -52,8 +53,9 @@ def plot_curves(registry: dict, path: Path) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
     for name, value in registry.items():
         for member in value["members"]:
-            meta = load_checkpoint(WEIGHTS_DIR / member["file"]).meta
-            history = meta["history"]
+            # The whole run (history.json beside the checkpoint), not just the epochs up to the best.
+            full = Path(member.get("source", "")) / "history.json"
+            history = json.loads(full.read_text()) if full.is_file() else load_checkpoint(WEIGHTS_DIR / member["file"]).meta["history"]
             epochs = [h["epoch"] for h in history]
             label = member["file"]
             axes[0].plot(epochs, [h["train_nll"] for h in history], "--", label=f"{label} train")
@@ -65,7 +67,7 @@ def plot_curves(registry: dict, path: Path) -> None:
     axes[1].set_ylabel("validation MAE (m)")
     axes[0].legend(fontsize=6)
     axes[1].legend(fontsize=6)
-    fig.suptitle("training of the shipped weights (CPU, benchmarks/train_shipped_weights.sh)")
+    fig.suptitle("training of the shipped weights (CPU, benchmarks/train_shipped_weights.sh); the kept checkpoint is each run's best val NLL")
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)
