@@ -42,10 +42,7 @@ class FlatEstimator(Estimator):
     options: FlatOptions
 
     def estimate(self, swath: Swath, sparse: SparseDepth) -> DepthEstimate:
-        nadir = sparse.soundings.nadir_depth_m
-        if not np.isfinite(nadir).any():
-            nadir = nadir_from_image(swath, sparse.image)
-        nadir = bridge_gaps(nadir, self.options.max_gap_pings)
+        nadir = bridge_gaps(nadir_depth(swath, sparse), self.options.max_gap_pings)
         if not np.isfinite(nadir).any():
             raise DataError(
                 f"estimators.flat: {swath.source}: no nadir depth for any ping from {sparse.soundings.source} "
@@ -77,6 +74,13 @@ def bridge_gaps(values: np.ndarray, max_gap: int) -> np.ndarray:
     fill = missing[gap <= max_gap]
     out[fill] = np.interp(fill, finite, out[finite])
     return out
+
+
+def nadir_depth(swath: Swath, sparse: SparseDepth) -> np.ndarray:
+    """Per ping, the seabed depth under the sonar: the line's own soundings, or, for a line that
+    has none (``fraction`` < 1), the associated sounding nearest to nadir (NaN where neither)."""
+    own = sparse.soundings.nadir_depth_m
+    return own if np.isfinite(own).any() else nadir_from_image(swath, sparse.image)
 
 
 def nadir_from_image(swath: Swath, image: SparseImage) -> np.ndarray:

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from sssbathy.errors import DataError
-from sssbathy.estimators.flat import bridge_gaps, nadir_from_image
+from sssbathy.estimators.flat import bridge_gaps, nadir_depth
 from sssbathy.intensity import downsample_bins, normalize, running_mean
 from sssbathy.options import StageOptions, option
 from sssbathy.products import DepthEstimate, SparseDepth
@@ -50,10 +50,7 @@ class ShadingEstimator(Estimator):
 
     def estimate(self, swath: Swath, sparse: SparseDepth) -> DepthEstimate:
         o = self.options
-        nadir = sparse.soundings.nadir_depth_m
-        if not np.isfinite(nadir).any():
-            nadir = nadir_from_image(swath, sparse.image)
-        h = bridge_gaps(nadir - swath.sensor_depth_m, 10**9)
+        h = bridge_gaps(nadir_depth(swath, sparse) - swath.sensor_depth_m, 10**9)
         if not np.isfinite(h).any():
             raise DataError(f"estimators.shading: {swath.source}: no nadir depth to integrate from")
         h = np.where(np.isfinite(h), h, np.nanmedian(h))

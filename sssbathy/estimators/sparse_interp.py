@@ -7,7 +7,7 @@ from scipy.interpolate import LinearNDInterpolator, NearestNDInterpolator
 from scipy.spatial import cKDTree
 
 from sssbathy.errors import DataError
-from sssbathy.estimators.flat import bridge_gaps
+from sssbathy.estimators.flat import bridge_gaps, nadir_depth
 from sssbathy.geometry import slant_ranges
 from sssbathy.options import StageOptions, option
 from sssbathy.products import DepthEstimate, SparseDepth
@@ -54,11 +54,7 @@ def sparse_surface(swath: Swath, sparse: SparseDepth, side: str, r_s: np.ndarray
     coarser range bins.
     """
     along = np.r_[0.0, np.cumsum(np.hypot(np.diff(swath.x), np.diff(swath.y)))]
-    nadir = bridge_gaps(sparse.soundings.nadir_depth_m - swath.sensor_depth_m, 10**9)
-    if not np.isfinite(nadir).any():
-        from sssbathy.estimators.flat import nadir_from_image
-
-        nadir = bridge_gaps(nadir_from_image(swath, sparse.image) - swath.sensor_depth_m, 10**9)
+    nadir = bridge_gaps(nadir_depth(swath, sparse) - swath.sensor_depth_m, 10**9)
     mask = getattr(sparse.image, f"{side}_mask")
     k, i = np.nonzero(mask)
     native_r = (i + 0.5) * swath.sample_spacing_m[k]

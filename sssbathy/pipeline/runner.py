@@ -42,7 +42,6 @@ def run_pipeline(pipeline: Pipeline) -> RunSummary:
     sparse: SparseSource = pipeline.sparse_depth.cls(pipeline.sparse_depth.options, context)  # type: ignore[assignment]
     estimator: Estimator = pipeline.estimator.cls(pipeline.estimator.options, context)  # type: ignore[assignment]
     writers: list[Writer] = [spec.cls(spec.options, context) for spec in pipeline.writers]  # type: ignore[misc]
-    fuser: Fuser | None = None
     summary = RunSummary(grid=None)
     if pipeline.crs is not None:
         context.aoi = _aoi_in(pipeline, pipeline.crs)
@@ -71,7 +70,8 @@ def run_pipeline(pipeline: Pipeline) -> RunSummary:
             all_soundings.append(sparse.soundings(swath))
         survey_soundings = concat_soundings(all_soundings)
         log.info("%d soundings from %d lines", survey_soundings.count, len(all_soundings))
-        fuser = pipeline.fuser.cls(pipeline.fuser.options, context)  # type: ignore[assignment]
+        # Built once the output CRS is known (it may be "auto", resolved from the first line).
+        fuser: Fuser = pipeline.fuser.cls(pipeline.fuser.options, context)  # type: ignore[assignment]
         own = iter(all_soundings)
 
         # Pass 2: estimate, place, fuse and write line by line.
@@ -80,7 +80,7 @@ def run_pipeline(pipeline: Pipeline) -> RunSummary:
                 continue
             swath = reader.read(path).to_crs(context.crs)
             product = process_line(index, swath, next(own), survey_soundings, estimator)
-            fuser.add(product.points)  # type: ignore[union-attr]
+            fuser.add(product.points)
             for writer in writers:
                 writer.write_line(product)
             summary.lines.append(
@@ -98,7 +98,7 @@ def run_pipeline(pipeline: Pipeline) -> RunSummary:
                 "%s: %d pings, %d own soundings, %d associated, %d points placed", path, swath.n_pings,
                 product.soundings.count, product.sparse_image.count, product.points.count,
             )
-        summary.grid = fuser.result() if fuser is not None else None
+        summary.grid = fuser.result()
         for writer in writers:
             summary.outputs.extend(writer.finish(summary.grid, summary))
     except BaseException:
