@@ -2,13 +2,25 @@
 # How the shipped weights were trained (CPU, this 2-core machine); see docs/network.md.
 #   bash benchmarks/make_training_data.sh /tmp/sssbathy-train
 #   bash benchmarks/train_shipped_weights.sh /tmp/sssbathy-train/data /tmp/sssbathy-weights
+# The three ensemble members and the sidescan-only model train at the same time, one thread
+# each (four processes on two cores); each stops at its time budget, and the learning rate
+# follows a cosine over that budget. MEMBER_MINUTES / SIDESCAN_MINUTES change the budgets.
 set -euo pipefail
 data=${1:-/tmp/sssbathy-train/data}
 out=${2:-/tmp/sssbathy-weights}
+member_minutes=${MEMBER_MINUTES:-100}
+sidescan_minutes=${SIDESCAN_MINUTES:-60}
 resume=(${RESUME:+--resume})
-common=(--epochs 20 --steps 100 --batch 8 --crop 128 --width 8 --blocks 7 --lr 1e-3 --max-minutes 5)
-sssbathy -v train "$data" --out "$out/ensemble" --ensemble 3 --seed 0 "${common[@]}" "${resume[@]}"
-sssbathy -v train "$data" --out "$out/sidescan-only" --seed 10 --zero-sparse "${common[@]}"
-# The shipped ensemble members 1 and 2 were then trained on (resumed) to 11 minutes each:
-#   sssbathy -v train "$data" --out "$out/ensemble/member_1" --seed 1 --epochs 20 --steps 100 --batch 8 \
-#       --crop 128 --width 8 --blocks 7 --lr 1e-3 --max-minutes 11 --resume      (and member_2 with --seed 2)
+common=(--epochs 10000 --steps 100 --batch 8 --crop 128 --width 8 --blocks 7 --lr 1e-3)
+export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
+mkdir -p "$out/ensemble"
+pids=()
+for seed in 0 1 2; do
+  sssbathy -q train "$data" --out "$out/ensemble/member_$seed" --seed $seed "${common[@]}" \
+      --max-minutes "$member_minutes" "${resume[@]}" > "$out/member_$seed.log" 2>&1 &
+  pids+=($!)
+done
+sssbathy -q train "$data" --out "$out/sidescan-only" --seed 10 --zero-sparse "${common[@]}" \
+    --max-minutes "$sidescan_minutes" "${resume[@]}" > "$out/sidescan-only.log" 2>&1 &
+pids+=($!)
+for pid in "${pids[@]}"; do wait "$pid"; done

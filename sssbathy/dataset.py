@@ -16,6 +16,8 @@ Layout of a dataset folder (all arrays are ``.npy``, memory-mappable with ``np.l
   nadir gap, shadow, outside the terrain or the range);
 - ``<split>/prior.npy``: float16 ``(N, window, bins)``, the sparse depths interpolated over the
   window (m below the sonar), 0 where nothing is known (see :mod:`sssbathy.nn.inputs`);
+- ``<split>/distance.npy``: float16 ``(N, window, bins)``, distance (m) from each pixel to the
+  nearest known sparse depth, infinite where nothing is known;
 - ``<split>/index.json``: per window its line (index into ``meta.json`` lines), side, first ping
   and the line's slant range (m).
 
@@ -49,7 +51,7 @@ from sssbathy.swath import Swath
 log = logging.getLogger(__name__)
 
 FORMAT = "sssbathy-dataset"
-VERSION = 1
+VERSION = 2
 SPLITS = ("train", "val", "test")
 
 
@@ -71,6 +73,7 @@ class LineArrays:
     target: np.ndarray
     mask: np.ndarray
     prior: np.ndarray
+    distance: np.ndarray
 
 
 def line_arrays(swath: Swath, terrain: Raster, sparse: SparseDepth, bins: int) -> dict[str, LineArrays]:
@@ -84,7 +87,7 @@ def line_arrays(swath: Swath, terrain: Raster, sparse: SparseDepth, bins: int) -
         sparse_bins, _ = downsample_mean_valid(getattr(sparse_image, side), getattr(sparse_image, f"{side}_mask"), bins, min_share=1e-9)
         valid = draped.code[side] == SEABED
         target, mask = downsample_mean_valid(draped.altitude_m(swath, side), valid, bins)
-        out[side] = LineArrays(intensity, sparse_bins, target, mask, sparse_prior(swath, sparse, side, bins))
+        out[side] = LineArrays(intensity, sparse_bins, target, mask, *sparse_prior(swath, sparse, side, bins))
     return out
 
 
@@ -135,7 +138,7 @@ def build_dataset(surveys: list[SurveyInput], sparse: SparseSource, out_dir: Pat
                 index = len(lines_meta)
                 for side, a in arrays.items():
                     np.savez(tmp / f"{index}_{side}.npz", intensity=a.intensity, sparse=a.sparse, target=a.target, mask=a.mask,
-                             prior=a.prior)
+                             prior=a.prior, distance=a.distance)
                 lines_meta.append({"survey": survey.name, "file": str(path), "terrain": str(survey.terrain),
                                    "pings": swath.n_pings, "samples": swath.n_samples, "soundings_associated": image.count,
                                    "range_m": float(np.median(swath.slant_range_m))})
@@ -179,6 +182,7 @@ def _write_windows(tmp: Path, lines_meta: list[dict], out_dir: Path, window: int
         target = np.lib.format.open_memmap(folder / "target.npy", mode="w+", dtype=np.float16, shape=(n, window, bins))
         mask = np.lib.format.open_memmap(folder / "mask.npy", mode="w+", dtype=np.uint8, shape=(n, window, bins))
         prior = np.lib.format.open_memmap(folder / "prior.npy", mode="w+", dtype=np.float16, shape=(n, window, bins))
+        distance = np.lib.format.open_memmap(folder / "distance.npy", mode="w+", dtype=np.float16, shape=(n, window, bins))
         loaded: dict[tuple[int, str], dict] = {}
         for w, (index, side, start) in enumerate(items):
             key = (index, side)
@@ -193,9 +197,10 @@ def _write_windows(tmp: Path, lines_meta: list[dict], out_dir: Path, window: int
             target[w] = a["target"][sl]
             mask[w] = a["mask"][sl]
             prior[w] = a["prior"][sl]
-        for arr in (inputs, target, mask, prior):
+            distance[w] = a["distance"][sl]  # float16 keeps inf for "nothing known"
+        for arr in (inputs, target, mask, prior, distance):
             arr.flush()
-        del inputs, target, mask, prior
+        del inputs, target, mask, prior, distance
         (folder / "index.json").write_text(json.dumps(
             [{"line": i, "side": s, "ping": p, "range_m": lines_meta[i]["range_m"]} for i, s, p in items]))
     return {split: len(items) for split, items in plan.items()}

@@ -12,7 +12,7 @@ from sssbathy.errors import ConfigError
 from sssbathy.intensity import downsample_bins, downsample_mean_valid, normalize
 from sssbathy.nn.checkpoint import LoadedModel, load_checkpoint
 from sssbathy.nn.infer import predict_side
-from sssbathy.nn.inputs import sparse_prior, to_metres, window_inputs
+from sssbathy.nn.inputs import no_prior, sparse_prior, to_metres, window_inputs
 from sssbathy.options import StageOptions, option
 from sssbathy.products import DepthEstimate, SparseDepth
 from sssbathy.stages.base import Estimator, RunContext
@@ -83,8 +83,8 @@ class FcnEstimator(Estimator):
                 sp = np.zeros_like(intensity)
             else:
                 sp, _ = downsample_mean_valid(getattr(sparse.image, side), getattr(sparse.image, f"{side}_mask"), bins, 1e-9)
-            prior = np.zeros_like(intensity) if zero_sparse else sparse_prior(swath, sparse, side, bins)
-            x = window_inputs(intensity, sp, prior, swath.slant_range_m)
+            prior, distance = no_prior(intensity.shape) if zero_sparse else sparse_prior(swath, sparse, side, bins)
+            x = window_inputs(intensity, sp, prior, distance, swath.slant_range_m)
             mean, std = predict_side([m.model for m in members], x, window=window, overlap=self.options.overlap,
                                      batch=self.options.batch)
             dz = to_metres(mean, swath.slant_range_m)

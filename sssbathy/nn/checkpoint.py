@@ -25,7 +25,7 @@ from sssbathy.nn.model import Architecture, DepthFCN
 
 FORMAT = "sssbathy-fcn"
 FORMAT_VERSION = 1
-INPUTS = "intensity log-ratio | sparse depth below sonar / slant range | sparse-interpolation prior / slant range | slant range / max range"
+INPUTS = "intensity log-ratio | sparse depth below sonar / slant range | sparse-interpolation prior / slant range | slant range / max range | distance to nearest sparse depth / slant range"
 
 
 @dataclass

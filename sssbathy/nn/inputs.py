@@ -8,13 +8,19 @@ Channels of a window (pings x range bins, one side, nadir first):
 2. sparse prior: the sparse depths (the line's own nadir depth and every associated sounding)
    interpolated over the whole window (:func:`sssbathy.estimators.sparse_interp.sparse_surface`),
    divided by the slant range; 0 where nothing is known (the sidescan-only variant);
-3. range coordinate: the pixel's slant range divided by the ping's slant range, ``(i + 0.5) / bins``.
+3. range coordinate: the pixel's slant range divided by the ping's slant range, ``(i + 0.5) / bins``;
+4. distance to the nearest known sparse depth (in along-track metres x slant-range metres),
+   divided by the slant range and clipped to 1; 1 where nothing is known.
 
-Channels 2 and 3 are not in the paper. A fully convolutional network sees about 130 bins around
+Channels 2 to 4 are not in the paper. A fully convolutional network sees about 130 bins around
 a pixel, so far from a sounding it can neither see it nor tell where in the swath it is; these
 two channels give every pixel the coarse sparse-depth answer and its position, and the network
 predicts the *correction* to that prior from the sidescan: the output is ``prior + network mean``
 (the mean head starts at zero, so an untrained network reproduces the sparse interpolation).
+Channel 4 is there for the uncertainty: how far the prior is from anything measured is what
+mostly decides how wrong it can be, and a network that cannot see it (a sounding 100 bins away
+is outside its receptive field) cannot make its sigma grow with it, so the fuser's weights would
+not prefer the near-track estimate of one line over the far-range estimate of another.
 
 Output: seabed depth below the sonar *divided by the ping's slant range* (so one model serves
 any range setting), and its Laplace scale in the same unit. :func:`to_metres` is the one place
@@ -28,35 +34,50 @@ import numpy as np
 from sssbathy.products import SparseDepth
 from sssbathy.swath import Swath
 
-IN_CHANNELS = 4
+IN_CHANNELS = 5
 OUTPUT_MEANING = "seabed depth below the sonar / slant range = sparse prior + network mean; scale: Laplace scale, same unit"
 
 
-def window_inputs(intensity: np.ndarray, sparse_m: np.ndarray, prior_m: np.ndarray, slant_range_m: np.ndarray) -> np.ndarray:
-    """Stack ``(pings, bins)`` intensity, sparse depth (m) and prior (m) into ``(4, pings, bins)`` float32."""
+def window_inputs(intensity: np.ndarray, sparse_m: np.ndarray, prior_m: np.ndarray, distance_m: np.ndarray,
+                  slant_range_m: np.ndarray | float) -> np.ndarray:
+    """Stack ``(pings, bins)`` intensity, sparse depth (m), prior (m) and distance to it (m) into ``(5, pings, bins)`` float32.
+
+    ``slant_range_m`` is per ping (or one value for all); ``prior_m`` is 0 and ``distance_m``
+    infinite where nothing is known.
+    """
     pings, bins = intensity.shape
-    r = np.asarray(slant_range_m, dtype=np.float32).reshape(-1, 1)
+    r = np.broadcast_to(np.asarray(slant_range_m, dtype=np.float32).reshape(-1, 1), (pings, 1))
     prior = np.nan_to_num(np.asarray(prior_m, dtype=np.float32) / r, nan=0.0)
+    distance = np.nan_to_num(np.asarray(distance_m, dtype=np.float32) / r, nan=1.0, posinf=1.0)
     coord = ((np.arange(bins) + 0.5) / bins).astype(np.float32)[None, :]
     return np.stack([
         intensity.astype(np.float32),
-        (sparse_m / r).astype(np.float32),
+        (np.asarray(sparse_m, dtype=np.float32) / r),
         prior,
         np.broadcast_to(coord, (pings, bins)),
+        np.clip(distance, 0.0, 1.0),
     ]).astype(np.float32)
 
 
-def sparse_prior(swath: Swath, sparse: SparseDepth, side: str, bins: int) -> np.ndarray:
-    """The sparse depths interpolated over one side at ``bins`` range bins (m below the sonar); 0 if none."""
+def no_prior(shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """Prior and distance channels (in metres) when no sparse depth is used: 0 and infinitely far."""
+    return np.zeros(shape, np.float32), np.full(shape, np.inf, np.float32)
+
+
+def sparse_prior(swath: Swath, sparse: SparseDepth, side: str, bins: int) -> tuple[np.ndarray, np.ndarray]:
+    """The sparse depths interpolated over one side at ``bins`` range bins (m below the sonar), and the distance (m) to the nearest.
+
+    Without any sparse depth: :func:`no_prior`.
+    """
     from sssbathy.errors import DataError
     from sssbathy.estimators.sparse_interp import sparse_surface
 
     r_bins = (np.arange(bins) + 0.5)[None, :] * (swath.slant_range_m / bins)[:, None]
     try:
-        dz, _ = sparse_surface(swath, sparse, side, r_bins)
+        dz, distance = sparse_surface(swath, sparse, side, r_bins)
     except DataError:
-        return np.zeros(r_bins.shape, np.float32)
-    return dz.astype(np.float32)
+        return no_prior(r_bins.shape)
+    return dz.astype(np.float32), distance.astype(np.float32)
 
 
 def to_metres(value: np.ndarray, slant_range_m: np.ndarray) -> np.ndarray:

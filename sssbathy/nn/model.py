@@ -20,6 +20,8 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
+from sssbathy.nn.inputs import IN_CHANNELS
+
 EPS = 1e-6
 
 
@@ -27,7 +29,7 @@ EPS = 1e-6
 class Architecture:
     """Size of the network; stored in every checkpoint so that it is rebuilt exactly."""
 
-    in_channels: int = 4
+    in_channels: int = IN_CHANNELS
     width: int = 16
     blocks: int = 7
 

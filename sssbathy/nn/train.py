@@ -22,6 +22,7 @@ import torch
 
 from sssbathy.errors import ConfigError, DataFileError
 from sssbathy.nn.checkpoint import save_checkpoint
+from sssbathy.nn.inputs import no_prior, window_inputs
 from sssbathy.nn.model import Architecture, DepthFCN, laplace_nll
 from sssbathy.progress import progress
 
@@ -58,6 +59,9 @@ class WindowSet:
         self.target = np.load(base / "target.npy", mmap_mode="r")
         self.mask = np.load(base / "mask.npy", mmap_mode="r")
         self.prior = np.load(base / "prior.npy", mmap_mode="r")
+        if not (base / "distance.npy").is_file():
+            raise DataFileError(f"{base}: no distance.npy (a dataset from an older sssbathy; rebuild it with sssbathy dataset)")
+        self.distance = np.load(base / "distance.npy", mmap_mode="r")
         index = json.loads((base / "index.json").read_text())
         self.range_m = np.array([item["range_m"] for item in index], dtype=np.float32)
 
@@ -66,17 +70,21 @@ class WindowSet:
 
     def batch(self, idx: np.ndarray, crop: int | None, rng: np.random.Generator | None, zero_sparse: bool) -> tuple[torch.Tensor, ...]:
         """Network inputs, target (per slant range) and mask for windows ``idx``."""
-        window, bins = self.inputs.shape[2], self.inputs.shape[3]
+        window = self.inputs.shape[2]
         xs, ys, ms = [], [], []
-        coord = ((np.arange(bins) + 0.5) / bins).astype(np.float32)
         for i in idx:
             start = 0 if crop is None or rng is None else int(rng.integers(0, window - crop + 1))
             sl = slice(start, start + (crop or window))
             r = self.range_m[i]
             intensity = np.asarray(self.inputs[i, 0, sl], dtype=np.float32)
-            sparse = np.zeros_like(intensity) if zero_sparse else np.asarray(self.inputs[i, 1, sl], dtype=np.float32) / r
-            prior = np.zeros_like(intensity) if zero_sparse else np.asarray(self.prior[i, sl], dtype=np.float32) / r
-            x = np.stack([intensity, sparse, prior, np.broadcast_to(coord, intensity.shape)])
+            if zero_sparse:
+                sparse = np.zeros_like(intensity)
+                prior, distance = no_prior(intensity.shape)
+            else:
+                sparse = np.asarray(self.inputs[i, 1, sl], dtype=np.float32)
+                prior = np.asarray(self.prior[i, sl], dtype=np.float32)
+                distance = np.asarray(self.distance[i, sl], dtype=np.float32)
+            x = window_inputs(intensity, sparse, prior, distance, r)
             y = np.asarray(self.target[i, sl], dtype=np.float32)[None] / r
             m = np.asarray(self.mask[i, sl], dtype=np.float32)[None]
             if rng is not None and rng.random() < 0.5:  # along-track flip
@@ -141,7 +149,17 @@ def train(dataset: Path, out_dir: Path, settings: TrainSettings, resume: bool = 
     model = DepthFCN(arch).to(device)
     optimiser = torch.optim.AdamW(model.parameters(), lr=settings.lr, weight_decay=settings.weight_decay)
     total_steps = settings.epochs * settings.steps_per_epoch
-    schedule = torch.optim.lr_scheduler.LambdaLR(optimiser, lambda step: 0.5 * (1 + math.cos(math.pi * min(step, total_steps) / total_steps)))
+    clock = {"started": time.perf_counter()}
+
+    def cosine(step: int) -> float:
+        # The schedule follows whichever ends first, the steps or the time budget, so a run cut
+        # short by --max-minutes still ends with a small learning rate.
+        done = min(step, total_steps) / total_steps
+        if settings.max_minutes:
+            done = max(done, min(1.0, (time.perf_counter() - clock["started"]) / 60.0 / settings.max_minutes))
+        return 0.5 * (1 + math.cos(math.pi * done))
+
+    schedule = torch.optim.lr_scheduler.LambdaLR(optimiser, cosine)
     out_dir.mkdir(parents=True, exist_ok=True)
     history: list[dict[str, float]] = []
     best = math.inf
@@ -157,6 +175,7 @@ def train(dataset: Path, out_dir: Path, settings: TrainSettings, resume: bool = 
         log.info("resuming %s at epoch %d", out_dir, start_epoch)
     # Minutes count the whole training, across resumes, so max_minutes is a total budget.
     started = time.perf_counter() - (history[-1]["minutes"] * 60.0 if history else 0.0)
+    clock["started"] = started
     provenance = {"dataset": str(dataset), "surveys": sorted({line["survey"] for line in meta["lines"]}),
                   "lines": len(meta["lines"]), "windows": meta["splits"], "sparse_source": meta.get("sparse_source")}
     for epoch in range(start_epoch, settings.epochs):

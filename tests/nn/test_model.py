@@ -12,6 +12,7 @@ import torch
 from sssbathy.errors import DataFileError
 from sssbathy.nn.checkpoint import load_checkpoint, save_checkpoint, sha256_of
 from sssbathy.nn.infer import LAPLACE_STD, predict_side
+from sssbathy.nn.inputs import IN_CHANNELS
 from sssbathy.nn.model import Architecture, DepthFCN, laplace_nll
 
 TINY = Architecture(width=4, blocks=2)
@@ -20,7 +21,7 @@ META = {"bins": 64, "window_pings": 32}
 
 def test_shapes_and_positive_scale() -> None:
     model = DepthFCN(TINY)
-    mean, scale = model(torch.randn(2, 4, 32, 64))
+    mean, scale = model(torch.randn(2, IN_CHANNELS, 32, 64))
     assert mean.shape == scale.shape == (2, 1, 32, 64)
     assert (scale > 0).all()
 
@@ -52,7 +53,7 @@ def test_checkpoint_round_trip_and_refusals(tmp_path: Path) -> None:
     digest = save_checkpoint(model, path, META)
     assert digest == sha256_of(path)
     loaded = load_checkpoint(path, expected_sha256=digest, bins=64)
-    x = torch.randn(1, 4, 32, 64)
+    x = torch.randn(1, IN_CHANNELS, 32, 64)
     with torch.inference_mode():
         assert torch.equal(loaded.model(x)[0], model.eval()(x)[0])
     assert loaded.meta["output"].startswith("seabed depth below the sonar")
@@ -97,7 +98,7 @@ def test_wrong_metadata_refused(tmp_path: Path) -> None:
 def test_tiling_is_seamless_and_deterministic() -> None:
     torch.manual_seed(0)
     model = DepthFCN(TINY).eval()
-    x = np.random.default_rng(0).normal(size=(4, 200, 64)).astype(np.float32)
+    x = np.random.default_rng(0).normal(size=(IN_CHANNELS, 200, 64)).astype(np.float32)
     m1, s1 = predict_side([model], x, window=32, overlap=0.5)
     m2, s2 = predict_side([model], x, window=32, overlap=0.5)
     np.testing.assert_array_equal(m1, m2)
@@ -109,7 +110,7 @@ def test_tiling_is_seamless_and_deterministic() -> None:
 def test_ensemble_is_a_mixture() -> None:
     torch.manual_seed(1)
     a, b = DepthFCN(TINY).eval(), DepthFCN(TINY).eval()
-    x = np.random.default_rng(1).normal(size=(4, 32, 64)).astype(np.float32)
+    x = np.random.default_rng(1).normal(size=(IN_CHANNELS, 32, 64)).astype(np.float32)
     (ma, sa), (mb, sb) = predict_side([a], x, window=32), predict_side([b], x, window=32)
     mm, sm = predict_side([a, b], x, window=32)
     np.testing.assert_allclose(mm, (ma + mb) / 2, atol=1e-6)
