@@ -20,8 +20,8 @@ from shapely.geometry.base import BaseGeometry
 from sssbathy.products import FusedGrid
 
 TILE = 256
-DENSE_LIMIT = 16_000_000  # cells of one line's bounding box summed densely (128 MB of float64 sums)
-PARALLEL_POINTS = 2_000_000  # lines with more points are summed on two threads
+DENSE_LIMIT = 16_000_000  # cells of one chunk's bounding box summed densely (128 MB of float64 sums)
+CHUNK = 1 << 16  # points summed together: a few pings of a line, whose sums stay in cache (benchmarks/speed.py)
 
 
 @dataclass
@@ -43,6 +43,29 @@ def _offsets(values: np.ndarray, inv: float, origin: int) -> np.ndarray:
     return scaled.astype(np.int64)
 
 
+def _chunk_sums(x: np.ndarray, y: np.ndarray, depth: np.ndarray, weight: np.ndarray, inv_var: np.ndarray | None,
+                inv: float) -> tuple[list[np.ndarray], int, int, int, int] | None:
+    """Per-cell count, sum w, sum w z and sum 1/sigma^2 over the bounding box of one chunk of points.
+
+    Returns the four ``(height, width)`` planes and the box (corner cell ``x0, y0``), or None when
+    the box would exceed ``DENSE_LIMIT`` cells. ``inv_var`` None means it is ``weight``.
+    """
+    x0, y0 = int(np.floor(x.min() * inv)), int(np.floor(y.min() * inv))
+    width = int(np.floor(x.max() * inv)) - x0 + 1
+    height = int(np.floor(y.max() * inv)) - y0 + 1
+    size = width * height
+    if size > DENSE_LIMIT:
+        return None
+    flat = _offsets(y, inv, y0)
+    flat *= width
+    flat += _offsets(x, inv, x0)
+    sums = [np.bincount(flat, minlength=size).astype(np.float64),
+            np.bincount(flat, weights=weight, minlength=size),
+            np.bincount(flat, weights=weight * depth, minlength=size)]
+    sums.append(sums[1] if inv_var is None else np.bincount(flat, weights=inv_var, minlength=size))
+    return [v.reshape(height, width) for v in sums], x0, y0, width, height
+
+
 class CellAccumulator:
     """Per-cell sums of count, weight, weight x depth and 1/sigma^2."""
 
@@ -54,52 +77,39 @@ class CellAccumulator:
         self.points_added = 0
 
     def add(self, x: np.ndarray, y: np.ndarray, depth: np.ndarray, weight: np.ndarray, inv_var: np.ndarray) -> None:
-        """Add points (all 1-D arrays of equal length)."""
-        if x.size == 0:
+        """Add points (all 1-D arrays of equal length).
+
+        Points are summed in chunks of consecutive points. A line's points come ping by ping,
+        so a chunk covers a short stretch of the line: its bounding box is small, its per-cell
+        sums and temporaries stay in cache, and it is added into the tiles it touches. Chunks
+        are summed on two threads (numpy releases the GIL in these loops) but always added in
+        chunk order, so the result does not depend on timing.
+        """
+        n = x.size
+        if n == 0:
             return
         inv = 1.0 / self.resolution_m
-        x0, y0 = int(np.floor(x.min() * inv)), int(np.floor(y.min() * inv))
-        width = int(np.floor(x.max() * inv)) - x0 + 1
-        height = int(np.floor(y.max() * inv)) - y0 + 1
-        if width * height <= DENSE_LIMIT:
-            planes = self._dense_sums(x, y, depth, weight, inv_var, inv, x0, y0, width, height)
-            self._add_planes(planes, x0, y0, width, height)
-        else:
-            cx, cy = _offsets(x, inv, x0), _offsets(y, inv, y0)
-            self._add_sorted(cx + x0, cy + y0, depth, weight, inv_var)
-        self.points_added += int(x.size)
-
-    @staticmethod
-    def _dense_sums(x, y, depth, weight, inv_var, inv, x0, y0, width, height) -> list[np.ndarray]:
-        """Per-cell count, sum w, sum w z, sum 1/sigma^2 over the points' bounding box.
-
-        Large lines are split in two halves summed on two threads (numpy releases the GIL in
-        these loops), then added in a fixed order, so the result does not depend on timing.
-        """
-        size = width * height
         same = weight is inv_var
+        chunks = [slice(i, min(i + CHUNK, n)) for i in range(0, n, CHUNK)]
 
-        def part(sl: slice) -> list[np.ndarray]:
-            flat = _offsets(y[sl], inv, y0)
-            flat *= width
-            flat += _offsets(x[sl], inv, x0)
-            w = weight[sl]
-            sums = [np.bincount(flat, minlength=size).astype(np.float64),
-                    np.bincount(flat, weights=w, minlength=size),
-                    np.bincount(flat, weights=w * depth[sl], minlength=size)]
-            sums.append(sums[1] if same else np.bincount(flat, weights=inv_var[sl], minlength=size))
-            return sums
+        def part(sl: slice) -> tuple | None:
+            return _chunk_sums(x[sl], y[sl], depth[sl], weight[sl], None if same else inv_var[sl], inv)
 
-        n = x.size
-        if n < PARALLEL_POINTS:
-            parts = [part(slice(None))]
+        if len(chunks) == 1:
+            self._consume(map(part, chunks), x, y, depth, weight, inv_var, chunks, inv)
         else:
             with ThreadPoolExecutor(2) as pool:
-                parts = list(pool.map(part, [slice(0, n // 2), slice(n // 2, n)]))
-        total = parts[0]
-        for other in parts[1:]:
-            total = [a + b for a, b in zip(total, other)]
-        return [v.reshape(height, width) for v in total]
+                self._consume(pool.map(part, chunks), x, y, depth, weight, inv_var, chunks, inv)
+        self.points_added += int(n)
+
+    def _consume(self, results, x, y, depth, weight, inv_var, chunks, inv) -> None:
+        """Add the chunk sums into the tiles, in chunk order."""
+        for sl, result in zip(chunks, results):
+            if result is None:  # a chunk spread too thinly for a dense box: sort it into tiles
+                self._add_sorted(_offsets(x[sl], inv, 0), _offsets(y[sl], inv, 0), depth[sl], weight[sl], inv_var[sl])
+            else:
+                planes, x0, y0, width, height = result
+                self._add_planes(planes, x0, y0, width, height)
 
     def _add_planes(self, planes: list[np.ndarray], x0: int, y0: int, width: int, height: int) -> None:
         """Add a dense block of per-cell sums (corner cell ``x0, y0``) into the tiles it overlaps."""

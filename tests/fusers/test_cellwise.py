@@ -86,3 +86,30 @@ def test_accumulator_across_tiles_and_negative_coordinates() -> None:
 def test_empty_fuser_gives_no_grid() -> None:
     fuser = WeightedFuser(WeightedOptions(), RunContext(crs=CRS33, resolution_m=1.0))
     assert fuser.result() is None
+
+
+@pytest.mark.parametrize("chunk, dense_limit", [(1 << 16, 16_000_000), (1000, 16_000_000), (1000, 50)])
+def test_accumulator_chunks_and_sparse_boxes_match_a_direct_sum(monkeypatch, chunk: int, dense_limit: int) -> None:
+    """Chunked, threaded and sorted paths all give the per-cell sums computed directly."""
+    import sssbathy.fusers.accumulator as accumulator
+
+    monkeypatch.setattr(accumulator, "CHUNK", chunk)
+    monkeypatch.setattr(accumulator, "DENSE_LIMIT", dense_limit)
+    rng = np.random.default_rng(4)
+    n = 30_000
+    x = np.sort(rng.uniform(500_000, 500_150, n))  # ordered along x, like a line's pings
+    y = 6_400_000 + rng.uniform(0, 60, n)
+    depth = rng.uniform(10, 20, n)
+    weight = rng.uniform(0.5, 4.0, n)
+    acc = CellAccumulator(0.5)
+    acc.add(x, y, depth, weight, weight)
+    grid = acc.grid(CRS33)
+    cells = np.floor(x / 0.5).astype(np.int64) * 10**8 + np.floor(y / 0.5).astype(np.int64)
+    keys, inverse = np.unique(cells, return_inverse=True)
+    expect = np.bincount(inverse, weights=weight * depth) / np.bincount(inverse, weights=weight)
+    rows, cols = rasterio.transform.rowcol(grid.transform, (keys // 10**8 + 0.5) * 0.5, (keys % 10**8 + 0.5) * 0.5)
+    np.testing.assert_allclose(grid.depth_m[rows, cols], expect, rtol=1e-6)
+    assert grid.count.sum() == n
+    again = CellAccumulator(0.5)
+    again.add(x, y, depth, weight, weight)
+    np.testing.assert_array_equal(again.grid(CRS33).depth_m, grid.depth_m)  # deterministic despite threads
