@@ -1,0 +1,56 @@
+"""Checks on the bottom tracker's first-echo angle on a real XTF line (see docs/sparse.md).
+
+    python benchmarks/nadir_angle_checks.py [../shared/data/xtf/scotsman-iver2.xtf]
+
+Uses the recorded altitude only to *diagnose* (never inside sparse.nadir):
+1. is the tracker's excess a factor (a beam-edge angle) or an offset (a time delay)? Fits
+   ``first return * cos(pitch) = a * altitude + b`` and prints the ratio and difference by altitude band;
+2. can the angle be read from the sidescan alone, through the port/starboard asymmetry of the
+   first return as the vehicle rolls (``ln(r_port / r_starboard) = -2 roll cot(edge)``)? Prints the
+   fitted angle and a block-bootstrap 90 % interval.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from sssbathy.sparse.bottom_track import track_bottom
+from sssbathy.survey_info import read_any
+
+
+def main() -> None:
+    path = Path(sys.argv[1] if len(sys.argv) > 1 else Path(__file__).resolve().parents[2] / "shared/data/xtf/scotsman-iver2.xtf")
+    swath = read_any(path)
+    track = track_bottom(swath)
+    first = track.first_return_m * np.cos(np.radians(swath.pitch_deg))
+    altitude = swath.altitude_m
+    ok = np.isfinite(first) & np.isfinite(altitude)
+    (a, b), *_ = np.linalg.lstsq(np.c_[altitude[ok], np.ones(ok.sum())], first[ok], rcond=None)
+    print(f"{path.name}: {ok.sum()} pings; first return = {a:.3f} x altitude + {b:.2f} m")
+    for lo, hi in [(2, 4), (4, 6), (6, 8), (8, 12)]:
+        band = ok & (altitude >= lo) & (altitude < hi)
+        if band.any():
+            print(f"  altitude {lo}-{hi} m ({band.sum()} pings): ratio {np.median(first[band] / altitude[band]):.3f}, "
+                  f"difference {np.median(first[band] - altitude[band]):.2f} m")
+    ratio = np.log(track.port_pick_m / track.starboard_pick_m)
+    roll = np.radians(swath.roll_deg)
+    good = np.flatnonzero(np.isfinite(ratio) & np.isfinite(roll))
+    slope = np.polyfit(roll[good], ratio[good], 1)[0]
+    corr = np.corrcoef(roll[good], ratio[good])[0, 1]
+    block = 20  # picks are smoothed along track: resample blocks of pings, not single pings
+    slopes = []
+    for seed in range(500):
+        starts = np.random.default_rng(seed).integers(0, good.size - block, good.size // block)
+        sel = np.concatenate([good[s : s + block] for s in starts])
+        slopes.append(np.polyfit(roll[sel], ratio[sel], 1)[0])
+    angle = lambda s: float(np.degrees(np.arctan(2.0 / max(abs(s), 1e-9))))  # noqa: E731
+    lo, hi = sorted(angle(s) for s in np.percentile(slopes, [5, 95]))
+    print(f"roll asymmetry: roll {np.degrees(roll[good]).min():.1f} to {np.degrees(roll[good]).max():.1f} deg, "
+          f"correlation {corr:.2f}, angle {angle(slope):.0f} deg, 90 % interval {lo:.0f}-{hi:.0f} deg")
+
+
+if __name__ == "__main__":
+    main()
