@@ -9,6 +9,7 @@ import numpy as np
 import torch
 
 from sssbathy.errors import ConfigError
+from sssbathy.estimators.flat import nadir_depth
 from sssbathy.intensity import downsample_bins, downsample_mean_valid, normalize
 from sssbathy.nn.checkpoint import LoadedModel, load_checkpoint
 from sssbathy.nn.infer import predict_side
@@ -31,6 +32,11 @@ class FcnOptions(StageOptions):
     batch: int = option(8, description="windows per forward pass", unit="windows", ge=1)
     threads: int = option(0, description="CPU threads for torch (0: torch's default)", unit="threads", ge=0)
     use_sparse: bool = option(True, description="feed the associated sparse depth (false: zero it, the no-sparse ablation)")
+    no_sparse_weights: str = option(
+        "builtin-sidescan-only",
+        description="weights for a line with no sparse depth at all (none of its own, none associated) when the main "
+        "weights need it; 'none': such a line gets no estimate",
+    )
 
 
 class FcnEstimator(Estimator):
@@ -48,32 +54,44 @@ class FcnEstimator(Estimator):
 
     def __init__(self, options: FcnOptions, context: RunContext) -> None:
         super().__init__(options, context)
-        self._members: list[LoadedModel] | None = None
+        self._loaded: dict[str, list[LoadedModel]] = {}
 
-    def members(self) -> list[LoadedModel]:
-        """The loaded networks (loaded on first use, checked against their sha256)."""
-        if self._members is None:
-            spec = self.options.weights
+    def members(self, spec: str | None = None) -> list[LoadedModel]:
+        """The networks of ``spec`` (default: the ``weights`` option), loaded on first use and checked against their sha256."""
+        spec = spec or self.options.weights
+        if spec not in self._loaded:
             if spec.startswith("builtin"):
                 files = builtin_members(spec)
             else:
                 files = [(Path(p.strip()), None) for p in spec.split(",") if p.strip()]
                 if not files:
                     raise ConfigError("estimators.fcn: no weights given")
-            self._members = [load_checkpoint(path, sha) for path, sha in files]
-            bins = {m.meta["bins"] for m in self._members}
+            members = [load_checkpoint(path, sha) for path, sha in files]
+            bins = {m.meta["bins"] for m in members}
             if len(bins) != 1:
                 raise ConfigError(f"estimators.fcn: ensemble members disagree on range bins ({sorted(bins)})")
             if self.options.threads:
                 torch.set_num_threads(self.options.threads)
-            log.info("estimators.fcn: %d member(s) from %s", len(self._members), spec)
-        return self._members
+            log.info("estimators.fcn: %d member(s) from %s", len(members), spec)
+            self._loaded[spec] = members
+        return self._loaded[spec]
 
     def estimate(self, swath: Swath, sparse: SparseDepth) -> DepthEstimate:
         members = self.members()
+        zero_sparse = not self.options.use_sparse or members[0].meta.get("sparse_channel") == "zeroed"
+        if not zero_sparse and not _has_sparse(swath, sparse):
+            # Networks trained with a sparse prior have never seen a window without one; the
+            # sidescan-only weights were trained for exactly this (e.g. lines left out by
+            # ``fraction``, or beyond every other line's soundings).
+            fallback = self.options.no_sparse_weights
+            if fallback == "none":
+                log.warning("%s: no sparse depth for this line; no estimate (no_sparse_weights: none)", swath.source)
+                empty = np.full(swath.port.shape, np.nan, np.float32)
+                return DepthEstimate(empty, empty.copy(), empty.copy(), empty.copy())
+            log.warning("%s: no sparse depth for this line; estimated with %s", swath.source, fallback)
+            members, zero_sparse = self.members(fallback), True
         bins = int(members[0].meta["bins"])
         window = int(members[0].meta["window_pings"])
-        zero_sparse = not self.options.use_sparse or members[0].meta.get("sparse_channel") == "zeroed"
         out = {}
         r_native = (np.arange(swath.n_samples) + 0.5) / swath.n_samples
         r_bins = (np.arange(bins) + 0.5) / bins
@@ -97,3 +115,8 @@ class FcnEstimator(Estimator):
             depth = np.where(valid, dz_full + swath.sensor_depth_m[:, None], np.nan)
             out[side] = (depth.astype(np.float32), np.where(valid, sd_full, np.nan).astype(np.float32))
         return DepthEstimate(out["port"][0], out["starboard"][0], out["port"][1], out["starboard"][1])
+
+
+def _has_sparse(swath: Swath, sparse: SparseDepth) -> bool:
+    """Whether the line has any sparse depth: its own soundings or ones associated into it."""
+    return sparse.image.count > 0 or bool(np.isfinite(nadir_depth(swath, sparse)).any())

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 from pathlib import Path
 
 import numpy as np
@@ -87,3 +88,25 @@ def test_unknown_builtin_name() -> None:
     estimator = FcnEstimator(FcnOptions(weights="builtin-nope"), RunContext(crs=None, resolution_m=1.0))
     with pytest.raises(ConfigError, match="no shipped weights named 'builtin-nope'"):
         estimator.members()
+
+
+def test_line_without_any_sparse_depth_uses_the_no_sparse_weights(data, tmp_path: Path, caplog) -> None:
+    survey, dataset = data
+    with_sparse, without = tmp_path / "with", tmp_path / "without"
+    train(dataset, with_sparse, TrainSettings(epochs=1, **FAST))
+    train(dataset, without, TrainSettings(epochs=1, zero_sparse=True, **FAST))
+    swath = load_swath(sorted((survey / "lines").glob("*.npz"))[0])
+    ctx = RunContext(crs=swath.crs, resolution_m=1.0)
+    source = AltimeterSource(AltimeterOptions(fraction=0.0), ctx)
+    source.select_lines([swath.source])
+    nothing = source.soundings(swath)
+    sparse = SparseDepth(nothing, associate(swath, nothing))
+    assert nothing.count == 0 and sparse.image.count == 0
+    fallback = FcnEstimator(FcnOptions(weights=str(with_sparse / "best.pt"), no_sparse_weights=str(without / "best.pt")), ctx)
+    with caplog.at_level(logging.WARNING):  # an earlier CLI test may have set the root level to ERROR (-q)
+        estimate = fallback.estimate(swath, sparse)
+    direct = FcnEstimator(FcnOptions(weights=str(without / "best.pt")), ctx).estimate(swath, sparse)
+    np.testing.assert_array_equal(np.nan_to_num(estimate.port_depth_m), np.nan_to_num(direct.port_depth_m))
+    assert "no sparse depth for this line" in caplog.text
+    skipped = FcnEstimator(FcnOptions(weights=str(with_sparse / "best.pt"), no_sparse_weights="none"), ctx).estimate(swath, sparse)
+    assert np.isnan(skipped.port_depth_m).all() and np.isnan(skipped.starboard_sigma_m).all()
