@@ -2,8 +2,8 @@
 
     python benchmarks/write_results.py
 
-Reads docs/results/results.json and tables.md (benchmarks/ablation.py) and
-docs/results/speed.json (benchmarks/speed.py).
+Reads docs/results/results.json and tables.md (benchmarks/ablation.py),
+docs/results/oracle.json (benchmarks/oracle.py) and docs/results/speed.json (benchmarks/speed.py).
 """
 
 from __future__ import annotations
@@ -28,6 +28,19 @@ def main() -> None:
              "reached).", "", tables, "",
              "![D1 fcn](results/D1_fcn_100_.png)", "", "![D1 sparse interpolation](results/D1_sparse_interpolation.png)", "",
              "![D2 fcn](results/D2_fcn_100_.png)", ""]
+    oracle = DOCS / "results" / "oracle.json"
+    if oracle.is_file():
+        o = json.loads(oracle.read_text())["results"]
+        parts += ["### What limits these maps (`python benchmarks/oracle.py --work DIR`, DIR from `ablation.py --work`)", "",
+                  "\"truth per pixel\" gives every pixel the simulator's true seabed depth and runs it through the same",
+                  "placement, fusion and scoring: its error is what navigation errors and gridding alone cost, the floor for",
+                  "any estimator. The second row keeps the FCN's depths but weights them with the sparse interpolation's",
+                  "distance-based sigma, to separate the FCN's depth error from its weighting.", "",
+                  "| run | D1 MAE (m) | D2 MAE (m) | D1 RMSE | D2 RMSE |", "| --- | --- | --- | --- | --- |"]
+        for name in o["D1"]:
+            d1, d2 = o["D1"][name], o["D2"][name]
+            parts.append(f"| {name} | {d1['mae_m']:.3f} | {d2['mae_m']:.3f} | {d1['rmse_m']:.3f} | {d2['rmse_m']:.3f} |")
+        parts.append("")
     speed = DOCS / "results" / "speed.json"
     if speed.is_file():
         s = json.loads(speed.read_text())
