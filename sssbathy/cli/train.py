@@ -18,6 +18,8 @@ from sssbathy.nn.train import TrainSettings, train
 @click.option("--batch", default=8, show_default=True)
 @click.option("--crop", "crop_pings", default=128, show_default=True, help="Pings per training crop (all range bins kept).")
 @click.option("--lr", default=2e-3, show_default=True)
+@click.option("--beta", default=1.0, show_default=True,
+              help="beta-NLL weight of the loss (0: the paper's plain Laplace NLL; 1: every pixel pulls the mean equally).")
 @click.option("--width", default=16, show_default=True, help="Channels of the first layer (x2, x4 deeper).")
 @click.option("--blocks", default=7, show_default=True, help="Residual blocks.")
 @click.option("--seed", default=0, show_default=True)

@@ -98,14 +98,23 @@ class DepthFCN(nn.Module):
         return mean, scale
 
 
-def laplace_nll(mean: torch.Tensor, scale: torch.Tensor, target: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+def laplace_nll(mean: torch.Tensor, scale: torch.Tensor, target: torch.Tensor, mask: torch.Tensor, beta: float = 0.0) -> torch.Tensor:
     """The paper's loss, ``|d - mu| / s + log s`` averaged over valid pixels (``s`` the Laplace scale).
 
     This is the negative log-likelihood of a Laplace distribution with scale ``s`` up to the
     constant ``log 2``; the paper calls ``s`` the variance ``sigma^2``.
+
+    ``beta > 0`` weights each pixel's term by ``s**beta`` held constant (the beta-NLL of Seitzer et
+    al., ICLR 2022). The plain NLL's gradient on the mean is ``sign(d - mu) / s``, so pixels the
+    network is unsure of (far from any sounding, exactly where the sidescan has to do the work)
+    teach the mean least; with ``beta = 1`` every pixel pulls the mean equally, as an L1 loss
+    would, while the scale still converges to the same optimum (``s = |d - mu|`` in expectation).
+    ``beta = 0`` is the paper's loss.
     """
     valid = mask.bool()
     if not valid.any():
         return mean.sum() * 0.0
     loss = torch.abs(target - mean) / scale + torch.log(scale)
+    if beta:
+        loss = loss * scale.detach() ** beta
     return loss[valid].mean()

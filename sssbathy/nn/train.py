@@ -39,6 +39,7 @@ class TrainSettings:
     crop_pings: int = 128
     lr: float = 2e-3
     weight_decay: float = 1e-4
+    beta: float = 1.0  # beta-NLL weighting of the training loss (0: the paper's plain NLL); see laplace_nll
     width: int = 16
     blocks: int = 7
     seed: int = 0
@@ -185,7 +186,7 @@ def train(dataset: Path, out_dir: Path, settings: TrainSettings, resume: bool = 
             idx = rng.integers(0, len(train_set), settings.batch)
             x, y, m = (t.to(device) for t in train_set.batch(idx, crop, rng, settings.zero_sparse))
             mean, scale = predict(model, x)
-            loss = laplace_nll(mean, scale, y, m)
+            loss = laplace_nll(mean, scale, y, m, beta=settings.beta)
             optimiser.zero_grad(set_to_none=True)
             loss.backward()
             torch.nn.utils.clip_grad_norm_(model.parameters(), 5.0)

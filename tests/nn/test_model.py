@@ -120,3 +120,21 @@ def test_ensemble_is_a_mixture() -> None:
     with torch.inference_mode():
         _, scale = a(torch.from_numpy(x[None]))
     np.testing.assert_allclose(sa, LAPLACE_STD * scale[0, 0].numpy(), rtol=1e-5)
+
+
+def test_beta_nll_pulls_every_pixel_equally_and_keeps_the_scale_optimum() -> None:
+    target = torch.zeros(1, 1, 1, 2)
+    mask = torch.ones(1, 1, 1, 2)
+    scale = torch.tensor([[[[0.1, 10.0]]]], requires_grad=True)
+    mean = torch.tensor([[[[1.0, 1.0]]]], requires_grad=True)
+    laplace_nll(mean, scale, target, mask).backward()
+    plain = mean.grad.clone()
+    np.testing.assert_allclose(plain.numpy().ravel(), [0.5 / 0.1, 0.5 / 10.0], rtol=1e-6)  # 1/s: the unsure pixel barely counts
+    mean.grad = None
+    scale.grad = None
+    laplace_nll(mean, scale, target, mask, beta=1.0).backward()
+    np.testing.assert_allclose(mean.grad.numpy().ravel(), [0.5, 0.5], rtol=1e-6)
+    # the scale's gradient still vanishes at s = |d - mu|
+    s = torch.tensor([[[[1.0, 1.0]]]], requires_grad=True)
+    laplace_nll(mean.detach(), s, target, mask, beta=1.0).backward()
+    np.testing.assert_allclose(s.grad.numpy(), 0.0, atol=1e-7)
