@@ -32,6 +32,10 @@ class Architecture:
     in_channels: int = IN_CHANNELS
     width: int = 16
     blocks: int = 7
+    # Both heads work in units of this share of the slant range (0.5 m at 50 m): depths vary by
+    # about 1 % of the range within a window, so raw outputs of order 1 are the right size for
+    # the optimiser, and the scale starts where softplus still has a gradient.
+    output_unit: float = 0.01
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -85,16 +89,18 @@ class DepthFCN(nn.Module):
         )
         self.head = nn.Conv2d(w, 2, 7, padding=3, padding_mode="reflect")
         # The mean is a correction to a prior (sssbathy.nn.inputs): start it at exactly zero, and
-        # the scale near 1 % of the range, so training starts from the prior, not from noise.
+        # the scale at one output unit (1 % of the range), so training starts from the prior.
         with torch.no_grad():
             self.head.weight[0].zero_()
             self.head.bias[0] = 0.0
-            self.head.bias[1] = -4.6  # softplus(-4.6) = 0.01
+            self.head.bias[1] = 0.5413  # softplus(0.5413) = 1
 
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Mean (correction) and Laplace scale, both in units of the slant range."""
         out = self.head(self.up(self.blocks(self.down(x))))
-        mean = out[:, :1]
-        scale = F.softplus(out[:, 1:]) + EPS
+        unit = self.arch.output_unit
+        mean = out[:, :1] * unit
+        scale = (F.softplus(out[:, 1:]) + EPS) * unit
         return mean, scale
 
 
