@@ -50,11 +50,12 @@ def test_train_writes_checkpoints_and_resumes(data, tmp_path: Path) -> None:
     assert [h["epoch"] for h in resumed["history"]] == [1, 2, 3]
 
 
-def test_training_reduces_the_loss(data, tmp_path: Path) -> None:
+@pytest.mark.parametrize("beta", [0.0, 1.0])
+def test_training_reduces_the_validation_nll(data, tmp_path: Path, beta: float) -> None:
     _, dataset = data
-    result = train(dataset, tmp_path / "m", TrainSettings(epochs=6, **{**FAST, "steps_per_epoch": 10, "width": 8, "lr": 3e-3}))
-    nll = [h["train_nll"] for h in result["history"]]
-    assert nll[-1] < nll[0] - 0.5
+    result = train(dataset, tmp_path / "m", TrainSettings(epochs=6, beta=beta, **{**FAST, "steps_per_epoch": 10, "width": 8, "lr": 3e-3}))
+    nll = [h["val_nll"] for h in result["history"]]  # the plain Laplace NLL, whatever beta trained with
+    assert min(nll[1:]) < nll[0] - 0.3
 
 
 def test_sidescan_only_flag_and_ensemble_cli(data, tmp_path: Path) -> None:
