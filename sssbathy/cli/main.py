@@ -44,9 +44,9 @@ def cli(ctx: click.Context, verbose: int, quiet: bool, traceback: bool) -> None:
 
 
 def _register() -> None:
-    from sssbathy.cli import convert, dataset, drape, evaluate, info, plugins, run, simulate, stages, train, validate
+    from sssbathy.cli import calibrate, convert, dataset, drape, evaluate, info, plugins, run, simulate, stages, train, validate
 
-    for module in (run, validate, stages, plugins, info, convert, simulate, drape, dataset, train, evaluate):
+    for module in (run, validate, stages, plugins, info, convert, calibrate, simulate, drape, dataset, train, evaluate):
         cli.add_command(module.command)
 
 

@@ -18,7 +18,8 @@ key                           unit            meaning
 ``sound_speed_mps``           m/s             sound speed (real, not half)
 ``slant_range_m``             m               recorded slant range of the ping
 ``frequency_hz``              Hz              centre frequency, 0 if unknown
-``source``                    -               file the line was first read from
+``source``                    -               file the line was first read from (provenance; a
+                                              loaded swath's ``source`` is the npz file itself)
 ``extra__<name>``             as documented   reader-specific per-ping arrays
 ============================  ==============  ====================================================
 """
@@ -77,7 +78,9 @@ def load_swath(path: Path) -> Swath:
         raise DataFileError(f"{path}: swath file lacks {', '.join(missing)}")
     try:
         return Swath(
-            source=Path(str(arrays.get("source", path))),
+            # The file actually read, so that every later message names what the user gave;
+            # the stored ``source`` (what the line was converted from) is provenance only.
+            source=Path(path),
             port=arrays["port"],
             starboard=arrays["starboard"],
             crs=CRS.from_wkt(str(arrays["crs"])),

@@ -76,6 +76,7 @@ def nadir_report(xtf: Path, figure: Path) -> dict[str, object]:
     the other half, so no ping is judged with a value fitted to its own recorded altitude.
     """
     from sssbathy.plots import plot_altitude_series
+    from sssbathy.sparse.calibration import edge_from_ratio
     from sssbathy.survey_info import read_any
 
     swath = read_any(xtf)
@@ -88,7 +89,7 @@ def nadir_report(xtf: Path, figure: Path) -> dict[str, object]:
     edges = []
     for fit, apply in ((halves[0], halves[1]), (halves[1], halves[0])):
         ratio = np.nanmedian(recorded[fit] / geometric.altitude_m[fit])
-        edges.append(float(np.degrees(np.arcsin(min(ratio, 1.0)))))
+        edges.append(edge_from_ratio(ratio))
         cross[apply] = geometric.altitude_m[apply] * ratio
     report["beam edge from each half (deg)"] = [round(e, 2) for e in edges]
     report["cross-calibrated"] = compare_with_recorded(cross, recorded)
