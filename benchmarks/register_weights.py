@@ -83,8 +83,16 @@ def main() -> None:
     }
     REGISTRY.write_text(json.dumps(registry, indent=1) + "\n")
     plot_curves(registry, Path(__file__).resolve().parents[1] / "docs" / "figures" / "training_curves.png")
+    # The table docs/network.md shows, printed rather than typed.
+    print("| weights | file | sha256 (first 12) | epochs trained | minutes | best epoch | best val NLL | val MAE at best (m) |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for name, value in registry.items():
-        print(name, [m["file"] for m in value["members"]], [m["sha256"][:12] for m in value["members"]])
+        for m in value["members"]:
+            full = Path(m["source"]) / "history.json"
+            history = json.loads(full.read_text()) if full.is_file() else []
+            best = m["val_mae_m"][-1] if m["val_mae_m"] else float("nan")
+            print(f"| {name} | {m['file']} | {m['sha256'][:12]} | {len(history)} | "
+                  f"{history[-1]['minutes'] if history else float('nan'):.0f} | {m['best_epoch']} | {m['best_val_nll']:.3f} | {best:.3f} |")
 
 
 if __name__ == "__main__":
