@@ -2,8 +2,10 @@
 
     python benchmarks/register_weights.py /tmp/sssbathy-weights
 
-Expects ``ensemble/member_*/best.pt`` and ``sidescan-only/best.pt`` under the folder (as
-benchmarks/train_shipped_weights.sh writes). Each file's sha256 goes into
+Expects ``ensemble/member_*/`` and ``sidescan-only/`` training folders under the folder (as
+benchmarks/train_shipped_weights.sh writes). Of each folder's ``best.pt`` (best validation NLL)
+and ``final.pt`` (the last epoch; built from ``last.pt`` for older runs) the one with the lower
+validation MAE is shipped. Each file's sha256 goes into
 sssbathy/weights/registry.json, with the training history and provenance from its metadata.
 """
 
@@ -18,9 +20,49 @@ from sssbathy.nn.checkpoint import load_checkpoint, sha256_of
 from sssbathy.weights import REGISTRY, WEIGHTS_DIR
 
 
-def entry(files: list[Path], name: str, description: str) -> dict:
+def final_checkpoint(folder: Path) -> Path | None:
+    """``final.pt`` of a training folder; for runs from before it existed, built from ``last.pt``."""
+    final = folder / "final.pt"
+    if final.is_file():
+        return final
+    last, best, history_file = folder / "last.pt", folder / "best.pt", folder / "history.json"
+    if not (last.is_file() and best.is_file() and history_file.is_file()):
+        return None
+    import torch
+
+    from sssbathy.nn.checkpoint import save_checkpoint
+    from sssbathy.nn.model import Architecture, DepthFCN
+
+    meta = load_checkpoint(best).meta
+    history = json.loads(history_file.read_text())
+    model = DepthFCN(Architecture(**meta["architecture"]))
+    model.load_state_dict(torch.load(last, map_location="cpu", weights_only=True)["state_dict"])
+    keep = {k: v for k, v in meta.items() if k not in ("format", "format_version", "sssbathy_version", "architecture", "inputs", "output")}
+    save_checkpoint(model, final, {**keep, "history": history, "best_epoch": history[-1]["epoch"],
+                                   "best_val_nll": history[-1]["val_nll"], "selection": "final epoch"})
+    return final
+
+
+def pick(folder: Path) -> tuple[Path, str]:
+    """The member's checkpoint with the lower validation MAE: best validation NLL, or the final epoch."""
+    best = folder / "best.pt"
+    candidates = [(best, "best validation NLL")]
+    final = final_checkpoint(folder)
+    if final is not None:
+        candidates.append((final, "final epoch"))
+
+    def val_mae(path: Path) -> float:
+        meta = load_checkpoint(path).meta
+        return next(h["val_mae_m"] for h in meta["history"] if h["epoch"] == meta["best_epoch"])
+
+    path, why = min(candidates, key=lambda c: val_mae(c[0]))
+    return path, why
+
+
+def entry(folders: list[Path], name: str, description: str) -> dict:
     members = []
-    for i, source in enumerate(files):
+    for i, folder in enumerate(folders):
+        source, why = pick(folder)
         target = WEIGHTS_DIR / f"{name}-{i}.pt"
         shutil.copyfile(source, target)
         meta = load_checkpoint(target).meta
@@ -33,6 +75,7 @@ def entry(files: list[Path], name: str, description: str) -> dict:
             "val_mae_m": [round(h["val_mae_m"], 4) for h in meta.get("history", [])],
             "minutes": round(meta["history"][-1]["minutes"], 1) if meta.get("history") else None,
             "training": meta.get("training"),
+            "selected": f"{source.name} ({why}; of best.pt and final.pt, the lower validation MAE)",
             "source": str(source.parent),
         })
     first = load_checkpoint(WEIGHTS_DIR / members[0]["file"]).meta
@@ -76,23 +119,23 @@ def plot_curves(registry: dict, path: Path) -> None:
 def main() -> None:
     root = Path(sys.argv[1])
     registry = {
-        "builtin": entry(sorted(root.glob("ensemble/member_*/best.pt")), "fcn",
+        "builtin": entry(sorted(p.parent for p in root.glob("ensemble/member_*/best.pt")), "fcn",
                          "ensemble of FCNs trained on domain-randomised simulated surveys (gothenburg and flat-lake presets)"),
-        "builtin-sidescan-only": entry([root / "sidescan-only" / "best.pt"], "fcn-sidescan-only",
+        "builtin-sidescan-only": entry([root / "sidescan-only"], "fcn-sidescan-only",
                                        "the same FCN trained with the sparse-depth channel zeroed (the no-sparse ablation)"),
     }
     REGISTRY.write_text(json.dumps(registry, indent=1) + "\n")
     plot_curves(registry, Path(__file__).resolve().parents[1] / "docs" / "figures" / "training_curves.png")
     # The table docs/network.md shows, printed rather than typed.
-    print("| weights | file | sha256 (first 12) | epochs trained | minutes | best epoch | best val NLL | val MAE at best (m) |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| weights | file | sha256 (first 12) | epochs trained | minutes | kept | kept epoch | val NLL there | val MAE there (m) |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for name, value in registry.items():
         for m in value["members"]:
             full = Path(m["source"]) / "history.json"
             history = json.loads(full.read_text()) if full.is_file() else []
             best = m["val_mae_m"][-1] if m["val_mae_m"] else float("nan")
             print(f"| {name} | {m['file']} | {m['sha256'][:12]} | {len(history)} | "
-                  f"{history[-1]['minutes'] if history else float('nan'):.0f} | {m['best_epoch']} | {m['best_val_nll']:.3f} | {best:.3f} |")
+                  f"{history[-1]['minutes'] if history else float('nan'):.0f} | {m['selected'].split(' (')[0]} | {m['best_epoch']} | {m['best_val_nll']:.3f} | {best:.3f} |")
 
 
 if __name__ == "__main__":

@@ -4,7 +4,7 @@ Each step draws windows at random, crops ``crop_pings`` consecutive pings (all r
 the range coordinate stays exact), flips half of them along track, and minimises the Laplace
 negative log-likelihood over valid pixels. After each epoch the validation split is scored; the
 checkpoint with the best validation NLL is kept (``best.pt``), the latest (``last.pt``, with the
-optimiser state) lets a run resume. ``ensemble`` members differ in their seed.
+optimiser state) lets a run resume, and the last epoch is also written as a checkpoint (``final.pt``). ``ensemble`` members differ in their seed.
 """
 
 from __future__ import annotations
@@ -213,4 +213,10 @@ def train(dataset: Path, out_dir: Path, settings: TrainSettings, resume: bool = 
         if settings.max_minutes is not None and (time.perf_counter() - started) / 60.0 > settings.max_minutes:
             log.warning("stopping after epoch %d: time budget of %.0f minutes used", epoch + 1, settings.max_minutes)
             break
+    if history:
+        # The end of the cosine schedule is often the best depth even when the noisy validation
+        # NLL peaked earlier; keep it too, so the weights can be chosen on validation MAE.
+        final_meta = {**ck_meta, "best_epoch": history[-1]["epoch"], "best_val_nll": history[-1]["val_nll"], "selection": "final epoch"}
+        save_checkpoint(model.to("cpu"), out_dir / "final.pt", final_meta)
+        model.to(device)
     return {"out_dir": str(out_dir), "best_val_nll": best, "epochs": len(history), "history": history}
