@@ -46,6 +46,8 @@ def test_train_writes_checkpoints_and_resumes(data, tmp_path: Path) -> None:
     assert [h["epoch"] for h in history] == [1, 2] and all(np.isfinite(h["val_nll"]) for h in history)
     loaded = load_checkpoint(out / "best.pt", bins=64)
     assert loaded.meta["provenance"]["lines"] == 3 and loaded.meta["sparse_channel"] == "used"
+    final = load_checkpoint(out / "final.pt", bins=64).meta
+    assert final["best_epoch"] == 2 and final["selection"] == "final epoch" and len(final["history"]) == 2
     resumed = train(dataset, out, TrainSettings(epochs=3, **FAST), resume=True)
     assert [h["epoch"] for h in resumed["history"]] == [1, 2, 3]
 
