@@ -25,7 +25,9 @@ def main() -> None:
              "50 m range, default (not randomised) sonar parameters, navigation errors on. 0.5 m grid and confidence-weighted",
              "fusion unless the row says otherwise; MAE over the cells with an estimate, against the simulated terrain averaged",
              "over each cell. The paper's column is its real-data result (different data: it is a reference, not a target",
-             "reached).", "", tables, "",
+             "reached). In the 50 % and 30 % rows, a line left with no sparse depth at all (none of its own, none",
+             "associated from other lines) is estimated with the sidescan-only weights (`no_sparse_weights`). The thresholded",
+             "row drops estimates with sigma above 0.9 m, so it covers fewer cells (second table).", "", tables, "",
              "![D1 fcn](results/D1_fcn_100_.png)", "", "![D1 sparse interpolation](results/D1_sparse_interpolation.png)", "",
              "![D2 fcn](results/D2_fcn_100_.png)", ""]
     oracle = DOCS / "results" / "oracle.json"
