@@ -8,8 +8,8 @@
 set -euo pipefail
 data=${1:-/tmp/sssbathy-train/data}
 out=${2:-/tmp/sssbathy-weights}
-member_minutes=${MEMBER_MINUTES:-100}
-sidescan_minutes=${SIDESCAN_MINUTES:-60}
+member_minutes=${MEMBER_MINUTES:-85}
+sidescan_minutes=${SIDESCAN_MINUTES:-50}
 resume=(${RESUME:+--resume})
 common=(--epochs 10000 --steps 100 --batch 8 --crop 128 --width 8 --blocks 7 --lr 1e-3 --beta 1)
 export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
