@@ -6,6 +6,9 @@
 # each (four processes on two cores); each stops at its time budget, and the learning rate
 # follows a cosine over that budget. MEMBER_MINUTES / SIDESCAN_MINUTES change the budgets.
 set -euo pipefail
+# Use the project's virtual environment (make demo / make test create it) when there is one.
+venv="$(cd "$(dirname "$0")/.." && pwd)/.venv/bin"
+[ -d "$venv" ] && PATH="$venv:$PATH"
 data=${1:-/tmp/sssbathy-train/data}
 out=${2:-/tmp/sssbathy-weights}
 member_minutes=${MEMBER_MINUTES:-85}
