@@ -9,6 +9,7 @@ extent of the survey need not be known before the first line is read.
 from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import nullcontext
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,6 +42,11 @@ def _offsets(values: np.ndarray, inv: float, origin: int) -> np.ndarray:
     scaled = np.multiply(values, inv)
     np.subtract(scaled, origin, out=scaled)
     return scaled.astype(np.int64)
+
+
+def _cells(values: np.ndarray, inv: float) -> np.ndarray:
+    """Cell index ``floor(values * inv)`` as int64 (negative coordinates included)."""
+    return np.floor(np.multiply(values, inv)).astype(np.int64)
 
 
 def _chunk_sums(x: np.ndarray, y: np.ndarray, depth: np.ndarray, weight: np.ndarray, inv_var: np.ndarray | None,
@@ -95,21 +101,14 @@ class CellAccumulator:
         def part(sl: slice) -> tuple | None:
             return _chunk_sums(x[sl], y[sl], depth[sl], weight[sl], None if same else inv_var[sl], inv)
 
-        if len(chunks) == 1:
-            self._consume(map(part, chunks), x, y, depth, weight, inv_var, chunks, inv)
-        else:
-            with ThreadPoolExecutor(2) as pool:
-                self._consume(pool.map(part, chunks), x, y, depth, weight, inv_var, chunks, inv)
+        with ThreadPoolExecutor(2) if len(chunks) > 1 else nullcontext() as pool:
+            results = pool.map(part, chunks) if pool else map(part, chunks)
+            for sl, result in zip(chunks, results):
+                if result is None:  # a chunk spread too thinly for a dense box: sort it into tiles
+                    self._add_sorted(_cells(x[sl], inv), _cells(y[sl], inv), depth[sl], weight[sl], inv_var[sl])
+                else:
+                    self._add_planes(*result)
         self.points_added += int(n)
-
-    def _consume(self, results, x, y, depth, weight, inv_var, chunks, inv) -> None:
-        """Add the chunk sums into the tiles, in chunk order."""
-        for sl, result in zip(chunks, results):
-            if result is None:  # a chunk spread too thinly for a dense box: sort it into tiles
-                self._add_sorted(_offsets(x[sl], inv, 0), _offsets(y[sl], inv, 0), depth[sl], weight[sl], inv_var[sl])
-            else:
-                planes, x0, y0, width, height = result
-                self._add_planes(planes, x0, y0, width, height)
 
     def _add_planes(self, planes: list[np.ndarray], x0: int, y0: int, width: int, height: int) -> None:
         """Add a dense block of per-cell sums (corner cell ``x0, y0``) into the tiles it overlaps."""

@@ -88,8 +88,10 @@ def test_empty_fuser_gives_no_grid() -> None:
     assert fuser.result() is None
 
 
+@pytest.mark.parametrize("origin", [(500_000.0, 6_400_000.0), (-120.0, -35.0)])
 @pytest.mark.parametrize("chunk, dense_limit", [(1 << 16, 16_000_000), (1000, 16_000_000), (1000, 50)])
-def test_accumulator_chunks_and_sparse_boxes_match_a_direct_sum(monkeypatch, chunk: int, dense_limit: int) -> None:
+def test_accumulator_chunks_and_sparse_boxes_match_a_direct_sum(monkeypatch, chunk: int, dense_limit: int,
+                                                                origin: tuple[float, float]) -> None:
     """Chunked, threaded and sorted paths all give the per-cell sums computed directly."""
     import sssbathy.fusers.accumulator as accumulator
 
@@ -97,17 +99,18 @@ def test_accumulator_chunks_and_sparse_boxes_match_a_direct_sum(monkeypatch, chu
     monkeypatch.setattr(accumulator, "DENSE_LIMIT", dense_limit)
     rng = np.random.default_rng(4)
     n = 30_000
-    x = np.sort(rng.uniform(500_000, 500_150, n))  # ordered along x, like a line's pings
-    y = 6_400_000 + rng.uniform(0, 60, n)
+    x = origin[0] + np.sort(rng.uniform(0, 150, n))  # ordered along x, like a line's pings
+    y = origin[1] + rng.uniform(0, 60, n)
     depth = rng.uniform(10, 20, n)
     weight = rng.uniform(0.5, 4.0, n)
     acc = CellAccumulator(0.5)
     acc.add(x, y, depth, weight, weight)
     grid = acc.grid(CRS33)
-    cells = np.floor(x / 0.5).astype(np.int64) * 10**8 + np.floor(y / 0.5).astype(np.int64)
-    keys, inverse = np.unique(cells, return_inverse=True)
+    cells = np.c_[np.floor(x / 0.5), np.floor(y / 0.5)].astype(np.int64)
+    keys, inverse = np.unique(cells, axis=0, return_inverse=True)
+    inverse = inverse.ravel()
     expect = np.bincount(inverse, weights=weight * depth) / np.bincount(inverse, weights=weight)
-    rows, cols = rasterio.transform.rowcol(grid.transform, (keys // 10**8 + 0.5) * 0.5, (keys % 10**8 + 0.5) * 0.5)
+    rows, cols = rasterio.transform.rowcol(grid.transform, (keys[:, 0] + 0.5) * 0.5, (keys[:, 1] + 0.5) * 0.5)
     np.testing.assert_allclose(grid.depth_m[rows, cols], expect, rtol=1e-6)
     assert grid.count.sum() == n
     again = CellAccumulator(0.5)
