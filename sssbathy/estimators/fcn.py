@@ -9,7 +9,6 @@ import numpy as np
 import torch
 
 from sssbathy.errors import ConfigError
-from sssbathy.estimators.flat import nadir_depth
 from sssbathy.intensity import downsample_bins, downsample_mean_valid, normalize
 from sssbathy.nn.checkpoint import LoadedModel, load_checkpoint
 from sssbathy.nn.infer import predict_side
@@ -79,7 +78,7 @@ class FcnEstimator(Estimator):
     def estimate(self, swath: Swath, sparse: SparseDepth) -> DepthEstimate:
         members = self.members()
         zero_sparse = not self.options.use_sparse or members[0].meta.get("sparse_channel") == "zeroed"
-        if not zero_sparse and not _has_sparse(swath, sparse):
+        if not zero_sparse and not _has_sparse(sparse):
             # Networks trained with a sparse prior have never seen a window without one; the
             # sidescan-only weights were trained for exactly this (e.g. lines left out by
             # ``fraction``, or beyond every other line's soundings).
@@ -117,6 +116,6 @@ class FcnEstimator(Estimator):
         return DepthEstimate(out["port"][0], out["starboard"][0], out["port"][1], out["starboard"][1])
 
 
-def _has_sparse(swath: Swath, sparse: SparseDepth) -> bool:
+def _has_sparse(sparse: SparseDepth) -> bool:
     """Whether the line has any sparse depth: its own soundings or ones associated into it."""
-    return sparse.image.count > 0 or bool(np.isfinite(nadir_depth(swath, sparse)).any())
+    return sparse.image.count > 0 or bool(np.isfinite(sparse.soundings.nadir_depth_m).any())

@@ -150,14 +150,14 @@ def train(dataset: Path, out_dir: Path, settings: TrainSettings, resume: bool = 
     model = DepthFCN(arch).to(device)
     optimiser = torch.optim.AdamW(model.parameters(), lr=settings.lr, weight_decay=settings.weight_decay)
     total_steps = settings.epochs * settings.steps_per_epoch
-    clock = {"started": time.perf_counter()}
+    started = time.perf_counter()  # set again below once a resumed run's minutes are known
 
     def cosine(step: int) -> float:
         # The schedule follows whichever ends first, the steps or the time budget, so a run cut
         # short by --max-minutes still ends with a small learning rate.
         done = min(step, total_steps) / total_steps
         if settings.max_minutes:
-            done = max(done, min(1.0, (time.perf_counter() - clock["started"]) / 60.0 / settings.max_minutes))
+            done = max(done, min(1.0, (time.perf_counter() - started) / 60.0 / settings.max_minutes))
         return 0.5 * (1 + math.cos(math.pi * done))
 
     schedule = torch.optim.lr_scheduler.LambdaLR(optimiser, cosine)
@@ -176,9 +176,11 @@ def train(dataset: Path, out_dir: Path, settings: TrainSettings, resume: bool = 
         log.info("resuming %s at epoch %d", out_dir, start_epoch)
     # Minutes count the whole training, across resumes, so max_minutes is a total budget.
     started = time.perf_counter() - (history[-1]["minutes"] * 60.0 if history else 0.0)
-    clock["started"] = started
     provenance = {"dataset": str(dataset), "surveys": sorted({line["survey"] for line in meta["lines"]}),
                   "lines": len(meta["lines"]), "windows": meta["splits"], "sparse_source": meta.get("sparse_source")}
+    # ``history`` is the same list throughout, so this metadata follows it epoch by epoch.
+    ck_meta = {"bins": meta["bins"], "window_pings": meta["window_pings"], "training": asdict(settings),
+               "history": history, "provenance": provenance, "sparse_channel": "zeroed" if settings.zero_sparse else "used"}
     for epoch in range(start_epoch, settings.epochs):
         losses = []
         bar = progress(range(settings.steps_per_epoch), desc=f"epoch {epoch + 1}/{settings.epochs}", total=settings.steps_per_epoch, unit="step")
@@ -200,8 +202,6 @@ def train(dataset: Path, out_dir: Path, settings: TrainSettings, resume: bool = 
                   "minutes": (time.perf_counter() - started) / 60.0}
         history.append(record)
         log.info("epoch %d: train NLL %.4f, val NLL %.4f, val MAE %.3f m", epoch + 1, record["train_nll"], record["val_nll"], record["val_mae_m"])
-        ck_meta = {"bins": meta["bins"], "window_pings": meta["window_pings"], "training": asdict(settings),
-                   "history": history, "provenance": provenance, "sparse_channel": "zeroed" if settings.zero_sparse else "used"}
         if scores["nll"] < best:
             best = scores["nll"]
             save_checkpoint(model.to("cpu"), out_dir / "best.pt", {**ck_meta, "best_epoch": epoch + 1, "best_val_nll": best})

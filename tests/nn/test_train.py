@@ -50,6 +50,8 @@ def test_train_writes_checkpoints_and_resumes(data, tmp_path: Path) -> None:
     assert final["best_epoch"] == 2 and final["selection"] == "final epoch" and len(final["history"]) == 2
     resumed = train(dataset, out, TrainSettings(epochs=3, **FAST), resume=True)
     assert [h["epoch"] for h in resumed["history"]] == [1, 2, 3]
+    finished = train(dataset, out, TrainSettings(epochs=3, **FAST), resume=True)  # nothing left to train
+    assert finished["epochs"] == 3 and load_checkpoint(out / "final.pt", bins=64).meta["best_epoch"] == 3
 
 
 @pytest.mark.parametrize("beta", [0.0, 1.0])
