@@ -5,6 +5,8 @@
 # The three ensemble members and the sidescan-only model train at the same time, one thread
 # each (four processes on two cores); each stops at its time budget, and the learning rate
 # follows a cosine over that budget. MEMBER_MINUTES / SIDESCAN_MINUTES change the budgets.
+# RESUME=1 continues the runs in OUT up to the (larger) budgets: the cosine restarts from where
+# the new budget puts it. SKIP_SIDESCAN=1 leaves the sidescan-only model as it is.
 set -euo pipefail
 # Use the project's virtual environment (make demo / make test create it) when there is one.
 venv="$(cd "$(dirname "$0")/.." && pwd)/.venv/bin"
@@ -23,7 +25,9 @@ for seed in 0 1 2; do
       --max-minutes "$member_minutes" "${resume[@]}" > "$out/member_$seed.log" 2>&1 &
   pids+=($!)
 done
+if [ -z "${SKIP_SIDESCAN:-}" ]; then
 sssbathy -q train "$data" --out "$out/sidescan-only" --seed 10 --zero-sparse "${common[@]}" \
     --max-minutes "$sidescan_minutes" "${resume[@]}" > "$out/sidescan-only.log" 2>&1 &
 pids+=($!)
+fi
 for pid in "${pids[@]}"; do wait "$pid"; done

@@ -173,6 +173,9 @@ def train(dataset: Path, out_dir: Path, settings: TrainSettings, resume: bool = 
         schedule.load_state_dict(blob["schedule"])
         state = json.loads(blob["progress"])
         history, best, start_epoch = state["history"], state["best"], state["epoch"]
+        # A fresh stream per resume point: re-seeding with the seed alone would replay the very
+        # batches and crops of the first epochs.
+        rng = np.random.default_rng([settings.seed, start_epoch])
         log.info("resuming %s at epoch %d", out_dir, start_epoch)
     # Minutes count the whole training, across resumes, so max_minutes is a total budget.
     started = time.perf_counter() - (history[-1]["minutes"] * 60.0 if history else 0.0)
