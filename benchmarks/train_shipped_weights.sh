@@ -2,6 +2,7 @@
 # How the shipped weights were trained (CPU, this 2-core machine); see docs/network.md.
 #   bash benchmarks/make_training_data.sh /tmp/sssbathy-train
 #   bash benchmarks/train_shipped_weights.sh /tmp/sssbathy-train/data /tmp/sssbathy-weights
+# DATA may be several dataset folders separated by commas (trained on together).
 # The three ensemble members and the sidescan-only model train at the same time, one thread
 # each (four processes on two cores); each stops at its time budget, and the learning rate
 # follows a cosine over that budget. MEMBER_MINUTES / SIDESCAN_MINUTES change the budgets.
@@ -11,7 +12,7 @@ set -euo pipefail
 # Use the project's virtual environment (make demo / make test create it) when there is one.
 venv="$(cd "$(dirname "$0")/.." && pwd)/.venv/bin"
 [ -d "$venv" ] && PATH="$venv:$PATH"
-data=${1:-/tmp/sssbathy-train/data}
+IFS=',' read -ra data <<< "${1:-/tmp/sssbathy-train/data}"
 out=${2:-/tmp/sssbathy-weights}
 member_minutes=${MEMBER_MINUTES:-85}
 sidescan_minutes=${SIDESCAN_MINUTES:-50}
@@ -21,12 +22,12 @@ export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 mkdir -p "$out/ensemble"
 pids=()
 for seed in 0 1 2; do
-  sssbathy -q train "$data" --out "$out/ensemble/member_$seed" --seed $seed "${common[@]}" \
+  sssbathy -q train "${data[@]}" --out "$out/ensemble/member_$seed" --seed $seed "${common[@]}" \
       --max-minutes "$member_minutes" "${resume[@]}" > "$out/member_$seed.log" 2>&1 &
   pids+=($!)
 done
 if [ -z "${SKIP_SIDESCAN:-}" ]; then
-sssbathy -q train "$data" --out "$out/sidescan-only" --seed 10 --zero-sparse "${common[@]}" \
+sssbathy -q train "${data[@]}" --out "$out/sidescan-only" --seed 10 --zero-sparse "${common[@]}" \
     --max-minutes "$sidescan_minutes" "${resume[@]}" > "$out/sidescan-only.log" 2>&1 &
 pids+=($!)
 fi

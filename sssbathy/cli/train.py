@@ -1,4 +1,4 @@
-"""``sssbathy train DATASET --out DIR``: train the depth network (or an ensemble)."""
+"""``sssbathy train DATASET [DATASET...] --out DIR``: train the depth network (or an ensemble)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from sssbathy.nn.train import TrainSettings, train
 
 
 @click.command("train")
-@click.argument("dataset", type=click.Path(path_type=Path, file_okay=False, exists=True))
+@click.argument("datasets", nargs=-1, required=True, type=click.Path(path_type=Path, file_okay=False, exists=True))
 @click.option("--out", "out_dir", required=True, type=click.Path(path_type=Path, file_okay=False), help="Folder for checkpoints.")
 @click.option("--epochs", default=10, show_default=True)
 @click.option("--steps", "steps_per_epoch", default=200, show_default=True, help="Batches per epoch.")
@@ -28,12 +28,12 @@ from sssbathy.nn.train import TrainSettings, train
 @click.option("--max-minutes", type=float, default=None, help="Stop each member after the epoch that passes this time.")
 @click.option("--device", default="auto", show_default=True, help="auto, cpu, cuda, cuda:1 ...")
 @click.option("--resume", is_flag=True, help="Continue from last.pt in each member's folder.")
-def command(dataset: Path, out_dir: Path, ensemble: int, resume: bool, **options) -> None:
-    """Train on DATASET (from `sssbathy dataset`), keeping the best validation NLL per member."""
+def command(datasets: tuple[Path, ...], out_dir: Path, ensemble: int, resume: bool, **options) -> None:
+    """Train on DATASETS (folders from `sssbathy dataset`, used together), keeping the best validation NLL per member."""
     base_seed = options.pop("seed")
     for member in range(ensemble):
         settings = TrainSettings(seed=base_seed + member, **options)
         folder = out_dir / f"member_{member}" if ensemble > 1 else out_dir
-        result = train(dataset, folder, settings, resume=resume)
+        result = train(list(datasets), folder, settings, resume=resume)
         click.echo(f"{folder}: best validation NLL {result['best_val_nll']:.4f} after {result['epochs']} epochs")
-    (out_dir / "train_command.json").write_text(json.dumps({"dataset": str(dataset), "ensemble": ensemble, **options}, indent=1))
+    (out_dir / "train_command.json").write_text(json.dumps({"datasets": [str(d) for d in datasets], "ensemble": ensemble, **options}, indent=1))

@@ -96,6 +96,49 @@ class WindowSet:
         return torch.from_numpy(np.stack(xs)), torch.from_numpy(np.stack(ys)), torch.from_numpy(np.stack(ms))
 
 
+class CombinedWindows:
+    """The same split of several dataset folders, indexed as one (windows in folder order).
+
+    Lets new surveys join a training without rebuilding (and re-splitting) the dataset that is
+    already there: the lines of each folder keep the split they were given.
+    """
+
+    def __init__(self, parts: list[WindowSet]) -> None:
+        self.parts = parts
+        self.offsets = np.cumsum([0] + [len(p) for p in parts])
+        self.range_m = np.concatenate([p.range_m for p in parts]) if parts else np.zeros(0, np.float32)
+
+    def __len__(self) -> int:
+        return int(self.offsets[-1])
+
+    def batch(self, idx: np.ndarray, crop: int | None, rng: np.random.Generator | None, zero_sparse: bool) -> tuple[torch.Tensor, ...]:
+        """As :meth:`WindowSet.batch`, each window taken from the folder that holds it."""
+        owner = np.searchsorted(self.offsets, idx, side="right") - 1
+        pieces = [self.parts[o].batch(np.array([i - self.offsets[o]]), crop, rng, zero_sparse) for i, o in zip(idx, owner)]
+        return tuple(torch.cat(column) for column in zip(*pieces))
+
+
+def open_datasets(datasets: list[Path]) -> tuple[dict, CombinedWindows, CombinedWindows]:
+    """Metadata of the first folder, and the train and validation windows of all of them.
+
+    Raises :class:`DataFileError` naming the folder whose windows are not the first one's size.
+    """
+    for folder in datasets:
+        if not (folder / "meta.json").is_file():
+            raise DataFileError(f"{folder}: no meta.json (not a folder written by sssbathy dataset)")
+    metas = [json.loads((folder / "meta.json").read_text()) for folder in datasets]
+    for folder, meta in zip(datasets[1:], metas[1:]):
+        for key in ("bins", "window_pings"):
+            if meta[key] != metas[0][key]:
+                raise DataFileError(f"{folder}: {key} = {meta[key]}, but {datasets[0]} has {metas[0][key]}; "
+                                    "datasets trained together need the same window size")
+    train_set = CombinedWindows([WindowSet(folder, "train") for folder in datasets])
+    val_set = CombinedWindows([WindowSet(folder, "val") for folder in datasets if (folder / "val" / "inputs.npy").is_file()])
+    merged = {**metas[0], "lines": [line for meta in metas for line in meta["lines"]],
+              "splits": {split: sum(meta["splits"].get(split, 0) for meta in metas) for split in metas[0]["splits"]}}
+    return merged, train_set, val_set
+
+
 def predict(model: DepthFCN, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """Depth below the sonar (per slant range) = nadir prior (channel 2) + the network's correction."""
     mean, scale = model(x)
@@ -112,7 +155,7 @@ def pick_device(name: str) -> torch.device:
         raise ConfigError(f"--device {name!r}: {error}") from error
 
 
-def evaluate(model: DepthFCN, data: WindowSet, settings: TrainSettings, device: torch.device) -> dict[str, float]:
+def evaluate(model: DepthFCN, data: WindowSet | CombinedWindows, settings: TrainSettings, device: torch.device) -> dict[str, float]:
     """Validation NLL and MAE (metres) over up to ``val_windows`` windows (the same ones each epoch)."""
     count = min(len(data), settings.val_windows)
     idx = np.linspace(0, len(data) - 1, count).astype(int) if count else np.zeros(0, int)
@@ -136,16 +179,21 @@ def evaluate(model: DepthFCN, data: WindowSet, settings: TrainSettings, device: 
     return {"nll": nll_sum / max(pixels, 1), "mae_m": abs_sum / max(pixels, 1)}
 
 
-def train(dataset: Path, out_dir: Path, settings: TrainSettings, resume: bool = False) -> dict[str, Any]:
-    """Train one model into ``out_dir`` (best.pt, last.pt, history.json); return its summary."""
+def train(dataset: Path | list[Path], out_dir: Path, settings: TrainSettings, resume: bool = False) -> dict[str, Any]:
+    """Train one model into ``out_dir`` (best.pt, last.pt, history.json); return its summary.
+
+    ``dataset`` is one dataset folder or several (their train splits train, their validation
+    splits validate, together). Resuming on other folders than before is allowed (new surveys
+    join a run); the best validation NLL then restarts, since it was scored on other windows.
+    """
+    datasets = [dataset] if isinstance(dataset, Path) else list(dataset)
     torch.manual_seed(settings.seed)
     rng = np.random.default_rng(settings.seed)
     device = pick_device(settings.device)
-    meta = json.loads((dataset / "meta.json").read_text())
-    train_set, val_set = WindowSet(dataset, "train"), WindowSet(dataset, "val")
+    meta, train_set, val_set = open_datasets(datasets)
     if len(train_set) == 0:
-        raise DataFileError(f"{dataset}: the train split has no windows")
-    crop = min(settings.crop_pings, train_set.inputs.shape[2])
+        raise DataFileError(f"{', '.join(map(str, datasets))}: the train split has no windows")
+    crop = min(settings.crop_pings, int(meta["window_pings"]))
     arch = Architecture(width=settings.width, blocks=settings.blocks)
     model = DepthFCN(arch).to(device)
     optimiser = torch.optim.AdamW(model.parameters(), lr=settings.lr, weight_decay=settings.weight_decay)
@@ -173,13 +221,17 @@ def train(dataset: Path, out_dir: Path, settings: TrainSettings, resume: bool = 
         schedule.load_state_dict(blob["schedule"])
         state = json.loads(blob["progress"])
         history, best, start_epoch = state["history"], state["best"], state["epoch"]
+        if state.get("datasets", [str(d) for d in datasets]) != [str(d) for d in datasets]:
+            log.warning("%s: resuming on other datasets (%s) than before (%s): the best validation NLL restarts on the new "
+                        "validation windows", out_dir, ", ".join(map(str, datasets)), ", ".join(state["datasets"]))
+            best = math.inf
         # A fresh stream per resume point: re-seeding with the seed alone would replay the very
         # batches and crops of the first epochs.
         rng = np.random.default_rng([settings.seed, start_epoch])
         log.info("resuming %s at epoch %d", out_dir, start_epoch)
     # Minutes count the whole training, across resumes, so max_minutes is a total budget.
     started = time.perf_counter() - (history[-1]["minutes"] * 60.0 if history else 0.0)
-    provenance = {"dataset": str(dataset), "surveys": sorted({line["survey"] for line in meta["lines"]}),
+    provenance = {"dataset": ", ".join(map(str, datasets)), "surveys": sorted({line["survey"] for line in meta["lines"]}),
                   "lines": len(meta["lines"]), "windows": meta["splits"], "sparse_source": meta.get("sparse_source")}
     # ``history`` is the same list throughout, so this metadata follows it epoch by epoch.
     ck_meta = {"bins": meta["bins"], "window_pings": meta["window_pings"], "training": asdict(settings),
@@ -209,7 +261,7 @@ def train(dataset: Path, out_dir: Path, settings: TrainSettings, resume: bool = 
             best = scores["nll"]
             save_checkpoint(model.to("cpu"), out_dir / "best.pt", {**ck_meta, "best_epoch": epoch + 1, "best_val_nll": best})
             model.to(device)
-        progress_state = json.dumps({"history": history, "best": best, "epoch": epoch + 1})
+        progress_state = json.dumps({"history": history, "best": best, "epoch": epoch + 1, "datasets": [str(d) for d in datasets]})
         torch.save({"state_dict": {k: v.detach().cpu() for k, v in model.state_dict().items()},
                     "optimiser": optimiser.state_dict(), "schedule": schedule.state_dict(), "progress": progress_state}, last)
         (out_dir / "history.json").write_text(json.dumps(history, indent=1))

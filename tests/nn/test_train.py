@@ -11,6 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 from sssbathy.cli.main import cli
+from sssbathy.dataset import build_dataset, survey_from_folder
 from sssbathy.errors import ConfigError
 from sssbathy.estimators.fcn import FcnEstimator, FcnOptions
 from sssbathy.formats.npz import load_swath
@@ -115,3 +116,32 @@ def test_line_without_any_sparse_depth_uses_the_no_sparse_weights(data, tmp_path
     assert "no sparse depth for this line" in caplog.text
     skipped = FcnEstimator(FcnOptions(weights=str(with_sparse / "best.pt"), no_sparse_weights="none"), ctx).estimate(swath, sparse)
     assert np.isnan(skipped.port_depth_m).all() and np.isnan(skipped.starboard_sigma_m).all()
+
+
+def test_training_on_two_datasets_and_resuming_on_other_ones(data, tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
+    survey, dataset = data
+    other = tmp_path / "other"
+    # The library call, not the CLI: the CLI's logging set-up would remove caplog's handler.
+    build_dataset([survey_from_folder(survey)], AltimeterSource(AltimeterOptions(), RunContext(crs=None, resolution_m=0.5)),
+                  other, bins=64, window=64, fractions=(1, 1, 0), seed=3)
+    out = tmp_path / "both"
+    train([dataset, other], out, TrainSettings(epochs=1, **FAST))
+    meta = load_checkpoint(out / "best.pt", bins=64).meta
+    assert meta["provenance"]["lines"] == 6 and str(other) in meta["provenance"]["dataset"]
+    with caplog.at_level(logging.WARNING):  # as above: the root level may be ERROR after a -q CLI test
+        resumed = train([dataset], out, TrainSettings(epochs=2, **FAST), resume=True)
+    assert "other datasets" in caplog.text
+    # The best NLL restarted on the new validation windows, so epoch 2 is the best so far.
+    assert resumed["best_val_nll"] == resumed["history"][-1]["val_nll"]
+    assert load_checkpoint(out / "best.pt", bins=64).meta["best_epoch"] == 2
+
+
+def test_datasets_of_different_window_sizes_are_refused(data, tmp_path: Path) -> None:
+    survey, dataset = data
+    small = tmp_path / "small"
+    result = CliRunner().invoke(cli, ["-q", "dataset", "--survey", str(survey), "--out", str(small),
+                                      "--bins", "32", "--window", "64", "--split", "2,1,0"])
+    assert result.exit_code == 0, result.output
+    result = CliRunner().invoke(cli, ["train", str(dataset), str(small), "--out", str(tmp_path / "m"), "--epochs", "1"])
+    assert result.exit_code != 0
+    assert str(small) in result.output and "bins = 32" in result.output and len(result.output.strip().splitlines()) == 1
