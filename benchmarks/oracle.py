@@ -2,7 +2,7 @@
 
     python benchmarks/oracle.py --work /tmp/ablation [--weights builtin]
 
-Needs the simulated surveys that `benchmarks/ablation.py --work DIR` keeps (DIR/D1, DIR/D2).
+Needs the simulated surveys that `benchmarks/ablation.py --work DIR` keeps (DIR/D1, DIR/D2, ...; every survey folder found there).
 Rows, each through the real pipeline (readers.npz -> sparse.altimeter -> placement ->
 fusers.weighted -> GeoTIFF) and scored like the ablation:
 
@@ -91,7 +91,8 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=Path("docs/results"))
     args = parser.parse_args()
     results: dict[str, dict[str, dict]] = {}
-    for key in ("D1", "D2"):
+    keys = sorted(folder.name for folder in args.work.iterdir() if (folder / "lines").is_dir() and (folder / "truth").is_dir())
+    for key in keys:
         survey = args.work / key
         out = survey / "runs"
         out.mkdir(parents=True, exist_ok=True)

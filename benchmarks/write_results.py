@@ -9,7 +9,11 @@ docs/results/oracle.json (benchmarks/oracle.py) and docs/results/speed.json (ben
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from ablation import metric_table  # noqa: E402  (a sibling script, not a package)
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 
@@ -38,11 +42,7 @@ def main() -> None:
                   "placement, fusion and scoring: its error is what navigation errors and gridding alone cost, the floor for",
                   "any estimator. The second row keeps the FCN's depths but weights them with the sparse interpolation's",
                   "distance-based sigma, to separate the FCN's depth error from its weighting.", "",
-                  "| run | D1 MAE (m) | D2 MAE (m) | D1 RMSE | D2 RMSE |", "| --- | --- | --- | --- | --- |"]
-        for name in o["D1"]:
-            d1, d2 = o["D1"][name], o["D2"][name]
-            parts.append(f"| {name} | {d1['mae_m']:.3f} | {d2['mae_m']:.3f} | {d1['rmse_m']:.3f} | {d2['rmse_m']:.3f} |")
-        parts.append("")
+                  *metric_table(o, [("mae_m", "MAE (m)", ".3f"), ("rmse_m", "RMSE", ".3f")]), ""]
     speed = DOCS / "results" / "speed.json"
     if speed.is_file():
         s = json.loads(speed.read_text())

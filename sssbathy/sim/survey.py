@@ -67,21 +67,33 @@ def lawnmower_waypoints(bounds: tuple[float, float, float, float], direction_deg
                         n_lines: int, margin_m: float) -> list[tuple[np.ndarray, np.ndarray]]:
     """Start and end points of ``n_lines`` parallel lines at ``direction_deg`` across ``bounds``.
 
-    Lines alternate direction (lawn-mower) and are centred on the area.
+    Lines alternate direction (lawn-mower) and are centred on the area. Each line is the chord of
+    the area shrunk by ``margin_m`` (so oblique lines end at the edge too, not beyond it); a line
+    whose offset leaves no chord keeps a 2 m stub at its centre.
     """
     west, south, east, north = bounds
     cx, cy = (west + east) / 2, (south + north) / 2
     a = np.radians(direction_deg)
     along = np.array([np.sin(a), np.cos(a)])
     across = np.array([np.cos(a), -np.sin(a)])
-    # Half length: the extent of the area along the line direction, less the margin.
-    half = 0.5 * (abs(along[0]) * (east - west) + abs(along[1]) * (north - south)) - margin_m
-    half = max(half, 1.0)
+    low = np.array([west + margin_m, south + margin_m])
+    high = np.array([east - margin_m, north - margin_m])
     lines = []
     for i in range(n_lines):
         offset = (i - (n_lines - 1) / 2) * spacing_m
         centre = np.array([cx, cy]) + offset * across
-        start, end = centre - half * along, centre + half * along
+        # Slab clipping: the range of t where centre + t * along stays inside [low, high] on both axes.
+        t_min, t_max = -np.inf, np.inf
+        for axis in range(2):
+            if abs(along[axis]) < 1e-12:
+                if not low[axis] <= centre[axis] <= high[axis]:
+                    t_min, t_max = 0.0, 0.0
+                continue
+            t1, t2 = sorted(((low[axis] - centre[axis]) / along[axis], (high[axis] - centre[axis]) / along[axis]))
+            t_min, t_max = max(t_min, t1), min(t_max, t2)
+        if not t_max - t_min > 2.0:
+            t_min, t_max = -1.0, 1.0
+        start, end = centre + t_min * along, centre + t_max * along
         lines.append((start, end) if i % 2 == 0 else (end, start))
     return lines
 
