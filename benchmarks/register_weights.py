@@ -104,13 +104,20 @@ def plot_curves(registry: dict, path: Path) -> None:
             axes[0].plot(epochs, [h["train_nll"] for h in history], "--", label=f"{label} train")
             axes[0].plot(epochs, [h["val_nll"] for h in history], "-", label=f"{label} val")
             axes[1].plot(epochs, [h["val_mae_m"] for h in history], "-o", ms=3, label=label)
+            for h, before in zip(history[1:], history[:-1]):
+                # Resumed runs: the schedule restarts there; new datasets change the validation windows.
+                if h.get("resumed") or h.get("datasets", 1) != before.get("datasets", 1):
+                    why = "more surveys join" if h.get("datasets", 1) != before.get("datasets", 1) else "resumed"
+                    for ax in axes:
+                        ax.axvline(h["epoch"] - 0.5, color="grey", ls=":", lw=1)
+                    axes[1].annotate(why, (h["epoch"] - 0.5, 0.98), xycoords=("data", "axes fraction"), fontsize=6, rotation=90, va="top")
     axes[0].set_xlabel("epoch (100 steps of 8 crops)")
     axes[0].set_ylabel("Laplace NLL (per-range units)")
     axes[1].set_xlabel("epoch")
     axes[1].set_ylabel("validation MAE (m)")
     axes[0].legend(fontsize=6)
     axes[1].legend(fontsize=6)
-    fig.suptitle("training of the shipped weights (CPU, benchmarks/train_shipped_weights.sh); the kept checkpoint is each run's best val NLL")
+    fig.suptitle("training of the shipped weights (CPU, benchmarks/train_shipped_weights.sh); kept per run: best.pt or final.pt, the lower val MAE")
     fig.tight_layout()
     fig.savefig(path, dpi=80)
     plt.close(fig)

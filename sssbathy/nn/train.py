@@ -254,7 +254,9 @@ def train(dataset: Path | list[Path], out_dir: Path, settings: TrainSettings, re
                 bar.set_postfix(loss=f"{np.mean(losses[-20:]):.3f}")
         scores = evaluate(model, val_set, settings, device) if len(val_set) else {"nll": float(np.mean(losses)), "mae_m": float("nan")}
         record = {"epoch": epoch + 1, "train_nll": float(np.mean(losses)), "val_nll": scores["nll"], "val_mae_m": scores["mae_m"],
-                  "minutes": (time.perf_counter() - started) / 60.0}
+                  "minutes": (time.perf_counter() - started) / 60.0, "datasets": len(datasets)}
+        if resume and epoch == start_epoch and start_epoch > 0:
+            record["resumed"] = True  # where a longer budget restarted the schedule (marked in the curves)
         history.append(record)
         log.info("epoch %d: train NLL %.4f, val NLL %.4f, val MAE %.3f m", epoch + 1, record["train_nll"], record["val_nll"], record["val_mae_m"])
         if scores["nll"] < best:
