@@ -20,6 +20,7 @@ import argparse
 import json
 import tempfile
 import time
+from dataclasses import asdict
 from pathlib import Path
 
 import yaml
@@ -27,7 +28,7 @@ import yaml
 from sssbathy.evaluate import load_comparison, metrics
 from sssbathy.pipeline import load_pipeline, run_pipeline
 from sssbathy.plots import plot_evaluation
-from sssbathy.sim.settings import resolve_settings
+from sssbathy.sim.settings import SimSettings, resolve_settings
 from sssbathy.sim.simulate import simulate_survey
 
 PAPER = {  # Xie, Bore, Folkesson, IEEE JOE: MAE (m) on their Dataset 1 / Dataset 2
@@ -88,11 +89,24 @@ def pipeline_for(survey: Path, name: str, spec: dict, out: Path) -> Path:
     return path
 
 
+def simulated(settings: SimSettings, folder: Path, seed: int, reuse: bool) -> tuple[Path, Path]:
+    """The survey folder and its terrain: simulated now, or (``reuse``) the one already there if it matches."""
+    manifest = folder / "manifest.json"
+    if reuse and manifest.is_file():
+        written = json.loads(manifest.read_text())
+        if written.get("seed") == seed and written.get("settings") == json.loads(json.dumps(asdict(settings))):
+            return folder, folder / "terrain.tif"
+    survey = simulate_survey(settings, folder, seed)
+    return survey.out_dir, survey.terrain_path
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("docs/results"))
     parser.add_argument("--weights", default="builtin")
     parser.add_argument("--work", type=Path, default=None, help="keep the simulated surveys and rasters here")
+    parser.add_argument("--reuse", action="store_true",
+                        help="use surveys already in --work whose seed and settings match (only while the simulator is unchanged)")
     args = parser.parse_args()
     started = time.perf_counter()
     args.out.mkdir(parents=True, exist_ok=True)
@@ -100,7 +114,7 @@ def main() -> None:
     results: dict[str, dict[str, dict]] = {}
     for key, (preset, seed, overrides) in SURVEYS.items():
         settings, _ = resolve_settings(preset, overrides, seed)
-        survey = simulate_survey(settings, work / key, seed)
+        folder, terrain = simulated(settings, work / key, seed, args.reuse)
         out = work / key / "runs"
         out.mkdir(exist_ok=True)
         results[key] = {}
@@ -108,10 +122,10 @@ def main() -> None:
             if key in CORE_ONLY and name not in CORE_ROWS:
                 continue
             t0 = time.perf_counter()
-            path = pipeline_for(survey.out_dir, name, spec, out)
+            path = pipeline_for(folder, name, spec, out)
             run_pipeline(load_pipeline(path))
             slug = path.stem
-            comparison = load_comparison(out / f"{slug}.tif", survey.terrain_path, out / f"{slug}.conf.tif")
+            comparison = load_comparison(out / f"{slug}.tif", terrain, out / f"{slug}.conf.tif")
             m = metrics(comparison)
             m["seconds"] = round(time.perf_counter() - t0, 1)
             results[key][name] = {k: v for k, v in m.items() if k != "error_by_sigma"}
