@@ -25,7 +25,9 @@ def main() -> None:
              "All figures below were produced by the commands named, on this project's 2-core CPU machine; nothing is typed in.", "",
              "## Ablation on held-out simulated surveys", "",
              "D1: gothenburg-like (9-25 m, hills, boulder fields), seed 901, 6 east-west lines (orthogonal to the north-south",
-             "lines of every training survey). D2: flat-lake-like (10-14 m), seed 902, 6 north-south lines. Both 200 x 200 m,",
+             "lines of every training survey). D2: flat-lake-like (10-14 m), seed 902, 6 north-south lines. D3: gothenburg-like,",
+             "seed 903, 4 lines at 45 deg crossed by 4 at 135 deg, 25 m apart: orthogonal lines, both directions unseen in",
+             "training (the issue's acceptance survey read literally; only the rows it needs, '-' elsewhere). All 200 x 200 m,",
              "50 m range, default (not randomised) sonar parameters, navigation errors on. 0.5 m grid and confidence-weighted",
              "fusion unless the row says otherwise; MAE over the cells with an estimate, against the simulated terrain averaged",
              "over each cell. The paper's column is its real-data result (different data: it is a reference, not a target",
@@ -33,7 +35,8 @@ def main() -> None:
              "associated from other lines) is estimated with the sidescan-only weights (`no_sparse_weights`). The thresholded",
              "row drops estimates with sigma above 0.9 m, so it covers fewer cells (second table).", "", tables, "",
              "![D1 fcn](results/D1_fcn_100_.png)", "", "![D1 sparse interpolation](results/D1_sparse_interpolation.png)", "",
-             "![D2 fcn](results/D2_fcn_100_.png)", ""]
+             "![D2 fcn](results/D2_fcn_100_.png)", "", "![D3 fcn](results/D3_fcn_100_.png)", "",
+             "![D3 sparse interpolation](results/D3_sparse_interpolation.png)", ""]
     oracle = DOCS / "results" / "oracle.json"
     if oracle.is_file():
         o = json.loads(oracle.read_text())["results"]
