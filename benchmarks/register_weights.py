@@ -16,7 +16,10 @@ import shutil
 import sys
 from pathlib import Path
 
+import torch
+
 from sssbathy.nn.checkpoint import load_checkpoint, sha256_of
+from sssbathy.nn.train import TrainSettings, evaluate, open_datasets
 from sssbathy.weights import REGISTRY, WEIGHTS_DIR
 
 
@@ -28,8 +31,6 @@ def final_checkpoint(folder: Path) -> Path | None:
     last, best, history_file = folder / "last.pt", folder / "best.pt", folder / "history.json"
     if not (last.is_file() and best.is_file() and history_file.is_file()):
         return None
-    import torch
-
     from sssbathy.nn.checkpoint import save_checkpoint
     from sssbathy.nn.model import Architecture, DepthFCN
 
@@ -43,26 +44,39 @@ def final_checkpoint(folder: Path) -> Path | None:
     return final
 
 
-def pick(folder: Path) -> tuple[Path, str]:
-    """The member's checkpoint with the lower validation MAE: best validation NLL, or the final epoch."""
+def pick(folder: Path) -> tuple[Path, str, dict[str, float]]:
+    """The member's checkpoint with the lower validation MAE: best validation NLL, or the final epoch.
+
+    Both are scored again on the validation windows of the datasets the final epoch trained on
+    (a run that was resumed with more surveys validated on other windows before), as
+    ``sssbathy train`` scores them; where those folders are gone, the recorded figures decide.
+    Returns the path, why it was kept, and each candidate's validation MAE.
+    """
     best = folder / "best.pt"
     candidates = [(best, "best validation NLL")]
     final = final_checkpoint(folder)
     if final is not None:
         candidates.append((final, "final epoch"))
+    datasets = [Path(d) for d in load_checkpoint(candidates[-1][0]).meta["provenance"]["dataset"].split(", ")]
 
     def val_mae(path: Path) -> float:
-        meta = load_checkpoint(path).meta
+        loaded = load_checkpoint(path)
+        if all((d / "meta.json").is_file() for d in datasets):
+            _, _, val_set = open_datasets(datasets)
+            settings = TrainSettings(**{**loaded.meta["training"], "device": "cpu"})
+            return evaluate(loaded.model, val_set, settings, torch.device("cpu"))["mae_m"]
+        meta = loaded.meta
         return next(h["val_mae_m"] for h in meta["history"] if h["epoch"] == meta["best_epoch"])
 
-    path, why = min(candidates, key=lambda c: val_mae(c[0]))
-    return path, why
+    scores = {path.name: val_mae(path) for path, _ in candidates}
+    path, why = min(candidates, key=lambda c: scores[c[0].name])
+    return path, why, scores
 
 
-def entry(folders: list[Path], name: str, description: str) -> dict:
+def entry(folders: list[Path], name: str, description: str, commands: list[str]) -> dict:
     members = []
     for i, folder in enumerate(folders):
-        source, why = pick(folder)
+        source, why, scores = pick(folder)
         target = WEIGHTS_DIR / f"{name}-{i}.pt"
         shutil.copyfile(source, target)
         meta = load_checkpoint(target).meta
@@ -76,14 +90,13 @@ def entry(folders: list[Path], name: str, description: str) -> dict:
             "minutes": round(meta["history"][-1]["minutes"], 1) if meta.get("history") else None,
             "training": meta.get("training"),
             "selected": f"{source.name} ({why}; of best.pt and final.pt, the lower validation MAE)",
+            "validation_mae_m": {name: round(value, 4) for name, value in scores.items()},
             "source": str(source.parent),
         })
     first = load_checkpoint(WEIGHTS_DIR / members[0]["file"]).meta
     return {"description": description, "members": members, "architecture": first["architecture"],
             "bins": first["bins"], "window_pings": first["window_pings"], "provenance": first["provenance"],
-            "commands": ["bash benchmarks/make_training_data.sh /tmp/sssbathy-train",
-                         "bash benchmarks/train_shipped_weights.sh /tmp/sssbathy-train/data /tmp/sssbathy-weights",
-                         "python benchmarks/register_weights.py /tmp/sssbathy-weights"]}
+            "commands": commands}
 
 
 def plot_curves(registry: dict, path: Path) -> None:
@@ -125,24 +138,32 @@ def plot_curves(registry: dict, path: Path) -> None:
 
 def main() -> None:
     root = Path(sys.argv[1])
+    # How the runs were made: ROOT/commands.txt (one command per line) when the training was not
+    # the plain two-step default.
+    listed = root / "commands.txt"
+    commands = ([line for line in listed.read_text().splitlines() if line.strip()] if listed.is_file() else
+                ["bash benchmarks/make_training_data.sh /tmp/sssbathy-train",
+                 f"bash benchmarks/train_shipped_weights.sh /tmp/sssbathy-train/data {root}"])
+    commands.append(f"python benchmarks/register_weights.py {root}")
     registry = {
         "builtin": entry(sorted(p.parent for p in root.glob("ensemble/member_*/best.pt")), "fcn",
-                         "ensemble of FCNs trained on domain-randomised simulated surveys (gothenburg and flat-lake presets)"),
+                         "ensemble of FCNs trained on domain-randomised simulated surveys (gothenburg and flat-lake presets)", commands),
         "builtin-sidescan-only": entry([root / "sidescan-only"], "fcn-sidescan-only",
-                                       "the same FCN trained with the sparse-depth channel zeroed (the no-sparse ablation)"),
+                                       "the same FCN trained with the sparse-depth channel zeroed (the no-sparse ablation)", commands),
     }
     REGISTRY.write_text(json.dumps(registry, indent=1) + "\n")
     plot_curves(registry, Path(__file__).resolve().parents[1] / "docs" / "figures" / "training_curves.png")
     # The table docs/network.md shows, printed rather than typed.
-    print("| weights | file | sha256 (first 12) | epochs trained | minutes | kept | kept epoch | val NLL there | val MAE there (m) |")
+    print("| weights | file | sha256 (first 12) | epochs trained | minutes | kept | kept epoch | val MAE best.pt (m) | val MAE final.pt (m) |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for name, value in registry.items():
         for m in value["members"]:
             full = Path(m["source"]) / "history.json"
             history = json.loads(full.read_text()) if full.is_file() else []
-            best = m["val_mae_m"][-1] if m["val_mae_m"] else float("nan")
+            scores = m["validation_mae_m"]
             print(f"| {name} | {m['file']} | {m['sha256'][:12]} | {len(history)} | "
-                  f"{history[-1]['minutes'] if history else float('nan'):.0f} | {m['selected'].split(' (')[0]} | {m['best_epoch']} | {m['best_val_nll']:.3f} | {best:.3f} |")
+                  f"{history[-1]['minutes'] if history else float('nan'):.0f} | {m['selected'].split(' (')[0]} | {m['best_epoch']} | "
+                  f"{scores.get('best.pt', float('nan')):.3f} | {scores.get('final.pt', float('nan')):.3f} |")
 
 
 if __name__ == "__main__":
