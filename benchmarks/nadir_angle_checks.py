@@ -7,7 +7,9 @@ Uses the recorded altitude only to *diagnose* (never inside sparse.nadir):
    ``first return * cos(pitch) = a * altitude + b`` and prints the ratio and difference by altitude band;
 2. can the angle be read from the sidescan alone, through the port/starboard asymmetry of the
    first return as the vehicle rolls (``ln(r_port / r_starboard) = -2 roll cot(edge)``)? Prints the
-   fitted angle and a block-bootstrap 90 % interval.
+   fitted angle and a block-bootstrap 90 % interval;
+3. is it the pick's place on the echo's rise? Tracks with the pick nearer the leading edge
+   (``TrackerSettings.rise_fraction``) and prints the agreement, overall and at low / high altitude.
 """
 
 from __future__ import annotations
@@ -17,7 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sssbathy.sparse.bottom_track import track_bottom
+from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
+from sssbathy.sparse.nadir import compare_with_recorded
 from sssbathy.survey_info import read_any
 
 
@@ -50,6 +53,13 @@ def main() -> None:
     lo, hi = sorted(angle(s) for s in np.percentile(slopes, [5, 95]))
     print(f"roll asymmetry: roll {np.degrees(roll[good]).min():.1f} to {np.degrees(roll[good]).max():.1f} deg, "
           f"correlation {corr:.2f}, angle {angle(slope):.0f} deg, 90 % interval {lo:.0f}-{hi:.0f} deg")
+    for fraction in (0.5, 0.3, 0.1, 0.05):
+        tracked = track_bottom(swath, TrackerSettings(rise_fraction=fraction)).altitude_m
+        agreement = compare_with_recorded(tracked, altitude) or {}
+        diff = tracked - altitude
+        low, high = np.nanmedian(diff[altitude < 5]), np.nanmedian(diff[altitude > 9])
+        print(f"pick at {fraction:.2f} of the rise: median |diff| {agreement.get('median_abs_m', np.nan):.3f} m, "
+              f"correlation {agreement.get('correlation', np.nan):.4f}; bias {low:+.2f} m below 5 m altitude, {high:+.2f} m above 9 m")
 
 
 if __name__ == "__main__":

@@ -39,6 +39,9 @@ class TrackerSettings:
     persist_m: float = 1.0
     edge_fraction: float = 0.5
     ping_smoothing: int = 5
+    # Where on the rise from water column to seabed the pick sits (0.5: half-rise; lower: nearer
+    # the leading edge). A diagnostic knob (benchmarks/nadir_angle_checks.py), not a stage option.
+    rise_fraction: float = 0.5
     median_pings: int = 15
     max_gap_pings: int = 50
 
@@ -110,7 +113,7 @@ def pick_side(image: np.ndarray, spacing_m: np.ndarray, settings: TrackerSetting
         centre = int(i[peak])
         before = row[max(0, centre - 2 * w) : centre - w].mean() if centre - w > 0 else row[:centre].mean()
         after = row[centre + w // 2 : centre + 2 * w].max()
-        half = 0.5 * (before + after)
+        half = before + settings.rise_fraction * (after - before)
         lo = max(start - w, centre - 2 * w)
         seg = row[lo : centre + w]
         above = np.flatnonzero(seg >= half)
