@@ -9,7 +9,11 @@ Uses the recorded altitude only to *diagnose* (never inside sparse.nadir):
    first return as the vehicle rolls (``ln(r_port / r_starboard) = -2 roll cot(edge)``)? Prints the
    fitted angle and a block-bootstrap 90 % interval;
 3. is it the pick's place on the echo's rise? Tracks with the pick nearer the leading edge
-   (``TrackerSettings.rise_fraction``) and prints the agreement, overall and at low / high altitude.
+   (``TrackerSettings.rise_fraction``) and prints the agreement, overall and at low / high altitude;
+4. can the pressure depth fix it? While the AUV dives, pressure depth + sin(edge) x track must
+   give the seabed; fitting ``depth = a + b t - sin(edge) track`` (a seabed that deepens linearly
+   along the line) gives an angle, with a block-bootstrap 90 % interval, and the agreement it
+   would reach (the altitude is used only for that last figure).
 """
 
 from __future__ import annotations
@@ -53,6 +57,7 @@ def main() -> None:
     lo, hi = sorted(angle(s) for s in np.percentile(slopes, [5, 95]))
     print(f"roll asymmetry: roll {np.degrees(roll[good]).min():.1f} to {np.degrees(roll[good]).max():.1f} deg, "
           f"correlation {corr:.2f}, angle {angle(slope):.0f} deg, 90 % interval {lo:.0f}-{hi:.0f} deg")
+    depth_fit(swath, track.altitude_m, altitude)
     for fraction in (0.5, 0.3, 0.1, 0.05):
         tracked = track_bottom(swath, TrackerSettings(rise_fraction=fraction)).altitude_m
         agreement = compare_with_recorded(tracked, altitude) or {}
@@ -60,6 +65,27 @@ def main() -> None:
         low, high = np.nanmedian(diff[altitude < 5]), np.nanmedian(diff[altitude > 9])
         print(f"pick at {fraction:.2f} of the rise: median |diff| {agreement.get('median_abs_m', np.nan):.3f} m, "
               f"correlation {agreement.get('correlation', np.nan):.4f}; bias {low:+.2f} m below 5 m altitude, {high:+.2f} m above 9 m")
+
+
+def depth_fit(swath, straight_down: np.ndarray, altitude: np.ndarray) -> None:
+    """Check 4: sin(edge) from pressure depth and track along a dive, seabed linear in time."""
+    t = swath.time_s - swath.time_s[0]
+    idx = np.flatnonzero(np.isfinite(straight_down) & np.isfinite(swath.sensor_depth_m))
+
+    def fit(sel: np.ndarray) -> float:
+        design = np.c_[np.ones(sel.size), t[sel], straight_down[sel]]
+        return float(-np.linalg.lstsq(design, swath.sensor_depth_m[sel], rcond=None)[0][2])
+
+    k = fit(idx)
+    block = 20
+    boot = [fit(np.concatenate([idx[s : s + block] for s in np.random.default_rng(seed).integers(0, idx.size - block, idx.size // block)]))
+            for seed in range(500)]
+    lo, hi = np.percentile(boot, [5, 95])
+    deg = lambda v: float(np.degrees(np.arcsin(min(max(v, 0.0), 1.0))))  # noqa: E731
+    agreement = compare_with_recorded(straight_down * k, altitude) or {}
+    print(f"pressure depth along the dive (seabed linear in time): sin(edge) {k:.3f} = {deg(k):.1f} deg, 90 % interval "
+          f"{lo:.2f}-{hi:.2f} ({deg(lo):.0f}-{deg(hi):.0f} deg), time and track correlate at "
+          f"{np.corrcoef(t[idx], straight_down[idx])[0, 1]:.2f}; with it median |diff| {agreement.get('median_abs_m', np.nan):.3f} m")
 
 
 if __name__ == "__main__":
