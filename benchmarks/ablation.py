@@ -20,7 +20,6 @@ import argparse
 import json
 import tempfile
 import time
-from dataclasses import asdict
 from pathlib import Path
 
 import yaml
@@ -94,7 +93,7 @@ def simulated(settings: SimSettings, folder: Path, seed: int, reuse: bool) -> tu
     manifest = folder / "manifest.json"
     if reuse and manifest.is_file():
         written = json.loads(manifest.read_text())
-        if written.get("seed") == seed and written.get("settings") == json.loads(json.dumps(asdict(settings))):
+        if written.get("seed") == seed and written.get("settings") == json.loads(json.dumps(settings.model_dump())):
             return folder, folder / "terrain.tif"
     survey = simulate_survey(settings, folder, seed)
     return survey.out_dir, survey.terrain_path
