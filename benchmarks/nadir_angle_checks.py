@@ -19,11 +19,13 @@ Uses the recorded altitude only to *diagnose* (never inside sparse.nadir):
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
+from sssbathy.sparse.calibration import edge_from_ratio
 from sssbathy.sparse.nadir import compare_with_recorded
 from sssbathy.survey_info import read_any
 
@@ -47,12 +49,7 @@ def main() -> None:
     good = np.flatnonzero(np.isfinite(ratio) & np.isfinite(roll))
     slope = np.polyfit(roll[good], ratio[good], 1)[0]
     corr = np.corrcoef(roll[good], ratio[good])[0, 1]
-    block = 20  # picks are smoothed along track: resample blocks of pings, not single pings
-    slopes = []
-    for seed in range(500):
-        starts = np.random.default_rng(seed).integers(0, good.size - block, good.size // block)
-        sel = np.concatenate([good[s : s + block] for s in starts])
-        slopes.append(np.polyfit(roll[sel], ratio[sel], 1)[0])
+    slopes = block_bootstrap(good, lambda sel: np.polyfit(roll[sel], ratio[sel], 1)[0])
     angle = lambda s: float(np.degrees(np.arctan(2.0 / max(abs(s), 1e-9))))  # noqa: E731
     lo, hi = sorted(angle(s) for s in np.percentile(slopes, [5, 95]))
     print(f"roll asymmetry: roll {np.degrees(roll[good]).min():.1f} to {np.degrees(roll[good]).max():.1f} deg, "
@@ -67,6 +64,16 @@ def main() -> None:
               f"correlation {agreement.get('correlation', np.nan):.4f}; bias {low:+.2f} m below 5 m altitude, {high:+.2f} m above 9 m")
 
 
+def block_bootstrap(idx: np.ndarray, statistic: Callable[[np.ndarray], float], block: int = 20, draws: int = 500) -> list[float]:
+    """``statistic`` over ``draws`` resamples of ``idx`` made of ``block``-ping runs (seeds 0, 1, ...).
+
+    The picks are smoothed along track, so neighbouring pings are not independent: resample runs
+    of pings, not single pings.
+    """
+    return [statistic(np.concatenate([idx[s : s + block] for s in np.random.default_rng(seed).integers(0, idx.size - block, idx.size // block)]))
+            for seed in range(draws)]
+
+
 def depth_fit(swath, straight_down: np.ndarray, altitude: np.ndarray) -> None:
     """Check 4: sin(edge) from pressure depth and track along a dive, seabed linear in time."""
     t = swath.time_s - swath.time_s[0]
@@ -77,14 +84,10 @@ def depth_fit(swath, straight_down: np.ndarray, altitude: np.ndarray) -> None:
         return float(-np.linalg.lstsq(design, swath.sensor_depth_m[sel], rcond=None)[0][2])
 
     k = fit(idx)
-    block = 20
-    boot = [fit(np.concatenate([idx[s : s + block] for s in np.random.default_rng(seed).integers(0, idx.size - block, idx.size // block)]))
-            for seed in range(500)]
-    lo, hi = np.percentile(boot, [5, 95])
-    deg = lambda v: float(np.degrees(np.arcsin(min(max(v, 0.0), 1.0))))  # noqa: E731
+    lo, hi = np.percentile(block_bootstrap(idx, fit), [5, 95])
     agreement = compare_with_recorded(straight_down * k, altitude) or {}
-    print(f"pressure depth along the dive (seabed linear in time): sin(edge) {k:.3f} = {deg(k):.1f} deg, 90 % interval "
-          f"{lo:.2f}-{hi:.2f} ({deg(lo):.0f}-{deg(hi):.0f} deg), time and track correlate at "
+    print(f"pressure depth along the dive (seabed linear in time): sin(edge) {k:.3f} = {edge_from_ratio(k):.1f} deg, 90 % interval "
+          f"{lo:.2f}-{hi:.2f} ({edge_from_ratio(lo):.0f}-{edge_from_ratio(hi):.0f} deg), time and track correlate at "
           f"{np.corrcoef(t[idx], straight_down[idx])[0, 1]:.2f}; with it median |diff| {agreement.get('median_abs_m', np.nan):.3f} m")
 
 
