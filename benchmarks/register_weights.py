@@ -58,11 +58,11 @@ def pick(folder: Path) -> tuple[Path, str, dict[str, float]]:
     if final is not None:
         candidates.append((final, "final epoch"))
     datasets = [Path(d) for d in load_checkpoint(candidates[-1][0]).meta["provenance"]["dataset"].split(", ")]
+    val_set = open_datasets(datasets)[2] if all((d / "meta.json").is_file() for d in datasets) else None
 
     def val_mae(path: Path) -> float:
         loaded = load_checkpoint(path)
-        if all((d / "meta.json").is_file() for d in datasets):
-            _, _, val_set = open_datasets(datasets)
+        if val_set is not None:
             settings = TrainSettings(**{**loaded.meta["training"], "device": "cpu"})
             return evaluate(loaded.model, val_set, settings, torch.device("cpu"))["mae_m"]
         meta = loaded.meta
