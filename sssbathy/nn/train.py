@@ -187,12 +187,13 @@ def train(dataset: Path | list[Path], out_dir: Path, settings: TrainSettings, re
     join a run); the best validation NLL then restarts, since it was scored on other windows.
     """
     datasets = [dataset] if isinstance(dataset, Path) else list(dataset)
+    names = [str(d) for d in datasets]  # as the resume state records them
     torch.manual_seed(settings.seed)
     rng = np.random.default_rng(settings.seed)
     device = pick_device(settings.device)
     meta, train_set, val_set = open_datasets(datasets)
     if len(train_set) == 0:
-        raise DataFileError(f"{', '.join(map(str, datasets))}: the train split has no windows")
+        raise DataFileError(f"{', '.join(names)}: the train split has no windows")
     crop = min(settings.crop_pings, int(meta["window_pings"]))
     arch = Architecture(width=settings.width, blocks=settings.blocks)
     model = DepthFCN(arch).to(device)
@@ -221,9 +222,9 @@ def train(dataset: Path | list[Path], out_dir: Path, settings: TrainSettings, re
         schedule.load_state_dict(blob["schedule"])
         state = json.loads(blob["progress"])
         history, best, start_epoch = state["history"], state["best"], state["epoch"]
-        if state.get("datasets", [str(d) for d in datasets]) != [str(d) for d in datasets]:
+        if state.get("datasets", names) != names:
             log.warning("%s: resuming on other datasets (%s) than before (%s): the best validation NLL restarts on the new "
-                        "validation windows", out_dir, ", ".join(map(str, datasets)), ", ".join(state["datasets"]))
+                        "validation windows", out_dir, ", ".join(names), ", ".join(state["datasets"]))
             best = math.inf
         # A fresh stream per resume point: re-seeding with the seed alone would replay the very
         # batches and crops of the first epochs.
@@ -231,7 +232,7 @@ def train(dataset: Path | list[Path], out_dir: Path, settings: TrainSettings, re
         log.info("resuming %s at epoch %d", out_dir, start_epoch)
     # Minutes count the whole training, across resumes, so max_minutes is a total budget.
     started = time.perf_counter() - (history[-1]["minutes"] * 60.0 if history else 0.0)
-    provenance = {"dataset": ", ".join(map(str, datasets)), "surveys": sorted({line["survey"] for line in meta["lines"]}),
+    provenance = {"dataset": ", ".join(names), "surveys": sorted({line["survey"] for line in meta["lines"]}),
                   "lines": len(meta["lines"]), "windows": meta["splits"], "sparse_source": meta.get("sparse_source")}
     # ``history`` is the same list throughout, so this metadata follows it epoch by epoch.
     ck_meta = {"bins": meta["bins"], "window_pings": meta["window_pings"], "training": asdict(settings),
@@ -263,7 +264,7 @@ def train(dataset: Path | list[Path], out_dir: Path, settings: TrainSettings, re
             best = scores["nll"]
             save_checkpoint(model.to("cpu"), out_dir / "best.pt", {**ck_meta, "best_epoch": epoch + 1, "best_val_nll": best})
             model.to(device)
-        progress_state = json.dumps({"history": history, "best": best, "epoch": epoch + 1, "datasets": [str(d) for d in datasets]})
+        progress_state = json.dumps({"history": history, "best": best, "epoch": epoch + 1, "datasets": names})
         torch.save({"state_dict": {k: v.detach().cpu() for k, v in model.state_dict().items()},
                     "optimiser": optimiser.state_dict(), "schedule": schedule.state_dict(), "progress": progress_state}, last)
         (out_dir / "history.json").write_text(json.dumps(history, indent=1))
