@@ -19,7 +19,7 @@ from pathlib import Path
 import torch
 
 from sssbathy.nn.checkpoint import load_checkpoint, sha256_of
-from sssbathy.nn.train import TrainSettings, evaluate, open_datasets
+from sssbathy.nn.train import open_datasets, score_checkpoint
 from sssbathy.weights import REGISTRY, WEIGHTS_DIR
 
 
@@ -63,8 +63,7 @@ def pick(folder: Path) -> tuple[Path, str, dict[str, float]]:
     def val_mae(path: Path) -> float:
         loaded = load_checkpoint(path)
         if val_set is not None:
-            settings = TrainSettings(**{**loaded.meta["training"], "device": "cpu"})
-            return evaluate(loaded.model, val_set, settings, torch.device("cpu"))["mae_m"]
+            return score_checkpoint(loaded.model, loaded.meta, val_set)["mae_m"]
         meta = loaded.meta
         return next(h["val_mae_m"] for h in meta["history"] if h["epoch"] == meta["best_epoch"])
 

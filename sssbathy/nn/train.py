@@ -179,6 +179,12 @@ def evaluate(model: DepthFCN, data: WindowSet | CombinedWindows, settings: Train
     return {"nll": nll_sum / max(pixels, 1), "mae_m": abs_sum / max(pixels, 1)}
 
 
+def score_checkpoint(model: DepthFCN, meta: dict[str, Any], data: WindowSet | CombinedWindows) -> dict[str, float]:
+    """Validation NLL and MAE of a saved model on ``data``, with the settings it was trained with (on the CPU)."""
+    settings = TrainSettings(**{**meta["training"], "device": "cpu"})
+    return evaluate(model, data, settings, torch.device("cpu"))
+
+
 def train(dataset: Path | list[Path], out_dir: Path, settings: TrainSettings, resume: bool = False) -> dict[str, Any]:
     """Train one model into ``out_dir`` (best.pt, last.pt, history.json); return its summary.
 

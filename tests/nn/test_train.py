@@ -145,3 +145,14 @@ def test_datasets_of_different_window_sizes_are_refused(data, tmp_path: Path) ->
     result = CliRunner().invoke(cli, ["train", str(dataset), str(small), "--out", str(tmp_path / "m"), "--epochs", "1"])
     assert result.exit_code != 0
     assert str(small) in result.output and "bins = 32" in result.output and len(result.output.strip().splitlines()) == 1
+
+
+def test_a_saved_checkpoint_scores_as_training_scored_it(data, tmp_path: Path) -> None:
+    from sssbathy.nn.train import WindowSet, score_checkpoint
+
+    _, dataset = data
+    result = train(dataset, tmp_path / "m", TrainSettings(epochs=1, **FAST))
+    final = load_checkpoint(tmp_path / "m" / "final.pt", bins=64)
+    score = score_checkpoint(final.model, final.meta, WindowSet(dataset, "val"))
+    assert score["mae_m"] == pytest.approx(result["history"][-1]["val_mae_m"], rel=1e-5)
+    assert score["nll"] == pytest.approx(result["history"][-1]["val_nll"], rel=1e-5)
