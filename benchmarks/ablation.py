@@ -1,6 +1,6 @@
 """The paper's ablation tables on held-out simulated surveys: sparse-depth quantity, fusion, baselines, resolution.
 
-    python benchmarks/ablation.py [--out docs/results] [--weights builtin] [--quick]
+    python benchmarks/ablation.py [--out docs/results] [--weights builtin] [--work DIR [--reuse]] [--rows 'a;b']
 
 Simulates two held-out surveys (seeds never used for training):
 - D1, "gothenburg"-like (9-25 m, hills, boulders), lines east-west: orthogonal to the
@@ -106,7 +106,10 @@ def main() -> None:
     parser.add_argument("--work", type=Path, default=None, help="keep the simulated surveys and rasters here")
     parser.add_argument("--reuse", action="store_true",
                         help="use surveys already in --work whose seed and settings match (only while the simulator is unchanged)")
+    parser.add_argument("--rows", default=None,
+                        help="run only these rows (names separated by ';'), e.g. for a quick check of one estimator")
     args = parser.parse_args()
+    wanted = set(args.rows.split(";")) if args.rows else None
     started = time.perf_counter()
     args.out.mkdir(parents=True, exist_ok=True)
     work = args.work or Path(tempfile.mkdtemp(prefix="sssbathy-ablation-"))
@@ -118,7 +121,7 @@ def main() -> None:
         out.mkdir(exist_ok=True)
         results[key] = {}
         for name, spec in runs(args.weights):
-            if key in CORE_ONLY and name not in CORE_ROWS:
+            if (key in CORE_ONLY and name not in CORE_ROWS) or (wanted is not None and name not in wanted):
                 continue
             t0 = time.perf_counter()
             path = pipeline_for(folder, name, spec, out)

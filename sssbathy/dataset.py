@@ -15,7 +15,8 @@ Layout of a dataset folder (all arrays are ``.npy``, memory-mappable with ``np.l
 - ``<split>/mask.npy``: uint8 ``(N, window, bins)``, 1 where the target is valid seabed (not the
   nadir gap, shadow, outside the terrain or the range);
 - ``<split>/prior.npy``: float16 ``(N, window, bins)``, the sparse depths interpolated over the
-  window (m below the sonar), 0 where nothing is known (see :mod:`sssbathy.nn.inputs`);
+  window (m below the sonar), 0 where nothing is known (see :mod:`sssbathy.nn.inputs`; which
+  interpolation is ``meta.json``'s ``prior``, ``slant-range`` when it names none);
 - ``<split>/distance.npy``: float16 ``(N, window, bins)``, distance (m) from each pixel to the
   nearest known sparse depth, infinite where nothing is known;
 - ``<split>/index.json``: per window its line (index into ``meta.json`` lines), side, first ping
@@ -42,7 +43,7 @@ from sssbathy.errors import ConfigError
 from sssbathy.intensity import downsample_bins, downsample_mean_valid, normalize
 from sssbathy.progress import progress
 from sssbathy.raster import Raster
-from sssbathy.nn.inputs import sparse_prior
+from sssbathy.nn.inputs import DEFAULT_PRIOR, check_prior, sparse_prior
 from sssbathy.products import SparseDepth
 from sssbathy.stages.base import SparseSource
 from sssbathy.survey_info import read_any
@@ -76,8 +77,9 @@ class LineArrays:
     distance: np.ndarray
 
 
-def line_arrays(swath: Swath, terrain: Raster, sparse: SparseDepth, bins: int) -> dict[str, LineArrays]:
-    """Draped target and network inputs of both sides of ``swath`` at ``bins`` range bins."""
+def line_arrays(swath: Swath, terrain: Raster, sparse: SparseDepth, bins: int,
+                prior: str = DEFAULT_PRIOR) -> dict[str, LineArrays]:
+    """Draped target and network inputs of both sides of ``swath`` at ``bins`` range bins (``prior``: see :data:`sssbathy.nn.inputs.PRIORS`)."""
     draped = drape_line(swath, terrain)
     sparse_image = sparse.image
     out = {}
@@ -87,7 +89,7 @@ def line_arrays(swath: Swath, terrain: Raster, sparse: SparseDepth, bins: int) -
         sparse_bins, _ = downsample_mean_valid(getattr(sparse_image, side), getattr(sparse_image, f"{side}_mask"), bins, min_share=1e-9)
         valid = draped.code[side] == SEABED
         target, mask = downsample_mean_valid(draped.altitude_m(swath, side), valid, bins)
-        out[side] = LineArrays(intensity, sparse_bins, target, mask, *sparse_prior(swath, sparse, side, bins))
+        out[side] = LineArrays(intensity, sparse_bins, target, mask, *sparse_prior(swath, sparse, side, bins, prior))
     return out
 
 
@@ -119,8 +121,12 @@ def assign_splits(n_lines: int, fractions: tuple[float, float, float], seed: int
 
 def build_dataset(surveys: list[SurveyInput], sparse: SparseSource, out_dir: Path, *, bins: int = 256,
                   window: int = 256, overlap: float = 0.75, fractions: tuple[float, float, float] = (0.7, 0.15, 0.15),
-                  seed: int = 0) -> dict:
+                  seed: int = 0, prior: str = DEFAULT_PRIOR) -> dict:
     """Build a dataset folder (see the module docs); returns its metadata."""
+    try:
+        check_prior(prior)
+    except ValueError as error:
+        raise ConfigError(str(error)) from error
     if not 0 <= overlap < 1:
         raise ConfigError(f"overlap must be in [0, 1), got {overlap}")
     stride = max(1, int(round(window * (1 - overlap))))
@@ -134,7 +140,7 @@ def build_dataset(surveys: list[SurveyInput], sparse: SparseSource, out_dir: Pat
             soundings = concat_soundings(own)
             for path, swath, mine in progress(list(zip(survey.lines, swaths, own)), desc=f"draping {survey.name}", unit="line"):
                 image = associate(swath, soundings)
-                arrays = line_arrays(swath, terrain, SparseDepth(mine, image), bins)
+                arrays = line_arrays(swath, terrain, SparseDepth(mine, image), bins, prior)
                 index = len(lines_meta)
                 for side, a in arrays.items():
                     np.savez(tmp / f"{index}_{side}.npz", intensity=a.intensity, sparse=a.sparse, target=a.target, mask=a.mask,
@@ -158,6 +164,7 @@ def build_dataset(surveys: list[SurveyInput], sparse: SparseSource, out_dir: Pat
         "channels": ["intensity: log(I / per-bin line median), clipped to +-3", "sparse depth below the sonar, m (0: none)"],
         "target": "seabed depth below the sonar (altitude of the seabed point each pixel images), m",
         "sparse_source": sparse.name,
+        "prior": prior,
         "augmentation": "along-track flips at training time",
         "seed": seed,
         "splits": counts,

@@ -9,6 +9,7 @@ import click
 
 from sssbathy.dataset import SurveyInput, build_dataset, survey_from_folder
 from sssbathy.errors import ConfigError
+from sssbathy.nn.inputs import DEFAULT_PRIOR, PRIORS
 from sssbathy.registry import default_registry
 from sssbathy.stages.base import RunContext
 
@@ -26,7 +27,10 @@ from sssbathy.stages.base import RunContext
 @click.option("--overlap", default=0.75, show_default=True, help="Along-track overlap of windows.")
 @click.option("--split", default="0.7,0.15,0.15", show_default=True, help="Train,val,test shares of the lines.")
 @click.option("--seed", default=0, show_default=True, help="Seed of the line split.")
-def command(surveys, line_glob, terrain, out_dir, sparse_type, bins, window, overlap, split, seed) -> None:
+@click.option("--prior", type=click.Choice(PRIORS), default=DEFAULT_PRIOR, show_default=True,
+              help="How the sparse depths are interpolated into the prior channel (nadir-anchored: relative to each "
+                   "ping's nadir depth; slant-range: the older interpolation).")
+def command(surveys, line_glob, terrain, out_dir, sparse_type, bins, window, overlap, split, seed, prior) -> None:
     """Drape lines on a terrain and cut training windows (see docs/dataset.md)."""
     inputs = [survey_from_folder(folder) for folder in surveys]
     if line_glob or terrain:
@@ -45,5 +49,5 @@ def command(surveys, line_glob, terrain, out_dir, sparse_type, bins, window, ove
         raise ConfigError(f"--split {split!r}: expected three non-negative shares like 0.7,0.15,0.15") from None
     cls = default_registry().get(sparse_type)
     sparse = cls(cls.Options(), RunContext(crs=None, resolution_m=1.0))
-    meta = build_dataset(inputs, sparse, out_dir, bins=bins, window=window, overlap=overlap, fractions=fractions, seed=seed)  # type: ignore[arg-type]
+    meta = build_dataset(inputs, sparse, out_dir, bins=bins, window=window, overlap=overlap, fractions=fractions, seed=seed, prior=prior)  # type: ignore[arg-type]
     click.echo(f"{len(meta['lines'])} lines -> " + ", ".join(f"{k}: {v} windows" for k, v in meta["splits"].items()) + f" in {out_dir}")

@@ -7,7 +7,10 @@ Channels of a window (pings x range bins, one side, nadir first):
    the ping, 0 where there is none (the paper's second channel);
 2. sparse prior: the sparse depths (the line's own nadir depth and every associated sounding)
    interpolated over the whole window (:func:`sssbathy.estimators.sparse_interp.sparse_surface`),
-   divided by the slant range; 0 where nothing is known (the sidescan-only variant);
+   divided by the slant range; 0 where nothing is known (the sidescan-only variant). Two
+   interpolations exist (:data:`PRIORS`): ``nadir-anchored`` (relative to each ping's nadir depth,
+   the default since it is unbiased next to the track) and ``slant-range`` (the first one); a
+   dataset and a checkpoint record which one they were made with, and the estimator uses that one;
 3. range coordinate: the pixel's slant range divided by the ping's slant range, ``(i + 0.5) / bins``;
 4. distance to the nearest known sparse depth (in along-track metres x slant-range metres),
    divided by the slant range and clipped to 1; 1 where nothing is known.
@@ -35,6 +38,10 @@ from sssbathy.products import SparseDepth
 from sssbathy.swath import Swath
 
 IN_CHANNELS = 5
+PRIORS = ("nadir-anchored", "slant-range")
+DEFAULT_PRIOR = "nadir-anchored"
+# What a dataset or checkpoint that names no prior was made with (they predate the choice).
+LEGACY_PRIOR = "slant-range"
 OUTPUT_MEANING = "seabed depth below the sonar / slant range = sparse prior + network mean; scale: Laplace scale, same unit"
 
 
@@ -64,20 +71,28 @@ def no_prior(shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
     return np.zeros(shape, np.float32), np.full(shape, np.inf, np.float32)
 
 
-def sparse_prior(swath: Swath, sparse: SparseDepth, side: str, bins: int) -> tuple[np.ndarray, np.ndarray]:
+def sparse_prior(swath: Swath, sparse: SparseDepth, side: str, bins: int,
+                 prior: str = DEFAULT_PRIOR) -> tuple[np.ndarray, np.ndarray]:
     """The sparse depths interpolated over one side at ``bins`` range bins (m below the sonar), and the distance (m) to the nearest.
 
-    Without any sparse depth: :func:`no_prior`.
+    ``prior`` is one of :data:`PRIORS`. Without any sparse depth: :func:`no_prior`.
     """
     from sssbathy.errors import DataError
     from sssbathy.estimators.sparse_interp import sparse_surface
 
     r_bins = (np.arange(bins) + 0.5)[None, :] * (swath.slant_range_m / bins)[:, None]
     try:
-        dz, distance = sparse_surface(swath, sparse, side, r_bins)
+        dz, distance = sparse_surface(swath, sparse, side, r_bins, anchored=check_prior(prior) == "nadir-anchored")
     except DataError:
         return no_prior(r_bins.shape)
     return dz.astype(np.float32), distance.astype(np.float32)
+
+
+def check_prior(prior: str) -> str:
+    """``prior`` if it is one of :data:`PRIORS`; ValueError otherwise."""
+    if prior not in PRIORS:
+        raise ValueError(f"unknown sparse prior {prior!r}; choose one of {', '.join(PRIORS)}")
+    return prior
 
 
 def to_metres(value: np.ndarray, slant_range_m: np.ndarray) -> np.ndarray:

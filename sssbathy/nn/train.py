@@ -22,7 +22,7 @@ import torch
 
 from sssbathy.errors import ConfigError, DataFileError
 from sssbathy.nn.checkpoint import save_checkpoint
-from sssbathy.nn.inputs import no_prior, window_inputs
+from sssbathy.nn.inputs import LEGACY_PRIOR, no_prior, window_inputs
 from sssbathy.nn.model import Architecture, DepthFCN, laplace_nll
 from sssbathy.progress import progress
 
@@ -121,17 +121,23 @@ class CombinedWindows:
 def open_datasets(datasets: list[Path]) -> tuple[dict, CombinedWindows, CombinedWindows]:
     """Metadata of the first folder, and the train and validation windows of all of them.
 
-    Raises :class:`DataFileError` naming the folder whose windows are not the first one's size.
+    Raises :class:`DataFileError` naming the folder whose windows are not the first one's size,
+    or whose prior channel was interpolated another way.
     """
     for folder in datasets:
         if not (folder / "meta.json").is_file():
             raise DataFileError(f"{folder}: no meta.json (not a folder written by sssbathy dataset)")
     metas = [json.loads((folder / "meta.json").read_text()) for folder in datasets]
+    for meta in metas:
+        meta.setdefault("prior", LEGACY_PRIOR)  # datasets from before the prior was recorded
     for folder, meta in zip(datasets[1:], metas[1:]):
         for key in ("bins", "window_pings"):
             if meta[key] != metas[0][key]:
                 raise DataFileError(f"{folder}: {key} = {meta[key]}, but {datasets[0]} has {metas[0][key]}; "
                                     "datasets trained together need the same window size")
+        if meta["prior"] != metas[0]["prior"]:
+            raise DataFileError(f"{folder}: prior = {meta['prior']}, but {datasets[0]} has {metas[0]['prior']}; "
+                                "datasets trained together need the same prior (rebuild one with sssbathy dataset --prior)")
     train_set = CombinedWindows([WindowSet(folder, "train") for folder in datasets])
     val_set = CombinedWindows([WindowSet(folder, "val") for folder in datasets if (folder / "val" / "inputs.npy").is_file()])
     merged = {**metas[0], "lines": [line for meta in metas for line in meta["lines"]],
@@ -242,7 +248,8 @@ def train(dataset: Path | list[Path], out_dir: Path, settings: TrainSettings, re
                   "lines": len(meta["lines"]), "windows": meta["splits"], "sparse_source": meta.get("sparse_source")}
     # ``history`` is the same list throughout, so this metadata follows it epoch by epoch.
     ck_meta = {"bins": meta["bins"], "window_pings": meta["window_pings"], "training": asdict(settings),
-               "history": history, "provenance": provenance, "sparse_channel": "zeroed" if settings.zero_sparse else "used"}
+               "history": history, "provenance": provenance, "sparse_channel": "zeroed" if settings.zero_sparse else "used",
+               "prior": meta["prior"]}
     for epoch in range(start_epoch, settings.epochs):
         losses = []
         bar = progress(range(settings.steps_per_epoch), desc=f"epoch {epoch + 1}/{settings.epochs}", total=settings.steps_per_epoch, unit="step")

@@ -156,3 +156,38 @@ def test_a_saved_checkpoint_scores_as_training_scored_it(data, tmp_path: Path) -
     score = score_checkpoint(final.model, final.meta, WindowSet(dataset, "val"))
     assert score["mae_m"] == pytest.approx(result["history"][-1]["val_mae_m"], rel=1e-5)
     assert score["nll"] == pytest.approx(result["history"][-1]["val_nll"], rel=1e-5)
+
+
+def test_datasets_with_different_priors_are_refused_and_the_prior_is_recorded(data, tmp_path: Path) -> None:
+    survey, dataset = data
+    older = tmp_path / "older"
+    result = CliRunner().invoke(cli, ["-q", "dataset", "--survey", str(survey), "--out", str(older), "--bins", "64",
+                                      "--window", "64", "--split", "2,1,0", "--prior", "slant-range"])
+    assert result.exit_code == 0, result.output
+    assert json.loads((older / "meta.json").read_text())["prior"] == "slant-range"
+    result = CliRunner().invoke(cli, ["train", str(dataset), str(older), "--out", str(tmp_path / "m"), "--epochs", "1"])
+    assert result.exit_code != 0 and len(result.output.strip().splitlines()) == 1
+    assert str(older) in result.output and "prior = slant-range" in result.output
+    train(older, tmp_path / "old", TrainSettings(epochs=1, **FAST))
+    assert load_checkpoint(tmp_path / "old" / "best.pt", bins=64).meta["prior"] == "slant-range"
+
+
+def test_the_estimator_uses_the_prior_its_weights_were_trained_with(data, tmp_path: Path, monkeypatch) -> None:
+    import sssbathy.estimators.fcn as fcn_module
+    from sssbathy.nn.checkpoint import save_checkpoint
+
+    survey, dataset = data
+    train(dataset, tmp_path / "m", TrainSettings(epochs=1, **FAST))
+    member = load_checkpoint(tmp_path / "m" / "best.pt", bins=64)
+    legacy = {k: v for k, v in member.meta.items() if k != "prior"}  # as written before the prior was recorded
+    save_checkpoint(member.model, tmp_path / "legacy.pt", legacy)
+    seen = []
+    real = fcn_module.sparse_prior
+    monkeypatch.setattr(fcn_module, "sparse_prior", lambda *a, **k: seen.append(a[-1]) or real(*a, **k))
+    swath = load_swath(sorted((survey / "lines").glob("*.npz"))[0])
+    ctx = RunContext(crs=None, resolution_m=0.5)
+    soundings = AltimeterSource(AltimeterOptions(), ctx).soundings(swath)
+    sparse = SparseDepth(soundings, associate(swath, soundings))
+    for weights in (tmp_path / "m" / "best.pt", tmp_path / "legacy.pt"):
+        FcnEstimator(FcnOptions(weights=str(weights)), ctx).estimate(swath, sparse)
+    assert seen == ["nadir-anchored"] * 2 + ["slant-range"] * 2  # one call per side
