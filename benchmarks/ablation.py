@@ -47,7 +47,7 @@ SURVEYS = {
 # D3 runs the rows its acceptance needs only (its lines are longer, the run time counts).
 CORE_ONLY = {"D3"}
 CORE_ROWS = {"fcn 100%", "fcn 50%", "fcn 30%", "fcn 0% (sidescan only)", "fcn 100%, plain mean", "sparse interpolation",
-             "flat seabed", "shape from shading"}
+             "sparse interpolation (slant range)", "flat seabed", "shape from shading"}
 
 
 def runs(weights: str) -> list[tuple[str, dict]]:
@@ -63,6 +63,7 @@ def runs(weights: str) -> list[tuple[str, dict]]:
         ("fcn 100%, thresholded (sigma <= 0.9 m)", {"estimator": fcn, "fuser": {"type": "fusers.threshold", "options": {"max_sigma_m": 0.9}}}),
         ("fcn 100%, 0.25 m grid", {"estimator": fcn, "resolution": 0.25}),
         ("sparse interpolation", {"estimator": {"type": "estimators.sparse_interp"}}),
+        ("sparse interpolation (slant range)", {"estimator": {"type": "estimators.sparse_interp", "options": {"nadir_anchored": False}}}),
         ("flat seabed", {"estimator": {"type": "estimators.flat"}}),
         ("shape from shading", {"estimator": {"type": "estimators.shading"}}),
         ("sparse interpolation, 0.25 m grid", {"estimator": {"type": "estimators.sparse_interp"}, "resolution": 0.25}),

@@ -33,7 +33,9 @@ def main() -> None:
              "over each cell. The paper's column is its real-data result (different data: it is a reference, not a target",
              "reached). In the 50 % and 30 % rows, a line left with no sparse depth at all (none of its own, none",
              "associated from other lines) is estimated with the sidescan-only weights (`no_sparse_weights`). The thresholded",
-             "row drops estimates with sigma above 0.9 m, so it covers fewer cells (second table).", "", tables, "",
+             "row drops estimates with sigma above 0.9 m, so it covers fewer cells (second table). \"sparse interpolation",
+             "(slant range)\" is the older interpolation, not anchored on each ping's nadir depth (docs/network.md); it",
+             "stays as a baseline, and the better of the two counts as the best baseline.", "", tables, "",
              "![D1 fcn](results/D1_fcn_100_.png)", "", "![D1 sparse interpolation](results/D1_sparse_interpolation.png)", "",
              "![D2 fcn](results/D2_fcn_100_.png)", "", "![D3 fcn](results/D3_fcn_100_.png)", "",
              "![D3 sparse interpolation](results/D3_sparse_interpolation.png)", ""]
