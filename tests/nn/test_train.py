@@ -191,3 +191,6 @@ def test_the_estimator_uses_the_prior_its_weights_were_trained_with(data, tmp_pa
     for weights in (tmp_path / "m" / "best.pt", tmp_path / "legacy.pt"):
         FcnEstimator(FcnOptions(weights=str(weights)), ctx).estimate(swath, sparse)
     assert seen == ["nadir-anchored"] * 2 + ["slant-range"] * 2  # one call per side
+    mixed = FcnEstimator(FcnOptions(weights=f"{tmp_path / 'm' / 'best.pt'},{tmp_path / 'legacy.pt'}"), ctx)
+    with pytest.raises(ConfigError, match="different priors"):
+        mixed.members()
