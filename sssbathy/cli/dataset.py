@@ -31,7 +31,7 @@ from sssbathy.stages.base import RunContext
               help="How the sparse depths are interpolated into the prior channel (nadir-anchored: relative to each "
                    "ping's nadir depth; slant-range: the older interpolation).")
 def command(surveys, line_glob, terrain, out_dir, sparse_type, bins, window, overlap, split, seed, prior) -> None:
-    """Drape lines on a terrain and cut training windows (see docs/dataset.md)."""
+    """Drape lines on a terrain and cut training windows (see docs/simulator.md, "Training set")."""
     inputs = [survey_from_folder(folder) for folder in surveys]
     if line_glob or terrain:
         if not (line_glob and terrain):
