@@ -15,7 +15,7 @@ import argparse
 from pathlib import Path
 
 from sssbathy.nn.checkpoint import load_checkpoint
-from sssbathy.nn.inputs import LEGACY_PRIOR
+from sssbathy.nn.inputs import recorded_prior
 from sssbathy.nn.train import open_datasets, score_checkpoint
 
 
@@ -27,7 +27,7 @@ def main() -> None:
     meta, _, val_set = open_datasets(args.data)
     for path in args.checkpoints:
         loaded = load_checkpoint(path)
-        trained_with = loaded.meta.get("prior", LEGACY_PRIOR)
+        trained_with = recorded_prior(loaded.meta)
         if loaded.meta.get("sparse_channel") != "zeroed" and trained_with != meta["prior"]:
             print(f"{path}: trained with the {trained_with} prior, the windows have the {meta['prior']} one; not scored")
             continue

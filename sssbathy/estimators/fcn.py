@@ -12,7 +12,7 @@ from sssbathy.errors import ConfigError
 from sssbathy.intensity import downsample_bins, downsample_mean_valid, normalize
 from sssbathy.nn.checkpoint import LoadedModel, load_checkpoint
 from sssbathy.nn.infer import predict_side
-from sssbathy.nn.inputs import LEGACY_PRIOR, no_prior, sparse_prior, to_metres, window_inputs
+from sssbathy.nn.inputs import no_prior, recorded_prior, sparse_prior, to_metres, window_inputs
 from sssbathy.options import StageOptions, option
 from sssbathy.products import DepthEstimate, SparseDepth
 from sssbathy.stages.base import Estimator, RunContext
@@ -69,7 +69,7 @@ class FcnEstimator(Estimator):
             bins = {m.meta["bins"] for m in members}
             if len(bins) != 1:
                 raise ConfigError(f"estimators.fcn: ensemble members disagree on range bins ({sorted(bins)})")
-            priors = {prior_of(m) for m in members}
+            priors = {recorded_prior(m.meta) for m in members}
             if len(priors) != 1:
                 raise ConfigError(f"estimators.fcn: ensemble members were trained with different priors ({', '.join(sorted(priors))})")
             if self.options.threads:
@@ -103,7 +103,7 @@ class FcnEstimator(Estimator):
                 sp = np.zeros_like(intensity)
             else:
                 sp, _ = downsample_mean_valid(getattr(sparse.image, side), getattr(sparse.image, f"{side}_mask"), bins, 1e-9)
-            prior, distance = no_prior(intensity.shape) if zero_sparse else sparse_prior(swath, sparse, side, bins, prior_of(members[0]))
+            prior, distance = no_prior(intensity.shape) if zero_sparse else sparse_prior(swath, sparse, side, bins, recorded_prior(members[0].meta))
             x = window_inputs(intensity, sp, prior, distance, swath.slant_range_m)
             mean, std = predict_side([m.model for m in members], x, window=window, overlap=self.options.overlap,
                                      batch=self.options.batch)
@@ -117,11 +117,6 @@ class FcnEstimator(Estimator):
             depth = np.where(valid, dz_full + swath.sensor_depth_m[:, None], np.nan)
             out[side] = (depth.astype(np.float32), np.where(valid, sd_full, np.nan).astype(np.float32))
         return DepthEstimate(out["port"][0], out["starboard"][0], out["port"][1], out["starboard"][1])
-
-
-def prior_of(member: LoadedModel) -> str:
-    """The prior interpolation a network was trained with (checkpoints that name none predate the choice)."""
-    return str(member.meta.get("prior", LEGACY_PRIOR))
 
 
 def _has_sparse(sparse: SparseDepth) -> bool:

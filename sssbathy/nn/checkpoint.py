@@ -20,7 +20,7 @@ import torch
 from sssbathy import __version__
 from sssbathy.atomic import atomic_path
 from sssbathy.errors import DataFileError
-from sssbathy.nn.inputs import IN_CHANNELS, LEGACY_PRIOR, OUTPUT_MEANING, PRIORS
+from sssbathy.nn.inputs import IN_CHANNELS, OUTPUT_MEANING, PRIORS, recorded_prior
 from sssbathy.nn.model import Architecture, DepthFCN
 
 FORMAT = "sssbathy-fcn"
@@ -86,7 +86,7 @@ def load_checkpoint(path: Path, expected_sha256: str | None = None, window: int 
         raise DataFileError(f"{path}: checkpoint expects inputs {meta.get('inputs')!r}, this pipeline makes {INPUTS!r}")
     if meta.get("output") != OUTPUT_MEANING:
         raise DataFileError(f"{path}: checkpoint output is {meta.get('output')!r}, expected {OUTPUT_MEANING!r}")
-    if meta.get("prior", LEGACY_PRIOR) not in PRIORS:
+    if recorded_prior(meta) not in PRIORS:
         raise DataFileError(f"{path}: checkpoint was trained with prior {meta['prior']!r}, this sssbathy knows {', '.join(PRIORS)}")
     if bins is not None and meta.get("bins") not in (None, bins):
         raise DataFileError(f"{path}: checkpoint was trained on {meta.get('bins')} range bins, the estimator uses {bins}")

@@ -95,6 +95,11 @@ def check_prior(prior: str) -> str:
     return prior
 
 
+def recorded_prior(meta: dict) -> str:
+    """The prior a dataset's ``meta.json`` or a checkpoint's metadata names (:data:`LEGACY_PRIOR` when it names none)."""
+    return str(meta.get("prior", LEGACY_PRIOR))
+
+
 def to_metres(value: np.ndarray, slant_range_m: np.ndarray) -> np.ndarray:
     """Network units (per slant range) to metres, per ping (rows)."""
     return value * np.asarray(slant_range_m, dtype=np.float64).reshape(-1, 1)

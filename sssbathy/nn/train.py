@@ -22,7 +22,7 @@ import torch
 
 from sssbathy.errors import ConfigError, DataFileError
 from sssbathy.nn.checkpoint import save_checkpoint
-from sssbathy.nn.inputs import LEGACY_PRIOR, no_prior, window_inputs
+from sssbathy.nn.inputs import no_prior, recorded_prior, window_inputs
 from sssbathy.nn.model import Architecture, DepthFCN, laplace_nll
 from sssbathy.progress import progress
 
@@ -129,7 +129,7 @@ def open_datasets(datasets: list[Path]) -> tuple[dict, CombinedWindows, Combined
             raise DataFileError(f"{folder}: no meta.json (not a folder written by sssbathy dataset)")
     metas = [json.loads((folder / "meta.json").read_text()) for folder in datasets]
     for meta in metas:
-        meta.setdefault("prior", LEGACY_PRIOR)  # datasets from before the prior was recorded
+        meta["prior"] = recorded_prior(meta)  # datasets from before the prior was recorded name none
     for folder, meta in zip(datasets[1:], metas[1:]):
         for key in ("bins", "window_pings"):
             if meta[key] != metas[0][key]:
