@@ -46,7 +46,7 @@ SURVEYS = {
 }
 # D3 runs the rows its acceptance needs only (its lines are longer, the run time counts).
 CORE_ONLY = {"D3"}
-CORE_ROWS = {"fcn 100%", "fcn 100%, flipped too", "fcn 50%", "fcn 30%", "fcn 0% (sidescan only)", "fcn 100%, plain mean", "sparse interpolation",
+CORE_ROWS = {"fcn 100%", "fcn 50%", "fcn 30%", "fcn 0% (sidescan only)", "fcn 100%, plain mean", "sparse interpolation",
              "sparse interpolation (slant range)", "flat seabed", "shape from shading"}
 
 
@@ -60,7 +60,6 @@ def runs(weights: str) -> list[tuple[str, dict]]:
         ("fcn 0% (sidescan only)", {"estimator": {"type": "estimators.fcn", "options": {"weights": f"{weights}-sidescan-only"}},
                                     "sparse": "sparse.none"}),
         ("fcn 100%, plain mean", {"estimator": fcn, "fuser": {"type": "fusers.mean"}}),
-        ("fcn 100%, flipped too", {"estimator": {"type": "estimators.fcn", "options": {"weights": weights, "flip": True}}}),
         ("fcn 100%, thresholded (sigma <= 0.9 m)", {"estimator": fcn, "fuser": {"type": "fusers.threshold", "options": {"max_sigma_m": 0.9}}}),
         ("fcn 100%, 0.25 m grid", {"estimator": fcn, "resolution": 0.25}),
         ("sparse interpolation", {"estimator": {"type": "estimators.sparse_interp"}}),

@@ -29,10 +29,6 @@ class FcnOptions(StageOptions):
     )
     overlap: float = option(0.5, description="along-track overlap of inference windows", ge=0, lt=1)
     batch: int = option(8, description="windows per forward pass", unit="windows", ge=1)
-    flip: bool = option(
-        False,
-        description="also predict every window flipped along track and average the two (test-time augmentation; twice the time)",
-    )
     threads: int = option(0, description="CPU threads for torch (0: torch's default)", unit="threads", ge=0)
     use_sparse: bool = option(True, description="feed the associated sparse depth (false: zero it, the no-sparse ablation)")
     no_sparse_weights: str = option(
@@ -110,7 +106,7 @@ class FcnEstimator(Estimator):
             prior, distance = no_prior(intensity.shape) if zero_sparse else sparse_prior(swath, sparse, side, bins, recorded_prior(members[0].meta))
             x = window_inputs(intensity, sp, prior, distance, swath.slant_range_m)
             mean, std = predict_side([m.model for m in members], x, window=window, overlap=self.options.overlap,
-                                     batch=self.options.batch, flip=self.options.flip)
+                                     batch=self.options.batch)
             dz = to_metres(mean, swath.slant_range_m)
             sd = to_metres(std, swath.slant_range_m)
             # Back to the line's own samples across range.

@@ -5,10 +5,6 @@ A side of a line (pings x bins) of any length is cut into windows of ``window`` 
 seams vanish), and lines shorter than a window are padded by reflection. An ensemble is
 combined as a mixture (Lakshminarayanan et al. 2017): the mean of the members' means, and the
 variance of the mixture, i.e. the mean of the members' variances plus the spread of their means.
-
-With ``flip`` every window is also predicted flipped along track (and flipped back): the networks
-were trained with along-track flips, so the flipped pass is an equally valid prediction, and the
-two passes of each member join the mixture as two members.
 """
 
 from __future__ import annotations
@@ -32,11 +28,8 @@ def window_starts(pings: int, window: int, step: int) -> list[int]:
 
 
 def predict_side(models: list[DepthFCN], inputs: np.ndarray, window: int = 256, overlap: float = 0.5,
-                 batch: int = 8, flip: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """Mixture mean and standard deviation ``(pings, bins)`` (network units) for inputs ``(C, pings, bins)``.
-
-    ``flip``: also predict each window flipped along track (test-time augmentation; twice the work).
-    """
+                 batch: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """Mixture mean and standard deviation ``(pings, bins)`` (network units) for inputs ``(C, pings, bins)``."""
     channels, pings, bins = inputs.shape
     pad = max(0, window - pings)
     data = np.pad(inputs, ((0, 0), (0, pad), (0, 0)), mode="reflect") if pad else inputs
@@ -46,18 +39,14 @@ def predict_side(models: list[DepthFCN], inputs: np.ndarray, window: int = 256, 
     taper = np.minimum(np.arange(window) + 1, np.arange(window)[::-1] + 1).astype(np.float64)
     taper = (taper / taper.max())[:, None]
     weight = np.zeros((total, 1))
-    passes = [(model, flipped) for model in models for flipped in ((False, True) if flip else (False,))]
-    mean_sum = np.zeros((len(passes), total, bins))
-    second_sum = np.zeros((len(passes), total, bins))
+    mean_sum = np.zeros((len(models), total, bins))
+    second_sum = np.zeros((len(models), total, bins))
     with torch.inference_mode():
         for b in range(0, len(starts), batch):
             chunk = starts[b : b + batch]
             x = torch.from_numpy(np.stack([data[:, s : s + window] for s in chunk]).astype(np.float32))
-            for m, (model, flipped) in enumerate(passes):
-                if flipped:
-                    mean, scale = (out.flip(-2) for out in model(x.flip(-2)))
-                else:
-                    mean, scale = model(x)
+            for m, model in enumerate(models):
+                mean, scale = model(x)
                 mean = (x[:, 2] + mean[:, 0]).double().numpy()  # prior + correction (sssbathy.nn.inputs)
                 var = (LAPLACE_STD * scale[:, 0].double().numpy()) ** 2
                 for j, s in enumerate(chunk):

@@ -122,22 +122,6 @@ def test_ensemble_is_a_mixture() -> None:
     np.testing.assert_allclose(sa, LAPLACE_STD * scale[0, 0].numpy(), rtol=1e-5)
 
 
-def test_flipped_pass_joins_the_mixture_as_a_member() -> None:
-    torch.manual_seed(2)
-    model = DepthFCN(TINY).eval()
-    with torch.no_grad():  # the mean head starts at zero (output = prior); give it a correction to flip
-        torch.nn.init.normal_(model.head.weight, std=0.1)
-    x = np.random.default_rng(2).normal(size=(IN_CHANNELS, 80, 64)).astype(np.float32)
-    plain, plain_sd = predict_side([model], x, window=32)
-    # The flipped pass by hand: predict the flipped line and flip the answer back.
-    mirrored, mirrored_sd = (out[::-1] for out in predict_side([model], np.ascontiguousarray(x[:, ::-1]), window=32))
-    both, both_sd = predict_side([model], x, window=32, flip=True)
-    assert np.abs(plain - mirrored).max() > 1e-4  # an untrained network is not flip-symmetric: the test can fail
-    np.testing.assert_allclose(both, (plain + mirrored) / 2, atol=1e-5)
-    expected_var = (plain_sd**2 + mirrored_sd**2) / 2 + ((plain - both) ** 2 + (mirrored - both) ** 2) / 2
-    np.testing.assert_allclose(both_sd**2, expected_var, rtol=1e-3, atol=1e-8)
-
-
 def test_beta_nll_pulls_every_pixel_equally_and_keeps_the_scale_optimum() -> None:
     target = torch.zeros(1, 1, 1, 2)
     mask = torch.ones(1, 1, 1, 2)
