@@ -35,14 +35,20 @@ PAPER = {  # Xie, Bore, Folkesson, IEEE JOE: MAE (m) on their Dataset 1 / Datase
     "fcn 100%, plain mean": (0.071, None),
 }
 
+# Seabed beyond the 200 x 200 m surveyed area, as far as the 50 m range reaches: without it the
+# outer lines' far range sees the simulated seabed end, which no real survey does, and the cells
+# within 15 m of that edge (a fifth of the map) had two to three times the error of the rest
+# (docs/results.md, "Before the apron").
+APRON_M = 50.0
 SURVEYS = {
     "D1": ("gothenburg", 901, {"width_m": 200.0, "height_m": 200.0, "lines": 6, "line_spacing_m": 25.0,
-                               "crossing_lines": 0, "line_direction_deg": 90.0}),
+                               "crossing_lines": 0, "line_direction_deg": 90.0, "apron_m": APRON_M}),
     "D2": ("flat-lake", 902, {"width_m": 200.0, "height_m": 200.0, "lines": 6, "line_spacing_m": 25.0,
-                              "crossing_lines": 0, "line_direction_deg": 0.0}),
+                              "crossing_lines": 0, "line_direction_deg": 0.0, "apron_m": APRON_M}),
     # The acceptance survey read literally: orthogonal (crossing) lines, both directions unseen in training.
     "D3": ("gothenburg", 903, {"width_m": 200.0, "height_m": 200.0, "lines": 4, "line_spacing_m": 25.0,
-                               "crossing_lines": 4, "crossing_spacing_m": 25.0, "line_direction_deg": 45.0}),
+                               "crossing_lines": 4, "crossing_spacing_m": 25.0, "line_direction_deg": 45.0,
+                               "apron_m": APRON_M}),
 }
 # D3 runs the rows its acceptance needs only (its lines are longer, the run time counts).
 CORE_ONLY = {"D3"}

@@ -20,11 +20,14 @@ class SimSettings(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     # area and terrain
-    width_m: float = _f(200.0, "east-west extent of the terrain", "m", gt=0)
-    height_m: float = _f(200.0, "north-south extent of the terrain", "m", gt=0)
+    width_m: float = _f(200.0, "east-west extent of the surveyed area (the terrain adds apron_m on each side)", "m", gt=0)
+    height_m: float = _f(200.0, "north-south extent of the surveyed area (the terrain adds apron_m on each side)", "m", gt=0)
+    apron_m: float = _f(
+        0.0, "seabed simulated beyond the surveyed area on every side, so that the outer lines' far range sees seabed "
+        "rather than the end of the terrain (no real seabed ends); at least the ground range the sonar reaches", "m", ge=0)
     cell_m: float = _f(0.1, "terrain grid resolution", "m", gt=0)
-    origin_lon: float = _f(11.80, "longitude of the terrain's south-west corner", "deg")
-    origin_lat: float = _f(57.60, "latitude of the terrain's south-west corner", "deg")
+    origin_lon: float = _f(11.80, "longitude of the surveyed area's south-west corner", "deg")
+    origin_lat: float = _f(57.60, "latitude of the surveyed area's south-west corner", "deg")
     min_depth_m: float = _f(9.0, "shallowest depth of the large-scale relief", "m", gt=0)
     max_depth_m: float = _f(25.0, "deepest depth of the large-scale relief", "m", gt=0)
     hill_scale_m: float = _f(120.0, "dominant wavelength of the hills", "m", gt=0)
@@ -41,7 +44,7 @@ class SimSettings(BaseModel):
     line_direction_deg: float = _f(0.0, "direction of the main lines, clockwise from grid north", "deg")
     crossing_lines: int = _f(1, "number of lines orthogonal to the main lines", "lines", ge=0)
     crossing_spacing_m: float = _f(40.0, "distance between crossing lines", "m", gt=0)
-    margin_m: float = _f(10.0, "distance from the terrain edge where lines end", "m", ge=0)
+    margin_m: float = _f(10.0, "distance from the surveyed area's edge where lines end", "m", ge=0)
     turn_radius_m: float = _f(0.0, "record a half-circle turn of this radius after each line (0: no turns)", "m", ge=0)
     platform: Literal["hull", "auv"] = _f("hull", "hull-mounted sonar at a fixed draft, or an AUV at a fixed altitude")
     draft_m: float = _f(0.5, "sonar depth below the surface of a hull-mounted sonar", "m", ge=0)

@@ -70,7 +70,9 @@ def simulate_survey(settings: SimSettings, out_dir: Path, seed: int, extra_manif
         boulder_clustering=settings.boulder_clustering, flatness=settings.flatness,
         material_contrast=settings.material_contrast,
     )
-    terrain = generate_terrain(spec, settings.width_m, settings.height_m, settings.cell_m, x0, y0, rng)
+    apron = settings.apron_m
+    terrain = generate_terrain(spec, settings.width_m + 2 * apron, settings.height_m + 2 * apron, settings.cell_m,
+                               x0 - apron, y0 - apron, rng)
     log.info("terrain %d x %d cells, depth %.2f-%.2f m", terrain.shape[1], terrain.shape[0],
              float(terrain.depth_m.min()), float(terrain.depth_m.max()))
     sampler = TerrainSampler(terrain)
@@ -82,7 +84,8 @@ def simulate_survey(settings: SimSettings, out_dir: Path, seed: int, extra_manif
     )
     sonar = sonar_spec(settings)
     ping_rate = settings.ping_rate_fraction * 1500.0 / (2.0 * settings.range_m)
-    bounds = terrain.bounds
+    west, south, east, north = terrain.bounds
+    bounds = (west + apron, south + apron, east - apron, north - apron)  # the surveyed area: lines stay inside it
     segments = lawnmower_waypoints(bounds, settings.line_direction_deg, settings.line_spacing_m, settings.lines, settings.margin_m)
     segments += lawnmower_waypoints(bounds, settings.line_direction_deg + 90.0, settings.crossing_spacing_m,
                                     settings.crossing_lines, settings.margin_m)

@@ -96,3 +96,29 @@ def test_randomisation_draws_documented_ranges() -> None:
         assert lo <= value <= hi and getattr(settings, name) == value
     _, drawn_again = resolve_settings("tiny", {"randomize": True, "looks": 3.0}, seed=9)
     assert drawn_again == drawn
+
+
+def test_apron_gives_the_outer_lines_seabed_to_the_end_of_their_range(tmp_path: Path) -> None:
+    """Without an apron the outer lines' far range runs off the terrain; with one it sees seabed, and the lines stay put."""
+    from sssbathy.sim.sonar import NO_SEABED
+
+    # Two lines 10 m inside the 80 m area, 20 m range: the outer sides reach about 17 m beyond it.
+    overrides = {"lines": 2, "line_spacing_m": 60.0, "crossing_lines": 0, **EXACT_NAV}
+    plain_settings, _ = resolve_settings("tiny", overrides, seed=6)
+    apron_settings, _ = resolve_settings("tiny", {**overrides, "apron_m": 20.0}, seed=6)
+    plain = simulate_survey(plain_settings, tmp_path / "plain", seed=6)
+    apron = simulate_survey(apron_settings, tmp_path / "apron", seed=6)
+
+    def off_terrain(survey) -> float:
+        codes = [load_truth(p)[f"{side}_code"] for p in survey.truth for side in ("port", "starboard")]
+        return float(np.mean(np.concatenate([c.ravel() for c in codes]) == NO_SEABED))
+
+    assert off_terrain(plain) > 0.05
+    assert off_terrain(apron) == 0.0
+    for a, b in zip(plain.lines_npz, apron.lines_npz):  # same area, same lines, not moved by the apron
+        s_plain, s_apron = load_swath(a), load_swath(b)
+        np.testing.assert_allclose([s_apron.x.min(), s_apron.x.max(), s_apron.y.min(), s_apron.y.max()],
+                                   [s_plain.x.min(), s_plain.x.max(), s_plain.y.min(), s_plain.y.max()], atol=3.0)  # heading wander differs
+    with rasterio.open(plain.terrain_path) as p, rasterio.open(apron.terrain_path) as q:
+        assert q.bounds.left == pytest.approx(p.bounds.left - 20.0) and q.bounds.top == pytest.approx(p.bounds.top + 20.0)
+        assert q.width == p.width + 400 and q.height == p.height + 400  # 0.1 m cells
