@@ -10,6 +10,9 @@
 # 6 north-south lines. The held-out surveys of benchmarks/ablation.py run east-west (D1) and at
 # 45 / 135 deg (D3), so training directions avoid those:
 #   GOTH_SEEDS="110@20 111@65 112@20 113@65" LAKE_SEEDS="206@20" DATASET=data3 bash benchmarks/make_training_data.sh OUT_DIR
+# APRON (metres, default 0) simulates that much seabed around each survey's area (apron_m), so the
+# outer lines' far range does not run off the terrain; 75 covers the largest randomised range:
+#   GOTH_SEEDS="114 115 116@20 117@65 118 119@20" LAKE_SEEDS="207 208@65" APRON=75 DATASET=data4A bash benchmarks/make_training_data.sh OUT_DIR
 # PRIOR (default nadir-anchored) is passed to sssbathy dataset --prior. Surveys already
 # simulated in OUT_DIR are kept, so a dataset can be rebuilt with another prior quickly.
 set -euo pipefail
@@ -23,6 +26,7 @@ dataset=${DATASET:-data}
 prior=${PRIOR:-nadir-anchored}
 mkdir -p "$out"
 common=(--randomize --set width_m=200 --set height_m=200 --set line_spacing_m=25)
+[ -n "${APRON:-}" ] && common+=(--set "apron_m=$APRON")
 args=()
 simulate() {  # preset, name prefix, SEED or SEED@DIRECTION
   local preset=$1 prefix=$2 spec=$3 seed=${3%@*} layout
