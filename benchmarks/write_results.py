@@ -27,8 +27,9 @@ def main() -> None:
              "D1: gothenburg-like (9-25 m, hills, boulder fields), seed 901, 6 east-west lines (orthogonal to the north-south",
              "lines of every training survey). D2: flat-lake-like (10-14 m), seed 902, 6 north-south lines. D3: gothenburg-like,",
              "seed 903, 4 lines at 45 deg crossed by 4 at 135 deg, 25 m apart: orthogonal lines, both directions unseen in",
-             "training (the issue's acceptance survey read literally; only the rows it needs, '-' elsewhere). All 200 x 200 m,",
-             "50 m range, default (not randomised) sonar parameters, navigation errors on. 0.5 m grid and confidence-weighted",
+             "training (the issue's acceptance survey read literally; only the rows it needs, '-' elsewhere). All 200 x 200 m",
+             "surveyed areas with 50 m of seabed simulated around them (`apron_m`, so that the outer lines' far range sees",
+             "seabed, not the end of the terrain; see \"Before the apron\" below), 50 m range, default (not randomised) sonar parameters, navigation errors on. 0.5 m grid and confidence-weighted",
              "fusion unless the row says otherwise; MAE over the cells with an estimate, against the simulated terrain averaged",
              "over each cell. The paper's column is its real-data result (different data: it is a reference, not a target",
              "reached). In the 50 % and 30 % rows, a line left with no sparse depth at all (none of its own, none",
@@ -48,6 +49,35 @@ def main() -> None:
                   "any estimator. The second row keeps the FCN's depths but weights them with the sparse interpolation's",
                   "distance-based sigma, to separate the FCN's depth error from its weighting.", "",
                   *metric_table(o, [("mae_m", "MAE (m)", ".3f"), ("rmse_m", "RMSE", ".3f")]), ""]
+    edges, edges_before = DOCS / "results" / "edge_strips.md", DOCS / "results" / "edge_strips_before_apron.md"
+    if edges.is_file():
+        parts += ["### Inside the survey and at its edges (`python benchmarks/edge_strips.py --work DIR > docs/results/edge_strips.md`)", "",
+                  "The same fused maps by distance of each cell from the edge of the surveyed area: \"outside\" is the apron,",
+                  "seen only by the outer lines' far range; \"30 m inside\" and more is where lines overlap.", "",
+                  edges.read_text(), ""]
+    before = DOCS / "results" / "results_before_apron.json"
+    if before.is_file() and edges_before.is_file():
+        old = json.loads(before.read_text())["results"]
+        new = results["results"]
+        rows = [r for r in ("fcn 100%", "sparse interpolation", "sparse interpolation (slant range)", "flat seabed") if r in old.get("D1", {})]
+        parts += ["### Before the apron", "",
+                  "The previous run of these surveys (same seeds, settings, line layout and weights) had no seabed beyond the 200 x 200 m",
+                  "area: the outer lines' far range ran off the terrain into \"no seabed\", an edge no real survey has, and",
+                  "the cells within 15 m of it had 1.5 to 3 times the error of the cells further in, most for the network.",
+                  "This is not the same seabed with and without an edge: the terrain is now drawn over the larger area, so",
+                  "its random draws, and the seabed under the lines, differ; the two runs are two samples of each preset, and",
+                  "the change between them is as much one seabed against another as the edge. The apron also widens the mapped",
+                  "area (the outer strips reach the end of the range), so the two runs ""cover different cells. Its figures (docs/results/results_before_apron.json, edge_strips_before_apron.md):", "",
+                  "| row | " + " | ".join(f"{k} before | {k} now" for k in ("D1", "D2", "D3")) + " |",
+                  "| --- |" + " --- | --- |" * 3]
+        for r in rows:
+            cells = []
+            for k in ("D1", "D2", "D3"):
+                for source in (old, new):
+                    m = source.get(k, {}).get(r)
+                    cells.append(f"{m['mae_m']:.3f}" if m else "-")
+            parts.append(f"| {r} | " + " | ".join(cells) + " |")
+        parts += ["", edges_before.read_text(), ""]
     speed = DOCS / "results" / "speed.json"
     if speed.is_file():
         s = json.loads(speed.read_text())
