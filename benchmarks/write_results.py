@@ -58,26 +58,31 @@ def main() -> None:
     before = DOCS / "results" / "results_before_apron.json"
     if before.is_file() and edges_before.is_file():
         old = json.loads(before.read_text())["results"]
+        between_file = DOCS / "results" / "results_apron_previous_weights.json"
+        between = json.loads(between_file.read_text())["results"] if between_file.is_file() else {}
         new = results["results"]
         rows = [r for r in ("fcn 100%", "sparse interpolation", "sparse interpolation (slant range)", "flat seabed") if r in old.get("D1", {})]
         parts += ["### Before the apron", "",
-                  "The previous run of these surveys (same seeds, settings, line layout and weights) had no seabed beyond the 200 x 200 m",
-                  "area: the outer lines' far range ran off the terrain into \"no seabed\", an edge no real survey has, and",
-                  "the cells within 15 m of it had 1.5 to 3 times the error of the cells further in, most for the network.",
-                  "This is not the same seabed with and without an edge: the terrain is now drawn over the larger area, so",
-                  "its random draws, and the seabed under the lines, differ; the two runs are two samples of each preset, and",
-                  "the change between them is as much one seabed against another as the edge. The apron also widens the mapped",
-                  "area (the outer strips reach the end of the range), so the two runs ""cover different cells. Its figures (docs/results/results_before_apron.json, edge_strips_before_apron.md):", "",
-                  "| row | " + " | ".join(f"{k} before | {k} now" for k in ("D1", "D2", "D3")) + " |",
-                  "| --- |" + " --- | --- |" * 3]
+                  "An earlier run of these surveys (same seeds, settings and line layout, the previous weights) had no seabed",
+                  "beyond the 200 x 200 m area: the outer lines' far range ran off the terrain into \"no seabed\", an edge no",
+                  "real survey has, and the cells within 15 m of it had 1.5 to 3 times the error of the cells further in, most",
+                  "for the network. This is not the same seabed with and without an edge: the terrain is now drawn over the",
+                  "larger area, so its random draws, and the seabed under the lines, differ; the runs are two samples of each",
+                  "preset, and the change between them is as much one seabed against another as the edge. The apron also",
+                  "widens the mapped area (the outer strips reach the end of the range), so they cover different cells. The",
+                  "middle column is the previous weights on the surveys with the apron, the last the shipped weights",
+                  "(docs/results/results_before_apron.json, results_apron_previous_weights.json, edge_strips_before_apron.md):", "",
+                  "| row | " + " | ".join(f"{k} no apron, previous weights | {k} apron, previous weights | {k} apron, shipped weights"
+                                         for k in ("D1", "D2", "D3")) + " |",
+                  "| --- |" + " --- | --- | --- |" * 3]
         for r in rows:
             cells = []
             for k in ("D1", "D2", "D3"):
-                for source in (old, new):
+                for source in (old, between, new):
                     m = source.get(k, {}).get(r)
                     cells.append(f"{m['mae_m']:.3f}" if m else "-")
             parts.append(f"| {r} | " + " | ".join(cells) + " |")
-        parts += ["", edges_before.read_text(), ""]
+        parts += ["", "Edge strips before the apron (previous weights):", "", edges_before.read_text(), ""]
     speed = DOCS / "results" / "speed.json"
     if speed.is_file():
         s = json.loads(speed.read_text())
