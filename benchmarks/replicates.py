@@ -1,0 +1,63 @@
+"""The ablation's three held-out surveys redrawn with other seeds: is the network's lead over the baselines more than one seabed's luck?
+
+    python benchmarks/replicates.py --work /tmp/replicates [--offsets 10,20] [--weights builtin] [--reuse]
+
+For each of D1, D2, D3 of benchmarks/ablation.py (same preset, settings and line layout) and each
+seed offset, simulates the survey with seed + offset (seeds that no training survey uses), runs
+the FCN and the baselines through the same pipeline and fusion, and prints the fused MAE, the
+best baseline and the FCN's lead over it, then the mean over all draws of each survey.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from ablation import SURVEYS, pipeline_for, runs, simulated  # noqa: E402  (a sibling script, not a package)
+
+from sssbathy.evaluate import load_comparison, metrics
+from sssbathy.pipeline import load_pipeline, run_pipeline
+from sssbathy.sim.settings import resolve_settings
+
+ROWS = ("fcn 100%", "sparse interpolation", "sparse interpolation (slant range)", "flat seabed")
+BASELINES = ROWS[1:]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--work", type=Path, required=True, help="where the surveys and rasters go")
+    parser.add_argument("--offsets", default="10,20", help="seed offsets, separated by commas")
+    parser.add_argument("--weights", default="builtin")
+    parser.add_argument("--reuse", action="store_true", help="use surveys already in --work whose seed and settings match")
+    args = parser.parse_args()
+    offsets = [int(v) for v in args.offsets.split(",") if v.strip()]
+    specs = dict(runs(args.weights))
+    started = time.perf_counter()
+    print("| survey | seed | " + " | ".join(ROWS) + " | best baseline | FCN lead |")
+    print("|" + " --- |" * (len(ROWS) + 4))
+    leads: dict[str, list[float]] = {}
+    for key, (preset, seed, overrides) in SURVEYS.items():
+        for offset in offsets:
+            settings, _ = resolve_settings(preset, overrides, seed + offset)
+            folder, terrain = simulated(settings, args.work / f"{key}_{seed + offset}", seed + offset, args.reuse)
+            out = folder / "runs"
+            out.mkdir(exist_ok=True)
+            mae = {}
+            for name in ROWS:
+                path = pipeline_for(folder, name, specs[name], out)
+                run_pipeline(load_pipeline(path))
+                mae[name] = metrics(load_comparison(out / f"{path.stem}.tif", terrain))["mae_m"]
+            best = min(BASELINES, key=mae.get)
+            lead = 1.0 - mae["fcn 100%"] / mae[best]
+            leads.setdefault(key, []).append(lead)
+            print(f"| {key} | {seed + offset} | " + " | ".join(f"{mae[n]:.3f}" for n in ROWS) + f" | {best} | {lead:+.0%} |", flush=True)
+    for key, values in leads.items():
+        print(f"{key}: FCN lead over the best baseline {', '.join(f'{v:+.0%}' for v in values)} (mean {sum(values) / len(values):+.0%})")
+    print(f"done in {(time.perf_counter() - started) / 60:.1f} min")
+
+
+if __name__ == "__main__":
+    main()
