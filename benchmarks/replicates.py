@@ -54,8 +54,9 @@ def main() -> None:
             lead = 1.0 - mae["fcn 100%"] / mae[best]
             leads.setdefault(key, []).append(lead)
             print(f"| {key} | {seed + offset} | " + " | ".join(f"{mae[n]:.3f}" for n in ROWS) + f" | {best} | {lead:+.0%} |", flush=True)
+    print()
     for key, values in leads.items():
-        print(f"{key}: FCN lead over the best baseline {', '.join(f'{v:+.0%}' for v in values)} (mean {sum(values) / len(values):+.0%})")
+        print(f"- {key}: FCN lead over the best baseline {', '.join(f'{v:+.0%}' for v in values)} (mean {sum(values) / len(values):+.0%})")
     print(f"done in {(time.perf_counter() - started) / 60:.1f} min")
 
 

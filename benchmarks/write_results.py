@@ -55,6 +55,12 @@ def main() -> None:
                   "The same fused maps by distance of each cell from the edge of the surveyed area: \"outside\" is the apron,",
                   "seen only by the outer lines' far range; \"30 m inside\" and more is where lines overlap.", "",
                   edges.read_text(), ""]
+    replicates = DOCS / "results" / "replicates.md"
+    if replicates.is_file():
+        parts += ["### Other draws of the same surveys (`python benchmarks/replicates.py --work DIR > docs/results/replicates.md`)", "",
+                  "D1, D2 and D3 with the same settings and line layout but other seeds (so another seabed, sonar noise and",
+                  "track): how much of the network's lead over the best baseline is one seabed's luck.", "",
+                  replicates.read_text(), ""]
     before = DOCS / "results" / "results_before_apron.json"
     if before.is_file() and edges_before.is_file():
         old = json.loads(before.read_text())["results"]
