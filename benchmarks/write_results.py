@@ -18,6 +18,14 @@ from ablation import metric_table  # noqa: E402  (a sibling script, not a packag
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 
 
+def printed_table(name: str, title: str, script: str, prose: list[str]) -> list[str]:
+    """A section holding what ``script`` printed into docs/results/``name`` (nothing when it has not been run)."""
+    path = DOCS / "results" / name
+    if not path.is_file():
+        return []
+    return [f"### {title} (`python {script} --work DIR > docs/results/{name}`)", "", *prose, "", path.read_text(), ""]
+
+
 def main() -> None:
     results = json.loads((DOCS / "results" / "results.json").read_text())
     tables = (DOCS / "results" / "tables.md").read_text()
@@ -49,18 +57,15 @@ def main() -> None:
                   "any estimator. The second row keeps the FCN's depths but weights them with the sparse interpolation's",
                   "distance-based sigma, to separate the FCN's depth error from its weighting.", "",
                   *metric_table(o, [("mae_m", "MAE (m)", ".3f"), ("rmse_m", "RMSE", ".3f")]), ""]
-    edges, edges_before = DOCS / "results" / "edge_strips.md", DOCS / "results" / "edge_strips_before_apron.md"
-    if edges.is_file():
-        parts += ["### Inside the survey and at its edges (`python benchmarks/edge_strips.py --work DIR > docs/results/edge_strips.md`)", "",
-                  "The same fused maps by distance of each cell from the edge of the surveyed area: \"outside\" is the apron,",
-                  "seen only by the outer lines' far range; \"30 m inside\" and more is where lines overlap.", "",
-                  edges.read_text(), ""]
-    replicates = DOCS / "results" / "replicates.md"
-    if replicates.is_file():
-        parts += ["### Other draws of the same surveys (`python benchmarks/replicates.py --work DIR > docs/results/replicates.md`)", "",
-                  "D1, D2 and D3 with the same settings and line layout but other seeds (so another seabed, sonar noise and",
-                  "track): how much of the network's lead over the best baseline is one seabed's luck.", "",
-                  replicates.read_text(), ""]
+    edges_before = DOCS / "results" / "edge_strips_before_apron.md"
+    parts += printed_table(
+        "edge_strips.md", "Inside the survey and at its edges", "benchmarks/edge_strips.py",
+        ["The same fused maps by distance of each cell from the edge of the surveyed area: \"outside\" is the apron,",
+         "seen only by the outer lines' far range; \"30 m inside\" and more is where lines overlap."])
+    parts += printed_table(
+        "replicates.md", "Other draws of the same surveys", "benchmarks/replicates.py",
+        ["D1, D2 and D3 with the same settings and line layout but other seeds (so another seabed, sonar noise and",
+         "track): how much of the network's lead over the best baseline is one seabed's luck."])
     before = DOCS / "results" / "results_before_apron.json"
     if before.is_file() and edges_before.is_file():
         old = json.loads(before.read_text())["results"]
