@@ -56,6 +56,19 @@ def sonar_spec(s: SimSettings) -> SonarSpec:
     )
 
 
+def across_track_room(start: np.ndarray, end: np.ndarray, bounds: tuple[float, float, float, float]) -> float:
+    """Least distance (m) from the line ``start -> end`` to the edge of ``bounds``, looking square to the line from either end."""
+    west, south, east, north = bounds
+    along = (end - start) / max(float(np.hypot(*(end - start))), 1e-9)
+    room = np.inf
+    for point in (start, end):
+        for normal in (np.array([along[1], -along[0]]), np.array([-along[1], along[0]])):
+            for axis, (low, high) in enumerate(((west, east), (south, north))):
+                if abs(normal[axis]) > 1e-12:  # distance along the normal to the side it points at
+                    room = min(room, ((high if normal[axis] > 0 else low) - point[axis]) / normal[axis])
+    return float(room)
+
+
 def simulate_survey(settings: SimSettings, out_dir: Path, seed: int, extra_manifest: dict[str, Any] | None = None) -> SimulatedSurvey:
     """Simulate a survey with ``settings`` and write it under ``out_dir`` (see docs/simulator.md)."""
     started = time.perf_counter()
@@ -89,6 +102,11 @@ def simulate_survey(settings: SimSettings, out_dir: Path, seed: int, extra_manif
     segments = lawnmower_waypoints(bounds, settings.line_direction_deg, settings.line_spacing_m, settings.lines, settings.margin_m)
     segments += lawnmower_waypoints(bounds, settings.line_direction_deg + 90.0, settings.crossing_spacing_m,
                                     settings.crossing_lines, settings.margin_m)
+    room = min((across_track_room(start, end, terrain.bounds) for start, end in segments), default=np.inf)
+    if room < settings.range_m:
+        # The far range then images "no seabed", which no real survey has (docs/simulator.md).
+        log.warning("the outer lines' far range runs off the terrain (%.0f m of seabed beside a line, %.0f m range); "
+                    "set apron_m to at least %.0f", room, settings.range_m, settings.apron_m + settings.range_m - room)
 
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "lines").mkdir(exist_ok=True)

@@ -98,7 +98,7 @@ def test_randomisation_draws_documented_ranges() -> None:
     assert drawn_again == drawn
 
 
-def test_apron_gives_the_outer_lines_seabed_to_the_end_of_their_range(tmp_path: Path) -> None:
+def test_apron_gives_the_outer_lines_seabed_to_the_end_of_their_range(tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
     """Without an apron the outer lines' far range runs off the terrain; with one it sees seabed, and the lines stay put."""
     from sssbathy.sim.sonar import NO_SEABED
 
@@ -106,8 +106,13 @@ def test_apron_gives_the_outer_lines_seabed_to_the_end_of_their_range(tmp_path: 
     overrides = {"lines": 2, "line_spacing_m": 60.0, "crossing_lines": 0, **EXACT_NAV}
     plain_settings, _ = resolve_settings("tiny", overrides, seed=6)
     apron_settings, _ = resolve_settings("tiny", {**overrides, "apron_m": 20.0}, seed=6)
-    plain = simulate_survey(plain_settings, tmp_path / "plain", seed=6)
-    apron = simulate_survey(apron_settings, tmp_path / "apron", seed=6)
+    with caplog.at_level("WARNING", logger="sssbathy.sim.simulate"):
+        plain = simulate_survey(plain_settings, tmp_path / "plain", seed=6)
+    assert "set apron_m to at least 10" in caplog.text  # 10 m of seabed beside the lines, 20 m range
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="sssbathy.sim.simulate"):
+        apron = simulate_survey(apron_settings, tmp_path / "apron", seed=6)
+    assert "apron_m" not in caplog.text
 
     def off_terrain(survey) -> float:
         codes = [load_truth(p)[f"{side}_code"] for p in survey.truth for side in ("port", "starboard")]
