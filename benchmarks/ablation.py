@@ -76,8 +76,13 @@ def runs(weights: str) -> list[tuple[str, dict]]:
     ]
 
 
+def slug(name: str) -> str:
+    """The file name (without suffix) a row's pipeline and rasters get."""
+    return "".join(ch if ch.isalnum() else "_" for ch in name)
+
+
 def pipeline_for(survey: Path, name: str, spec: dict, out: Path) -> Path:
-    slug = "".join(ch if ch.isalnum() else "_" for ch in name)
+    stem = slug(name)
     sparse_type = spec.get("sparse", "sparse.altimeter")
     sparse = {"type": sparse_type, "options": {"fraction": spec["sparse_fraction"], "seed": 1}} if "sparse_fraction" in spec else {"type": sparse_type}
     doc = {
@@ -87,12 +92,18 @@ def pipeline_for(survey: Path, name: str, spec: dict, out: Path) -> Path:
         "estimator": spec["estimator"],
         "fuser": spec.get("fuser", {"type": "fusers.weighted"}),
         "grid": {"resolution_m": spec.get("resolution", 0.5)},
-        "writers": [{"type": "writers.geotiff", "options": {"depth_path": str(out / f"{slug}.tif"),
-                                                           "confidence_path": str(out / f"{slug}.conf.tif")}}],
+        "writers": [{"type": "writers.geotiff", "options": {"depth_path": str(out / f"{stem}.tif"),
+                                                           "confidence_path": str(out / f"{stem}.conf.tif")}}],
     }
-    path = out / f"{slug}.yaml"
+    path = out / f"{stem}.yaml"
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     return path
+
+
+def run_row(survey: Path, name: str, spec: dict, out: Path) -> Path:
+    """Run one row's pipeline on ``survey`` into ``out``; the fused depth raster (its confidence beside it, ``.conf.tif``)."""
+    run_pipeline(load_pipeline(pipeline_for(survey, name, spec, out)))
+    return out / f"{slug(name)}.tif"
 
 
 def simulated(settings: SimSettings, folder: Path, seed: int, reuse: bool) -> tuple[Path, Path]:
@@ -131,16 +142,14 @@ def main() -> None:
             if (key in CORE_ONLY and name not in CORE_ROWS) or (wanted is not None and name not in wanted):
                 continue
             t0 = time.perf_counter()
-            path = pipeline_for(folder, name, spec, out)
-            run_pipeline(load_pipeline(path))
-            slug = path.stem
-            comparison = load_comparison(out / f"{slug}.tif", terrain, out / f"{slug}.conf.tif")
+            depth = run_row(folder, name, spec, out)
+            comparison = load_comparison(depth, terrain, depth.with_suffix(".conf.tif"))
             m = metrics(comparison)
             m["seconds"] = round(time.perf_counter() - t0, 1)
             results[key][name] = {k: v for k, v in m.items() if k != "error_by_sigma"}
             print(f"{key} {name:<40} MAE {m['mae_m']:.3f} m  RMSE {m['rmse_m']:.3f}  cells {m['cells']}  ({m['seconds']} s)", flush=True)
             if name in ("fcn 100%", "sparse interpolation"):
-                plot_evaluation(comparison, m, args.out / f"{key}_{slug}.png", title=f"{key} ({preset}, seed {seed}): {name}")
+                plot_evaluation(comparison, m, args.out / f"{key}_{depth.stem}.png", title=f"{key} ({preset}, seed {seed}): {name}")
     total = time.perf_counter() - started
     (args.out / "results.json").write_text(json.dumps({"seconds": round(total, 1), "weights": args.weights, "results": results}, indent=1))
     (args.out / "tables.md").write_text(tables(results, total, args.weights))

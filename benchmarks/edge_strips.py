@@ -20,14 +20,12 @@ import numpy as np
 import rasterio
 from rasterio.transform import xy
 
-from sssbathy.evaluate import load_comparison
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from ablation import slug  # noqa: E402  (a sibling script, not a package)
+
+from sssbathy.evaluate import load_comparison  # noqa: E402
 
 BANDS = ((-np.inf, 0.0), (0.0, 15.0), (15.0, 30.0), (30.0, np.inf))
-
-
-def slug(name: str) -> str:
-    """The file name benchmarks/ablation.py gives a row's rasters."""
-    return "".join(ch if ch.isalnum() else "_" for ch in name)
 
 
 def edge_distance(survey: Path, transform, shape: tuple[int, int]) -> np.ndarray:

@@ -85,10 +85,12 @@ def main() -> None:
     for name, parts in errors.items():
         err, where = np.concatenate(parts), np.concatenate(ranges[name])
         bands = [err] + [err[(where >= lo) & (where < hi)] for lo, hi in zip(edges[:-1], edges[1:])]
-        shares = [1.0] + [float(np.mean((where >= lo) & (where < hi))) for lo, hi in zip(edges[:-1], edges[1:])]
         cells = [f"{np.abs(e).mean():.3f} ({e.mean():+.3f})" if e.size else "-" for e in bands]
         print(f"| {name} | " + " | ".join(cells) + " |")
-    print("| share of pixels | " + " | ".join(f"{share:.0%}" for share in shares) + " |")
+    # Every estimator covers nearly the same pixels; the shares are those of the first one's.
+    first = np.concatenate(next(iter(ranges.values())))
+    shares = [1.0] + [float(np.mean((first >= lo) & (first < hi))) for lo, hi in zip(edges[:-1], edges[1:])]
+    print(f"| share of pixels ({next(iter(ranges))}) | " + " | ".join(f"{share:.0%}" for share in shares) + " |")
 
 
 if __name__ == "__main__":

@@ -16,10 +16,9 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from ablation import SURVEYS, pipeline_for, runs, simulated  # noqa: E402  (a sibling script, not a package)
+from ablation import SURVEYS, run_row, runs, simulated  # noqa: E402  (a sibling script, not a package)
 
 from sssbathy.evaluate import load_comparison, metrics
-from sssbathy.pipeline import load_pipeline, run_pipeline
 from sssbathy.sim.settings import resolve_settings
 
 ROWS = ("fcn 100%", "sparse interpolation", "sparse interpolation (slant range)", "flat seabed")
@@ -45,11 +44,7 @@ def main() -> None:
             folder, terrain = simulated(settings, args.work / f"{key}_{seed + offset}", seed + offset, args.reuse)
             out = folder / "runs"
             out.mkdir(exist_ok=True)
-            mae = {}
-            for name in ROWS:
-                path = pipeline_for(folder, name, specs[name], out)
-                run_pipeline(load_pipeline(path))
-                mae[name] = metrics(load_comparison(out / f"{path.stem}.tif", terrain))["mae_m"]
+            mae = {name: metrics(load_comparison(run_row(folder, name, specs[name], out), terrain))["mae_m"] for name in ROWS}
             best = min(BASELINES, key=mae.get)
             lead = 1.0 - mae["fcn 100%"] / mae[best]
             leads.setdefault(key, []).append(lead)
@@ -57,7 +52,7 @@ def main() -> None:
     print()
     for key, values in leads.items():
         print(f"- {key}: FCN lead over the best baseline {', '.join(f'{v:+.0%}' for v in values)} (mean {sum(values) / len(values):+.0%})")
-    print(f"done in {(time.perf_counter() - started) / 60:.1f} min")
+    print(f"\ndone in {(time.perf_counter() - started) / 60:.1f} min")
 
 
 if __name__ == "__main__":
