@@ -8,6 +8,8 @@
 # follows a cosine over that budget. MEMBER_MINUTES / SIDESCAN_MINUTES change the budgets.
 # RESUME=1 continues the runs in OUT up to the (larger) budgets: the cosine restarts from where
 # the new budget puts it. SKIP_SIDESCAN=1 leaves the sidescan-only model as it is.
+# INIT=DIR starts each member from DIR/ensemble/member_N/best.pt, widened to WIDTH (default 8)
+# when narrower (sssbathy train --init), with LR (default 1e-3) and WARMUP steps (default 0).
 set -euo pipefail
 # Use the project's virtual environment (make demo / make test create it) when there is one.
 venv="$(cd "$(dirname "$0")/.." && pwd)/.venv/bin"
@@ -17,13 +19,15 @@ out=${2:-/tmp/sssbathy-weights}
 member_minutes=${MEMBER_MINUTES:-85}
 sidescan_minutes=${SIDESCAN_MINUTES:-50}
 resume=(${RESUME:+--resume})
-common=(--epochs 10000 --steps 100 --batch 8 --crop 128 --width 8 --blocks 7 --lr 1e-3 --beta 1)
+common=(--epochs 10000 --steps 100 --batch 8 --crop 128 --width "${WIDTH:-8}" --blocks 7 --lr "${LR:-1e-3}" --beta 1
+        --warmup "${WARMUP:-0}")
 export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 mkdir -p "$out/ensemble"
 pids=()
 for seed in 0 1 2; do
   sssbathy -q train "${data[@]}" --out "$out/ensemble/member_$seed" --seed $seed "${common[@]}" \
-      --max-minutes "$member_minutes" "${resume[@]}" > "$out/member_$seed.log" 2>&1 &
+      --max-minutes "$member_minutes" "${resume[@]}" ${INIT:+--init "$INIT/ensemble/member_$seed/best.pt"} \
+      > "$out/member_$seed.log" 2>&1 &
   pids+=($!)
 done
 if [ -z "${SKIP_SIDESCAN:-}" ]; then

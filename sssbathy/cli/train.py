@@ -27,10 +27,14 @@ from sssbathy.nn.train import TrainSettings, train
 @click.option("--zero-sparse", is_flag=True, help="Zero the sparse-depth channel: the sidescan-only variant.")
 @click.option("--max-minutes", type=float, default=None, help="Stop each member after the epoch that passes this time.")
 @click.option("--device", default="auto", show_default=True, help="auto, cpu, cuda, cuda:1 ...")
+@click.option("--init", type=click.Path(path_type=Path, dir_okay=False, exists=True), default=None,
+              help="Start from this checkpoint (widened to --width, keeping what it computes, when narrower).")
+@click.option("--warmup", "warmup_steps", default=0, show_default=True, help="Steps of linear learning-rate warm-up (useful with --init).")
 @click.option("--resume", is_flag=True, help="Continue from last.pt in each member's folder.")
 def command(datasets: tuple[Path, ...], out_dir: Path, ensemble: int, resume: bool, **options) -> None:
     """Train on DATASETS (folders from `sssbathy dataset`, used together), keeping the best validation NLL per member."""
     base_seed = options.pop("seed")
+    options["init"] = str(options["init"]) if options["init"] else None
     for member in range(ensemble):
         settings = TrainSettings(seed=base_seed + member, **options)
         folder = out_dir / f"member_{member}" if ensemble > 1 else out_dir

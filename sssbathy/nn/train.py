@@ -21,9 +21,10 @@ import numpy as np
 import torch
 
 from sssbathy.errors import ConfigError, DataFileError
-from sssbathy.nn.checkpoint import save_checkpoint
+from sssbathy.nn.checkpoint import load_checkpoint, save_checkpoint
 from sssbathy.nn.inputs import no_prior, recorded_prior, window_inputs
 from sssbathy.nn.model import Architecture, DepthFCN, laplace_nll
+from sssbathy.nn.widen import widen
 from sssbathy.progress import progress
 
 log = logging.getLogger(__name__)
@@ -47,6 +48,12 @@ class TrainSettings:
     max_minutes: float | None = None
     val_windows: int = 64
     device: str = "auto"
+    # A checkpoint to start from (a path), widened to ``width`` when narrower (sssbathy.nn.widen);
+    # ignored when resuming from last.pt, which already holds the weights.
+    init: str | None = None
+    # Steps of linear learning-rate warm-up: a fine-tuning starts with fresh Adam moments, whose
+    # first steps move every weight by about the full learning rate whatever its gradient.
+    warmup_steps: int = 0
 
 
 class WindowSet:
@@ -191,6 +198,32 @@ def score_checkpoint(model: DepthFCN, meta: dict[str, Any], data: WindowSet | Co
     return evaluate(model, data, settings, torch.device("cpu"))
 
 
+def initial_weights(model: DepthFCN, path: Path, meta: dict[str, Any], settings: TrainSettings) -> dict[str, Any]:
+    """Load ``path`` into ``model`` (widened to the model's width if narrower); return what it was, for the provenance.
+
+    Raises :class:`DataFileError` (naming the file) when the checkpoint cannot start this
+    training: another depth of network, output unit, prior, window, or sparse channel.
+    """
+    loaded = load_checkpoint(path, bins=int(meta["bins"]))
+    start = loaded.model.arch
+    if start.blocks != model.arch.blocks or start.output_unit != model.arch.output_unit:
+        raise DataFileError(f"{path}: has {start.blocks} residual blocks and output unit {start.output_unit}; "
+                            f"this training has {model.arch.blocks} and {model.arch.output_unit}")
+    if start.width > model.arch.width:
+        raise DataFileError(f"{path}: width {start.width} is wider than --width {model.arch.width} (networks are only widened)")
+    if recorded_prior(loaded.meta) != meta["prior"]:
+        raise DataFileError(f"{path}: trained with the {recorded_prior(loaded.meta)} prior, the dataset has the {meta['prior']} one")
+    zeroed = loaded.meta.get("sparse_channel") == "zeroed"
+    if zeroed != settings.zero_sparse:
+        raise DataFileError(f"{path}: trained with the sparse channel {'zeroed' if zeroed else 'used'}; "
+                            f"this training {'zeroes' if settings.zero_sparse else 'uses'} it")
+    model.load_state_dict(widen(loaded.model, model.arch.width, seed=settings.seed).state_dict())
+    history = loaded.meta.get("history") or [{}]
+    log.info("starting from %s (width %d -> %d)", path, start.width, model.arch.width)
+    return {"file": path.name, "sha256": loaded.sha256, "width": start.width, "epochs": history[-1].get("epoch"),
+            "minutes": history[-1].get("minutes"), "provenance": loaded.meta.get("provenance")}
+
+
 def train(dataset: Path | list[Path], out_dir: Path, settings: TrainSettings, resume: bool = False) -> dict[str, Any]:
     """Train one model into ``out_dir`` (best.pt, last.pt, history.json); return its summary.
 
@@ -208,7 +241,9 @@ def train(dataset: Path | list[Path], out_dir: Path, settings: TrainSettings, re
         raise DataFileError(f"{', '.join(names)}: the train split has no windows")
     crop = min(settings.crop_pings, int(meta["window_pings"]))
     arch = Architecture(width=settings.width, blocks=settings.blocks)
-    model = DepthFCN(arch).to(device)
+    model = DepthFCN(arch)
+    init_record = initial_weights(model, Path(settings.init), meta, settings) if settings.init else None
+    model = model.to(device)
     optimiser = torch.optim.AdamW(model.parameters(), lr=settings.lr, weight_decay=settings.weight_decay)
     total_steps = settings.epochs * settings.steps_per_epoch
     started = time.perf_counter()  # set again below once a resumed run's minutes are known
@@ -219,7 +254,8 @@ def train(dataset: Path | list[Path], out_dir: Path, settings: TrainSettings, re
         done = min(step, total_steps) / total_steps
         if settings.max_minutes:
             done = max(done, min(1.0, (time.perf_counter() - started) / 60.0 / settings.max_minutes))
-        return 0.5 * (1 + math.cos(math.pi * done))
+        warmup = min(1.0, (step + 1) / settings.warmup_steps) if settings.warmup_steps else 1.0
+        return warmup * 0.5 * (1 + math.cos(math.pi * done))
 
     schedule = torch.optim.lr_scheduler.LambdaLR(optimiser, cosine)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -246,6 +282,8 @@ def train(dataset: Path | list[Path], out_dir: Path, settings: TrainSettings, re
     started = time.perf_counter() - (history[-1]["minutes"] * 60.0 if history else 0.0)
     provenance = {"dataset": ", ".join(names), "surveys": sorted({line["survey"] for line in meta["lines"]}),
                   "lines": len(meta["lines"]), "windows": meta["splits"], "sparse_source": meta.get("sparse_source")}
+    if init_record:
+        provenance["initialised_from"] = init_record
     # ``history`` is the same list throughout, so this metadata follows it epoch by epoch.
     ck_meta = {"bins": meta["bins"], "window_pings": meta["window_pings"], "training": asdict(settings),
                "history": history, "provenance": provenance, "sparse_channel": "zeroed" if settings.zero_sparse else "used",

@@ -194,3 +194,46 @@ def test_the_estimator_uses_the_prior_its_weights_were_trained_with(data, tmp_pa
     mixed = FcnEstimator(FcnOptions(weights=f"{tmp_path / 'm' / 'best.pt'},{tmp_path / 'legacy.pt'}"), ctx)
     with pytest.raises(ConfigError, match="different priors"):
         mixed.members()
+
+
+def test_training_can_start_from_a_narrower_checkpoint(data, tmp_path: Path) -> None:
+    from sssbathy.nn.train import WindowSet, score_checkpoint
+
+    _, dataset = data
+    train(dataset, tmp_path / "narrow", TrainSettings(epochs=1, **FAST))
+    narrow = load_checkpoint(tmp_path / "narrow" / "best.pt", bins=64)
+    start = score_checkpoint(narrow.model, narrow.meta, WindowSet(dataset, "val"))
+    # lr 0: the weights do not move, so the widened network must score exactly as the narrow one did.
+    settings = TrainSettings(epochs=1, init=str(tmp_path / "narrow" / "best.pt"), warmup_steps=2,
+                             **{**FAST, "width": 6, "lr": 0.0})
+    result = train(dataset, tmp_path / "wide", settings)
+    assert result["history"][0]["val_mae_m"] == pytest.approx(start["mae_m"], rel=1e-4)
+    wide = load_checkpoint(tmp_path / "wide" / "best.pt", bins=64).meta
+    assert wide["architecture"]["width"] == 6
+    assert wide["provenance"]["initialised_from"]["sha256"] == narrow.sha256
+
+
+@pytest.mark.parametrize("change, message", [({"blocks": 2}, "residual blocks"), ({"width": 2}, "wider than --width"),
+                                             ({"zero_sparse": True}, "sparse channel used")])
+def test_a_checkpoint_that_cannot_start_the_training_is_refused(data, tmp_path: Path, change: dict, message: str) -> None:
+    from sssbathy.errors import DataFileError
+
+    _, dataset = data
+    train(dataset, tmp_path / "narrow", TrainSettings(epochs=1, **FAST))
+    init = tmp_path / "narrow" / "best.pt"
+    with pytest.raises(DataFileError, match=message) as error:
+        train(dataset, tmp_path / "wide", TrainSettings(epochs=1, init=str(init), **{**FAST, **change}))
+    assert str(init) in str(error.value)
+    assert not (tmp_path / "wide" / "best.pt").exists()
+
+
+def test_the_cli_widens_with_init(data, tmp_path: Path) -> None:
+    _, dataset = data
+    train(dataset, tmp_path / "narrow", TrainSettings(epochs=1, **FAST))
+    result = CliRunner().invoke(cli, ["-q", "train", str(dataset), "--out", str(tmp_path / "wide"), "--epochs", "1", "--steps", "2",
+                                      "--batch", "2", "--crop", "32", "--width", "8", "--blocks", "1", "--warmup", "10",
+                                      "--init", str(tmp_path / "narrow" / "best.pt")])
+    assert result.exit_code == 0, result.output
+    meta = load_checkpoint(tmp_path / "wide" / "best.pt").meta
+    assert meta["architecture"]["width"] == 8 and meta["training"]["warmup_steps"] == 10
+    assert meta["provenance"]["initialised_from"]["width"] == 4
