@@ -72,6 +72,30 @@ def pick(folder: Path) -> tuple[Path, str, dict[str, float]]:
     return path, why, scores
 
 
+def run_history(folder: Path) -> list[dict]:
+    """A run's history.json, preceded by the history of the checkpoint it started from (``--init``), if any.
+
+    The run's epochs are numbered on from the epoch of that checkpoint, and its minutes added to
+    all the minutes the earlier run took (its epochs after the checkpoint cost time too); the
+    first epoch of the run is marked ``started_from``.
+    """
+    own_file = folder / "history.json"
+    own = json.loads(own_file.read_text()) if own_file.is_file() else []
+    command = folder / "train_command.json"
+    init = json.loads(command.read_text()).get("init") if command.is_file() else None
+    if not init or not own or not Path(init).is_file():
+        return own
+    before = run_history(Path(init).parent)
+    start = load_checkpoint(Path(init)).meta
+    upto = start.get("best_epoch", before[-1]["epoch"] if before else 0)
+    spent = before[-1]["minutes"] if before else 0.0
+    joined = [h for h in before if h["epoch"] <= upto]
+    for i, h in enumerate(own):
+        joined.append({**h, "epoch": h["epoch"] + upto, "minutes": h["minutes"] + spent,
+                       **({"started_from": f"width {start['architecture']['width']}, epoch {upto}"} if i == 0 else {})})
+    return joined
+
+
 def entry(folders: list[Path], name: str, description: str, commands: list[str]) -> dict:
     members = []
     for i, folder in enumerate(folders):
@@ -79,14 +103,15 @@ def entry(folders: list[Path], name: str, description: str, commands: list[str])
         target = WEIGHTS_DIR / f"{name}-{i}.pt"
         shutil.copyfile(source, target)
         meta = load_checkpoint(target).meta
+        history = run_history(source.parent)
         members.append({
             "file": target.name,
             "sha256": sha256_of(target),
             "bytes": target.stat().st_size,
             "best_epoch": meta.get("best_epoch"),
             "best_val_nll": meta.get("best_val_nll"),
-            "val_mae_m": [round(h["val_mae_m"], 4) for h in meta.get("history", [])],
-            "minutes": round(meta["history"][-1]["minutes"], 1) if meta.get("history") else None,
+            "val_mae_m": [round(h["val_mae_m"], 4) for h in history],
+            "minutes": round(history[-1]["minutes"], 1) if history else None,
             "training": meta.get("training"),
             "selected": f"{source.name} ({why}; of best.pt and final.pt, the lower validation MAE)",
             "validation_mae_m": {name: round(value, 4) for name, value in scores.items()},
@@ -108,9 +133,9 @@ def plot_curves(registry: dict, path: Path) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
     for name, value in registry.items():
         for member in value["members"]:
-            # The whole run (history.json beside the checkpoint), not just the epochs up to the best.
-            full = Path(member.get("source", "")) / "history.json"
-            history = json.loads(full.read_text()) if full.is_file() else load_checkpoint(WEIGHTS_DIR / member["file"]).meta["history"]
+            # The whole run (history.json beside the checkpoint, and the run it started from), not
+            # just the epochs up to the best.
+            history = run_history(Path(member.get("source", ""))) or load_checkpoint(WEIGHTS_DIR / member["file"]).meta["history"]
             epochs = [h["epoch"] for h in history]
             label = member["file"]
             axes[0].plot(epochs, [h["train_nll"] for h in history], "--", label=f"{label} train")
@@ -118,8 +143,9 @@ def plot_curves(registry: dict, path: Path) -> None:
             axes[1].plot(epochs, [h["val_mae_m"] for h in history], "-o", ms=3, label=label)
             for h, before in zip(history[1:], history[:-1]):
                 # Resumed runs: the schedule restarts there; new datasets change the validation windows.
-                if h.get("resumed") or h.get("datasets", 1) != before.get("datasets", 1):
-                    why = "more surveys join" if h.get("datasets", 1) != before.get("datasets", 1) else "resumed"
+                if h.get("resumed") or h.get("started_from") or h.get("datasets", 1) != before.get("datasets", 1):
+                    why = ("widened" if h.get("started_from") else
+                           "more surveys join" if h.get("datasets", 1) != before.get("datasets", 1) else "resumed")
                     for ax in axes:
                         ax.axvline(h["epoch"] - 0.5, color="grey", ls=":", lw=1)
                     axes[1].annotate(why, (h["epoch"] - 0.5, 0.98), xycoords=("data", "axes fraction"), fontsize=6, rotation=90, va="top")
@@ -157,8 +183,7 @@ def main() -> None:
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for name, value in registry.items():
         for m in value["members"]:
-            full = Path(m["source"]) / "history.json"
-            history = json.loads(full.read_text()) if full.is_file() else []
+            history = run_history(Path(m["source"]))
             scores = m["validation_mae_m"]
             print(f"| {name} | {m['file']} | {m['sha256'][:12]} | {len(history)} | "
                   f"{history[-1]['minutes'] if history else float('nan'):.0f} | {m['selected'].split(' (')[0]} | {m['best_epoch']} | "
