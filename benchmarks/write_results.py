@@ -94,6 +94,21 @@ def main() -> None:
                     cells.append(f"{m['mae_m']:.3f}" if m else "-")
             parts.append(f"| {r} | " + " | ".join(cells) + " |")
         parts += ["", "Edge strips before the apron (previous weights):", "", edges_before.read_text(), ""]
+    narrow_file = DOCS / "results" / "results_width8.json"
+    if narrow_file.is_file():
+        narrow, new = json.loads(narrow_file.read_text())["results"], results["results"]
+        rows = [r for r in ("fcn 100%", "fcn 50%", "fcn 30%", "fcn 100%, plain mean", "fcn 100%, thresholded (sigma <= 0.9 m)")
+                if r in narrow.get("D1", {})]
+        parts += ["### Width 8 and width 16", "",
+                  "The same surveys with the previous shipped weights (width 8, 356 minutes per member; commit e680350,",
+                  "docs/results/results_width8.json) and the shipped ones (widened to width 16 and trained 100 minutes more,",
+                  "docs/network.md, \"Widening\"). MAE (m):", "",
+                  "| row | " + " | ".join(f"{k} width 8 | {k} width 16" for k in ("D1", "D2", "D3")) + " |",
+                  "| --- |" + " --- | --- |" * 3]
+        for r in rows:
+            cells = [f"{m['mae_m']:.3f}" if (m := source.get(k, {}).get(r)) else "-" for k in ("D1", "D2", "D3") for source in (narrow, new)]
+            parts.append(f"| {r} | " + " | ".join(cells) + " |")
+        parts += [""]
     speed = DOCS / "results" / "speed.json"
     if speed.is_file():
         s = json.loads(speed.read_text())
