@@ -94,15 +94,16 @@ def main() -> None:
                     cells.append(f"{m['mae_m']:.3f}" if m else "-")
             parts.append(f"| {r} | " + " | ".join(cells) + " |")
         parts += ["", "Edge strips before the apron (previous weights):", "", edges_before.read_text(), ""]
-    narrow_file = DOCS / "results" / "results_width8.json"
-    if narrow_file.is_file():
-        narrow, new = json.loads(narrow_file.read_text())["results"], results["results"]
+    wide_file = DOCS / "results" / "results_width16.json"
+    if wide_file.is_file():
+        narrow, new = results["results"], json.loads(wide_file.read_text())["results"]
         rows = [r for r in ("fcn 100%", "fcn 50%", "fcn 30%", "fcn 100%, plain mean", "fcn 100%, thresholded (sigma <= 0.9 m)")
                 if r in narrow.get("D1", {})]
-        parts += ["### Width 8 and width 16", "",
-                  "The same surveys with the previous shipped weights (width 8, 356 minutes per member; commit e680350,",
-                  "docs/results/results_width8.json) and the shipped ones (widened to width 16 and trained 100 minutes more,",
-                  "docs/network.md, \"Widening\"). MAE (m):", "",
+        parts += ["### Width 16, not shipped", "",
+                  "The same surveys with the shipped weights (width 8) and with the members widened to width 16 and trained",
+                  "100 minutes more (docs/network.md, \"Widening\"; docs/results/results_width16.json, edge_strips_width16.md,",
+                  "oracle_width16.json, speed_width16.json, written by the same benchmarks while those weights were registered).",
+                  "Not shipped: better on D1, worse on D2, the same on D3, and the whole run falls below 20x real time. MAE (m):", "",
                   "| row | " + " | ".join(f"{k} width 8 | {k} width 16" for k in ("D1", "D2", "D3")) + " |",
                   "| --- |" + " --- | --- |" * 3]
         for r in rows:
