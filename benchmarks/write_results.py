@@ -103,7 +103,8 @@ def main() -> None:
                   "The same surveys with the shipped weights (width 8) and with the members widened to width 16 and trained",
                   "100 minutes more (docs/network.md, \"Widening\"; docs/results/results_width16.json, edge_strips_width16.md,",
                   "oracle_width16.json, speed_width16.json, written by the same benchmarks while those weights were registered).",
-                  "Not shipped: better on D1, worse on D2, the same on D3, and the whole run falls below 20x real time. MAE (m):", "",
+                  "Not shipped: better on D1, worse on D2, the same on D3, and the whole run falls below 20x real time; on the other",
+                  "draws (docs/results/replicates_width16.md) better on the hilly surveys, worse on the flat-lake ones. MAE (m):", "",
                   "| row | " + " | ".join(f"{k} width 8 | {k} width 16" for k in ("D1", "D2", "D3")) + " |",
                   "| --- |" + " --- | --- |" * 3]
         for r in rows:
