@@ -48,8 +48,9 @@ class TrainSettings:
     max_minutes: float | None = None
     val_windows: int = 64
     device: str = "auto"
-    # A checkpoint to start from (a path), widened to ``width`` when narrower (sssbathy.nn.widen);
-    # ignored when resuming from last.pt, which already holds the weights.
+    # A checkpoint to start from (a path), widened to ``width`` when narrower (sssbathy.nn.widen).
+    # When resuming from last.pt it is still checked and recorded in the provenance, but its
+    # weights are replaced by last.pt's.
     init: str | None = None
     # Steps of linear learning-rate warm-up: a fine-tuning starts with fresh Adam moments, whose
     # first steps move every weight by about the full learning rate whatever its gradient.

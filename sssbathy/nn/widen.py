@@ -96,4 +96,3 @@ def widen(model: DepthFCN, width: int, seed: int = 0) -> DepthFCN:
     wide.load_state_dict(new, strict=True)
     wide.train(model.training)
     return wide
-
