@@ -11,6 +11,7 @@ sssbathy/weights/registry.json, with the training history and provenance from it
 
 from __future__ import annotations
 
+import functools
 import json
 import shutil
 import sys
@@ -72,6 +73,7 @@ def pick(folder: Path) -> tuple[Path, str, dict[str, float]]:
     return path, why, scores
 
 
+@functools.cache  # called for the registry, the curves and the printed table; each call loads checkpoints
 def run_history(folder: Path) -> list[dict]:
     """A run's history.json, preceded by the history of the checkpoint it started from (``--init``), if any.
 
