@@ -1,14 +1,17 @@
 """Per-pixel MAE of checkpoints on the gothenburg-like and the flat-lake windows apart.
 
     python benchmarks/mae_by_preset.py old-0.pt sssbathy/weights/fcn-0.pt ...
+    SSSBATHY_DATASETS=dataA,data2A,data3A,data4A,data5A,data6A python benchmarks/mae_by_preset.py ...
 
-Every third validation and test window of the four training datasets (DATA below), split by the
-preset of the survey each window's line comes from (the survey name's prefix, goth or lake).
+Every third validation and test window of the training datasets (the four of DATA below, or the
+folders under /tmp/sssbathy-train that SSSBATHY_DATASETS names), split by the preset of the survey
+each window's line comes from (the survey name's prefix, goth or lake).
 """
 
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -18,7 +21,8 @@ import torch
 from sssbathy.nn.checkpoint import load_checkpoint
 from sssbathy.nn.train import WindowSet, predict
 
-DATA = [Path(f"/tmp/sssbathy-train/{name}") for name in ("dataA", "data2A", "data3A", "data4A")]
+DATA = [Path(f"/tmp/sssbathy-train/{name}")
+        for name in os.environ.get("SSSBATHY_DATASETS", "dataA,data2A,data3A,data4A").split(",")]
 
 
 def main() -> None:

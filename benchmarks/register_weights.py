@@ -73,16 +73,33 @@ def pick(folder: Path) -> tuple[Path, str, dict[str, float]]:
     return path, why, scores
 
 
+@functools.cache  # read before the registry is rewritten
+def shipped_registry() -> dict:
+    """The registry as it stands before this run rewrites it."""
+    return json.loads(REGISTRY.read_text()) if REGISTRY.is_file() else {}
+
+
+def registered_member(sha256: str) -> dict | None:
+    """The shipped registry's entry for the weights file with this sha256, if any."""
+    return next((m for value in shipped_registry().values() for m in value["members"] if m["sha256"] == sha256), None)
+
+
 @functools.cache  # called for the registry, the curves and the printed table; each call loads checkpoints
 def run_history(folder: Path) -> list[dict]:
     """A run's history.json, preceded by the history of the checkpoint it started from (``--init``), if any.
 
     The run's epochs are numbered on from the epoch of that checkpoint, and its minutes added to
     all the minutes the earlier run took (its epochs after the checkpoint cost time too); the
-    first epoch of the run is marked ``started_from``.
+    first epoch of the run is marked ``started_from``. A folder with only a checkpoint (shipped
+    weights copied out to start from) has the history that checkpoint carries, which ends at its
+    kept epoch: the earlier run's minutes after that epoch are then not counted.
     """
     own_file = folder / "history.json"
     own = json.loads(own_file.read_text()) if own_file.is_file() else []
+    if not own and (folder / "best.pt").is_file():
+        # A folder holding only a checkpoint (a copy of shipped weights, say): the history it carries,
+        # which ends at its kept epoch.
+        own = load_checkpoint(folder / "best.pt").meta.get("history") or []
     command = folder / "train_command.json"
     init = json.loads(command.read_text()).get("init") if command.is_file() else None
     if not init or not own or not Path(init).is_file():
@@ -103,6 +120,13 @@ def entry(folders: list[Path], name: str, description: str, commands: list[str])
     for i, folder in enumerate(folders):
         source, why, scores = pick(folder)
         target = WEIGHTS_DIR / f"{name}-{i}.pt"
+        unchanged = registered_member(sha256_of(source))
+        if unchanged is not None:
+            # Weights shipped already (a model not retrained this time): keep their record, which has
+            # their whole run; the folder may hold only the checkpoint.
+            shutil.copyfile(source, target)
+            members.append({**unchanged, "file": target.name})
+            continue
         shutil.copyfile(source, target)
         meta = load_checkpoint(target).meta
         history = run_history(source.parent)
@@ -146,7 +170,7 @@ def plot_curves(registry: dict, path: Path) -> None:
             for h, before in zip(history[1:], history[:-1]):
                 # Resumed runs: the schedule restarts there; new datasets change the validation windows.
                 if h.get("resumed") or h.get("started_from") or h.get("datasets", 1) != before.get("datasets", 1):
-                    why = ("widened" if h.get("started_from") else
+                    why = ("--init" if h.get("started_from") else
                            "more surveys join" if h.get("datasets", 1) != before.get("datasets", 1) else "resumed")
                     for ax in axes:
                         ax.axvline(h["epoch"] - 0.5, color="grey", ls=":", lw=1)
@@ -185,10 +209,9 @@ def main() -> None:
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for name, value in registry.items():
         for m in value["members"]:
-            history = run_history(Path(m["source"]))
             scores = m["validation_mae_m"]
-            print(f"| {name} | {m['file']} | {m['sha256'][:12]} | {len(history)} | "
-                  f"{history[-1]['minutes'] if history else float('nan'):.0f} | {m['selected'].split(' (')[0]} | {m['best_epoch']} | "
+            print(f"| {name} | {m['file']} | {m['sha256'][:12]} | {len(m['val_mae_m'])} | "
+                  f"{m['minutes'] if m['minutes'] is not None else float('nan'):.0f} | {m['selected'].split(' (')[0]} | {m['best_epoch']} | "
                   f"{scores.get('best.pt', float('nan')):.3f} | {scores.get('final.pt', float('nan')):.3f} |")
 
 
