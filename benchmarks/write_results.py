@@ -111,6 +111,21 @@ def main() -> None:
             cells = [f"{m['mae_m']:.3f}" if (m := source.get(k, {}).get(r)) else "-" for k in ("D1", "D2", "D3") for source in (narrow, new)]
             parts.append(f"| {r} | " + " | ".join(cells) + " |")
         parts += [""]
+    more_file = DOCS / "results" / "results_more_apron.json"
+    if more_file.is_file():
+        shipped, more = results["results"], json.loads(more_file.read_text())["results"]
+        rows = [r for r in ("fcn 100%", "fcn 100%, plain mean") if r in more.get("D1", {})]
+        parts += ["### Ten more apron surveys, not shipped", "",
+                  "The shipped members fine-tuned 80 minutes more from the shipped files, with ten more surveys simulated",
+                  "with the 75 m apron (docs/network.md, \"More apron surveys\"; docs/results/results_more_apron.json).",
+                  "5-7 % better on the validation windows, but not shipped: the rule, set before scoring, also asked for",
+                  "no held-out survey to get worse, and D1 and D2 did. MAE (m):", "",
+                  "| row | " + " | ".join(f"{k} shipped | {k} fine-tuned" for k in ("D1", "D2", "D3")) + " |",
+                  "| --- |" + " --- | --- |" * 3]
+        for r in rows:
+            cells = [f"{m['mae_m']:.3f}" if (m := source.get(k, {}).get(r)) else "-" for k in ("D1", "D2", "D3") for source in (shipped, more)]
+            parts.append(f"| {r} | " + " | ".join(cells) + " |")
+        parts += [""]
     speed = DOCS / "results" / "speed.json"
     if speed.is_file():
         s = json.loads(speed.read_text())
