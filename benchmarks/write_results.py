@@ -119,7 +119,8 @@ def main() -> None:
                   "The shipped members fine-tuned 80 minutes more from the shipped files, with ten more surveys simulated",
                   "with the 75 m apron (docs/network.md, \"More apron surveys\"; docs/results/results_more_apron.json).",
                   "5-7 % better on the validation windows, but not shipped: the rule, set before scoring, also asked for",
-                  "no held-out survey to get worse, and D1 and D2 did. MAE (m):", "",
+                  "no held-out survey to get worse, and D1 and D2 did. On the other draws (docs/results/replicates_more_apron.md)",
+                  "they are better on five of six, worse on one flat-lake draw. MAE (m):", "",
                   "| row | " + " | ".join(f"{k} shipped | {k} fine-tuned" for k in ("D1", "D2", "D3")) + " |",
                   "| --- |" + " --- | --- |" * 3]
         for r in rows:
