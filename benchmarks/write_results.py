@@ -26,6 +26,17 @@ def printed_table(name: str, title: str, script: str, prose: list[str]) -> list[
     return [f"### {title} (`python {script} --work DIR > docs/results/{name}`)", "", *prose, "", path.read_text(), ""]
 
 
+def side_by_side(rows: list[str], sources: dict[str, dict]) -> list[str]:
+    """Markdown table lines: each row's MAE on D1-D3 under every labelled set of results, side by side."""
+    lines = ["| row | " + " | ".join(f"{k} {label}" for k in ("D1", "D2", "D3") for label in sources) + " |",
+             "| --- |" + " --- |" * (3 * len(sources))]
+    for r in rows:
+        cells = [f"{m['mae_m']:.3f}" if (m := source.get(k, {}).get(r)) else "-"
+                 for k in ("D1", "D2", "D3") for source in sources.values()]
+        lines.append(f"| {r} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def main() -> None:
     results = json.loads((DOCS / "results" / "results.json").read_text())
     tables = (DOCS / "results" / "tables.md").read_text()
@@ -105,12 +116,7 @@ def main() -> None:
                   "oracle_width16.json, speed_width16.json, written by the same benchmarks while those weights were registered).",
                   "Not shipped: better on D1, worse on D2, the same on D3, and the whole run falls below 20x real time; on the other",
                   "draws (docs/results/replicates_width16.md) better on the hilly surveys, worse on the flat-lake ones. MAE (m):", "",
-                  "| row | " + " | ".join(f"{k} width 8 | {k} width 16" for k in ("D1", "D2", "D3")) + " |",
-                  "| --- |" + " --- | --- |" * 3]
-        for r in rows:
-            cells = [f"{m['mae_m']:.3f}" if (m := source.get(k, {}).get(r)) else "-" for k in ("D1", "D2", "D3") for source in (narrow, new)]
-            parts.append(f"| {r} | " + " | ".join(cells) + " |")
-        parts += [""]
+                  *side_by_side(rows, {"width 8": narrow, "width 16": new}), ""]
     more_file = DOCS / "results" / "results_more_apron.json"
     if more_file.is_file():
         shipped, more = results["results"], json.loads(more_file.read_text())["results"]
@@ -121,12 +127,7 @@ def main() -> None:
                   "5-7 % better on the validation windows, but not shipped: the rule, set before scoring, also asked for",
                   "no held-out survey to get worse, and D1 and D2 did. On the other draws (docs/results/replicates_more_apron.md)",
                   "they are better on five of six, worse on one flat-lake draw. MAE (m):", "",
-                  "| row | " + " | ".join(f"{k} shipped | {k} fine-tuned" for k in ("D1", "D2", "D3")) + " |",
-                  "| --- |" + " --- | --- |" * 3]
-        for r in rows:
-            cells = [f"{m['mae_m']:.3f}" if (m := source.get(k, {}).get(r)) else "-" for k in ("D1", "D2", "D3") for source in (shipped, more)]
-            parts.append(f"| {r} | " + " | ".join(cells) + " |")
-        parts += [""]
+                  *side_by_side(rows, {"shipped": shipped, "fine-tuned": more}), ""]
     speed = DOCS / "results" / "speed.json"
     if speed.is_file():
         s = json.loads(speed.read_text())
