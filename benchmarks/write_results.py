@@ -26,6 +26,26 @@ def printed_table(name: str, title: str, script: str, prose: list[str]) -> list[
     return [f"### {title} (`python {script} --work DIR > docs/results/{name}`)", "", *prose, "", path.read_text(), ""]
 
 
+# Weights trained and measured but not shipped: their ablation figures (written by the same benchmarks)
+# beside the shipped ones, with why they were not shipped.
+NOT_SHIPPED = [
+    {"file": "results_width16.json", "title": "Width 16, not shipped", "labels": ("width 8", "width 16"),
+     "rows": ("fcn 100%", "fcn 50%", "fcn 30%", "fcn 100%, plain mean", "fcn 100%, thresholded (sigma <= 0.9 m)"),
+     "text": ["The same surveys with the shipped weights (width 8) and with the members widened to width 16 and trained",
+              "100 minutes more (docs/network.md, \"Widening\"; docs/results/results_width16.json, edge_strips_width16.md,",
+              "oracle_width16.json, speed_width16.json, written by the same benchmarks while those weights were registered).",
+              "Not shipped: better on D1, worse on D2, the same on D3, and the whole run falls below 20x real time; on the other",
+              "draws (docs/results/replicates_width16.md) better on the hilly surveys, worse on the flat-lake ones. MAE (m):"]},
+    {"file": "results_more_apron.json", "title": "Ten more apron surveys, not shipped", "labels": ("shipped", "fine-tuned"),
+     "rows": ("fcn 100%", "fcn 100%, plain mean"),
+     "text": ["The shipped members fine-tuned 80 minutes more from the shipped files, with ten more surveys simulated",
+              "with the 75 m apron (docs/network.md, \"More apron surveys\"; docs/results/results_more_apron.json).",
+              "5-7 % better on the validation windows, but not shipped: the rule, set before scoring, also asked for",
+              "no held-out survey to get worse, and D1 and D2 did. On the other draws (docs/results/replicates_more_apron.md)",
+              "they are better on five of six, worse on one flat-lake draw. MAE (m):"]},
+]
+
+
 def side_by_side(rows: list[str], sources: dict[str, dict]) -> list[str]:
     """Markdown table lines: each row's MAE on D1-D3 under every labelled set of results, side by side."""
     lines = ["| row | " + " | ".join(f"{k} {label}" for k in ("D1", "D2", "D3") for label in sources) + " |",
@@ -105,29 +125,14 @@ def main() -> None:
                     cells.append(f"{m['mae_m']:.3f}" if m else "-")
             parts.append(f"| {r} | " + " | ".join(cells) + " |")
         parts += ["", "Edge strips before the apron (previous weights):", "", edges_before.read_text(), ""]
-    wide_file = DOCS / "results" / "results_width16.json"
-    if wide_file.is_file():
-        narrow, new = results["results"], json.loads(wide_file.read_text())["results"]
-        rows = [r for r in ("fcn 100%", "fcn 50%", "fcn 30%", "fcn 100%, plain mean", "fcn 100%, thresholded (sigma <= 0.9 m)")
-                if r in narrow.get("D1", {})]
-        parts += ["### Width 16, not shipped", "",
-                  "The same surveys with the shipped weights (width 8) and with the members widened to width 16 and trained",
-                  "100 minutes more (docs/network.md, \"Widening\"; docs/results/results_width16.json, edge_strips_width16.md,",
-                  "oracle_width16.json, speed_width16.json, written by the same benchmarks while those weights were registered).",
-                  "Not shipped: better on D1, worse on D2, the same on D3, and the whole run falls below 20x real time; on the other",
-                  "draws (docs/results/replicates_width16.md) better on the hilly surveys, worse on the flat-lake ones. MAE (m):", "",
-                  *side_by_side(rows, {"width 8": narrow, "width 16": new}), ""]
-    more_file = DOCS / "results" / "results_more_apron.json"
-    if more_file.is_file():
-        shipped, more = results["results"], json.loads(more_file.read_text())["results"]
-        rows = [r for r in ("fcn 100%", "fcn 100%, plain mean") if r in more.get("D1", {})]
-        parts += ["### Ten more apron surveys, not shipped", "",
-                  "The shipped members fine-tuned 80 minutes more from the shipped files, with ten more surveys simulated",
-                  "with the 75 m apron (docs/network.md, \"More apron surveys\"; docs/results/results_more_apron.json).",
-                  "5-7 % better on the validation windows, but not shipped: the rule, set before scoring, also asked for",
-                  "no held-out survey to get worse, and D1 and D2 did. On the other draws (docs/results/replicates_more_apron.md)",
-                  "they are better on five of six, worse on one flat-lake draw. MAE (m):", "",
-                  *side_by_side(rows, {"shipped": shipped, "fine-tuned": more}), ""]
+    for comparison in NOT_SHIPPED:
+        other_file = DOCS / "results" / comparison["file"]
+        if other_file.is_file():
+            other = json.loads(other_file.read_text())["results"]
+            rows = [r for r in comparison["rows"] if r in other.get("D1", {})]
+            shipped_label, other_label = comparison["labels"]
+            parts += [f"### {comparison['title']}", "", *comparison["text"], "",
+                      *side_by_side(rows, {shipped_label: results["results"], other_label: other}), ""]
     speed = DOCS / "results" / "speed.json"
     if speed.is_file():
         s = json.loads(speed.read_text())
