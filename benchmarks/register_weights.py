@@ -120,14 +120,13 @@ def entry(folders: list[Path], name: str, description: str, commands: list[str])
     for i, folder in enumerate(folders):
         source, why, scores = pick(folder)
         target = WEIGHTS_DIR / f"{name}-{i}.pt"
-        unchanged = registered_member(sha256_of(source))
+        shutil.copyfile(source, target)
+        unchanged = registered_member(sha256_of(target))
         if unchanged is not None:
             # Weights shipped already (a model not retrained this time): keep their record, which has
             # their whole run; the folder may hold only the checkpoint.
-            shutil.copyfile(source, target)
             members.append({**unchanged, "file": target.name})
             continue
-        shutil.copyfile(source, target)
         meta = load_checkpoint(target).meta
         history = run_history(source.parent)
         members.append({

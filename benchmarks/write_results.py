@@ -114,17 +114,9 @@ def main() -> None:
                   "widens the mapped area (the outer strips reach the end of the range), so they cover different cells. The",
                   "middle column is the previous weights on the surveys with the apron, the last the shipped weights",
                   "(docs/results/results_before_apron.json, results_apron_previous_weights.json, edge_strips_before_apron.md):", "",
-                  "| row | " + " | ".join(f"{k} no apron, previous weights | {k} apron, previous weights | {k} apron, shipped weights"
-                                         for k in ("D1", "D2", "D3")) + " |",
-                  "| --- |" + " --- | --- | --- |" * 3]
-        for r in rows:
-            cells = []
-            for k in ("D1", "D2", "D3"):
-                for source in (old, between, new):
-                    m = source.get(k, {}).get(r)
-                    cells.append(f"{m['mae_m']:.3f}" if m else "-")
-            parts.append(f"| {r} | " + " | ".join(cells) + " |")
-        parts += ["", "Edge strips before the apron (previous weights):", "", edges_before.read_text(), ""]
+                  *side_by_side(rows, {"no apron, previous weights": old, "apron, previous weights": between,
+                                       "apron, shipped weights": new}),
+                  "", "Edge strips before the apron (previous weights):", "", edges_before.read_text(), ""]
     for comparison in NOT_SHIPPED:
         other_file = DOCS / "results" / comparison["file"]
         if other_file.is_file():
