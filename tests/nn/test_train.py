@@ -20,7 +20,8 @@ from sssbathy.nn.train import TrainSettings, train
 from sssbathy.association import associate, concat_soundings
 from sssbathy.products import SparseDepth
 from sssbathy.sim.settings import resolve_settings
-from sssbathy.sim.simulate import simulate_survey
+from sssbathy.sim.simulate import load_truth, simulate_survey
+from sssbathy.sim.sonar import WATER_COLUMN
 from sssbathy.sparse.altimeter import AltimeterOptions, AltimeterSource
 from sssbathy.stages.base import RunContext
 
@@ -237,3 +238,25 @@ def test_the_cli_widens_with_init(data, tmp_path: Path) -> None:
     meta = load_checkpoint(tmp_path / "wide" / "best.pt").meta
     assert meta["architecture"]["width"] == 8 and meta["training"]["warmup_steps"] == 10
     assert meta["provenance"]["initialised_from"]["width"] == 4
+
+
+def test_sidescan_only_weights_estimate_nothing_in_the_water_column(data, tmp_path: Path) -> None:
+    """Without sparse depth the network's output before the first return means nothing; it must not be kept."""
+    survey, dataset = data
+    train(dataset, tmp_path, TrainSettings(epochs=1, zero_sparse=True, **FAST))
+    line = sorted((survey / "lines").glob("*.npz"))[0]
+    swath = load_swath(line)
+    truth = load_truth(survey / "truth" / line.name)
+    ctx = RunContext(crs=swath.crs, resolution_m=1.0)
+    soundings = AltimeterSource(AltimeterOptions(), ctx).soundings(swath)
+    estimate = FcnEstimator(FcnOptions(weights=str(tmp_path / "best.pt")), ctx).estimate(swath, SparseDepth(soundings, associate(swath, soundings)))
+    for side in ("port", "starboard"):
+        water = truth[f"{side}_code"] == WATER_COLUMN
+        estimated = np.isfinite(getattr(estimate, f"{side}_depth_m"))
+        assert water.mean() > 0.05 and estimated.mean() > 0.3
+        # The bottom tracker's pick sits on the rise of the first return: allow the rise itself
+        # (a few samples), nothing further into the water column.
+        samples = np.arange(swath.n_samples)[None, :]
+        first = np.argmax(~water, axis=1)[:, None]
+        assert not (estimated & water & (samples < first - 5)).any()
+        assert (estimated & water).sum() < 0.01 * water.sum()
