@@ -203,7 +203,8 @@ def initial_weights(model: DepthFCN, path: Path, meta: dict[str, Any], settings:
     """Load ``path`` into ``model`` (widened to the model's width if narrower); return what it was, for the provenance.
 
     Raises :class:`DataFileError` (naming the file) when the checkpoint cannot start this
-    training: another depth of network, output unit, prior, window, or sparse channel.
+    training: another depth of network, output unit, prior (unless the sparse channel is zeroed),
+    window, or sparse channel.
     """
     loaded = load_checkpoint(path, bins=int(meta["bins"]))
     start = loaded.model.arch
@@ -212,12 +213,14 @@ def initial_weights(model: DepthFCN, path: Path, meta: dict[str, Any], settings:
                             f"this training has {model.arch.blocks} and {model.arch.output_unit}")
     if start.width > model.arch.width:
         raise DataFileError(f"{path}: width {start.width} is wider than --width {model.arch.width} (networks are only widened)")
-    if recorded_prior(loaded.meta) != meta["prior"]:
-        raise DataFileError(f"{path}: trained with the {recorded_prior(loaded.meta)} prior, the dataset has the {meta['prior']} one")
     zeroed = loaded.meta.get("sparse_channel") == "zeroed"
     if zeroed != settings.zero_sparse:
         raise DataFileError(f"{path}: trained with the sparse channel {'zeroed' if zeroed else 'used'}; "
                             f"this training {'zeroes' if settings.zero_sparse else 'uses'} it")
+    # A sidescan-only network never sees the prior (its channel is zeroed), so which one the
+    # windows were built with does not matter to it.
+    if not zeroed and recorded_prior(loaded.meta) != meta["prior"]:
+        raise DataFileError(f"{path}: trained with the {recorded_prior(loaded.meta)} prior, the dataset has the {meta['prior']} one")
     model.load_state_dict(widen(loaded.model, model.arch.width, seed=settings.seed).state_dict())
     history = loaded.meta.get("history") or [{}]
     log.info("starting from %s (width %d -> %d)", path, start.width, model.arch.width)

@@ -171,6 +171,14 @@ def test_datasets_with_different_priors_are_refused_and_the_prior_is_recorded(da
     assert str(older) in result.output and "prior = slant-range" in result.output
     train(older, tmp_path / "old", TrainSettings(epochs=1, **FAST))
     assert load_checkpoint(tmp_path / "old" / "best.pt", bins=64).meta["prior"] == "slant-range"
+    # --init across priors: refused for a network that uses the prior, allowed for a sidescan-only one.
+    from sssbathy.errors import DataFileError
+
+    with pytest.raises(DataFileError, match="trained with the slant-range prior"):
+        train(dataset, tmp_path / "new", TrainSettings(epochs=1, init=str(tmp_path / "old" / "best.pt"), **FAST))
+    train(older, tmp_path / "old-sso", TrainSettings(epochs=1, zero_sparse=True, **FAST))
+    train(dataset, tmp_path / "new-sso", TrainSettings(epochs=1, zero_sparse=True, init=str(tmp_path / "old-sso" / "best.pt"), **FAST))
+    assert load_checkpoint(tmp_path / "new-sso" / "best.pt", bins=64).meta["sparse_channel"] == "zeroed"
 
 
 def test_the_estimator_uses_the_prior_its_weights_were_trained_with(data, tmp_path: Path, monkeypatch) -> None:
