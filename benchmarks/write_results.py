@@ -30,12 +30,15 @@ def printed_table(name: str, title: str, script: str, prose: list[str]) -> list[
 # beside the shipped ones, with why they were not shipped.
 NOT_SHIPPED = [
     {"file": "results_width16.json", "title": "Width 16, not shipped", "labels": ("width 8", "width 16"),
-     "rows": ("fcn 100%", "fcn 50%", "fcn 30%", "fcn 100%, plain mean", "fcn 100%, thresholded (sigma <= 0.9 m)"),
+     # No 30 % row: its lines without sparse depth fall back on the sidescan-only weights, whose
+     # water column was blanked only after the width-16 run, so the two would not compare.
+     "rows": ("fcn 100%", "fcn 50%", "fcn 100%, plain mean", "fcn 100%, thresholded (sigma <= 0.9 m)"),
      "text": ["The same surveys with the shipped weights (width 8) and with the members widened to width 16 and trained",
               "100 minutes more (docs/network.md, \"Widening\"; docs/results/results_width16.json, edge_strips_width16.md,",
               "oracle_width16.json, speed_width16.json, written by the same benchmarks while those weights were registered).",
               "Not shipped: better on D1, worse on D2, the same on D3, and the whole run falls below 20x real time; on the other",
-              "draws (docs/results/replicates_width16.md) better on the hilly surveys, worse on the flat-lake ones. MAE (m):"]},
+              "draws (docs/results/replicates_width16.md) better on the hilly surveys, worse on the flat-lake ones. MAE (m;",
+              "no 30 % row: it was measured before the sidescan-only fallback's water column was blanked):"]},
     {"file": "results_more_apron.json", "title": "Ten more apron surveys, not shipped", "labels": ("shipped", "fine-tuned"),
      "rows": ("fcn 100%", "fcn 100%, plain mean"),
      "text": ["The shipped members fine-tuned 80 minutes more from the shipped files, with ten more surveys simulated",
