@@ -44,6 +44,12 @@ class FcnOptions(StageOptions):
         description="weights for a line with no sparse depth at all (none of its own, none associated) when the main "
         "weights need it; 'none': such a line gets no estimate",
     )
+    fallback_without_own_nadir: bool = option(
+        False,
+        description="also use no_sparse_weights for a line that has soundings of other lines associated into it but no "
+        "nadir depth of its own (the main weights were trained only on lines with their own altimeter): better where "
+        "such lines only meet crossing lines, worse where parallel neighbours' soundings run along them",
+    )
 
 
 class FcnEstimator(Estimator):
@@ -91,7 +97,7 @@ class FcnEstimator(Estimator):
     def estimate(self, swath: Swath, sparse: SparseDepth) -> DepthEstimate:
         members = self.members()
         zero_sparse = not self.options.use_sparse or members[0].meta.get("sparse_channel") == "zeroed"
-        if not zero_sparse and not _has_sparse(sparse):
+        if not zero_sparse and not _has_sparse(sparse, own_nadir_only=self.options.fallback_without_own_nadir):
             # Networks trained with a sparse prior have never seen a window without one; the
             # sidescan-only weights were trained for exactly this (e.g. lines left out by
             # ``fraction``, or beyond every other line's soundings).
@@ -100,7 +106,8 @@ class FcnEstimator(Estimator):
                 log.warning("%s: no sparse depth for this line; no estimate (no_sparse_weights: none)", swath.source)
                 empty = np.full(swath.port.shape, np.nan, np.float32)
                 return DepthEstimate(empty, empty.copy(), empty.copy(), empty.copy())
-            log.warning("%s: no sparse depth for this line; estimated with %s", swath.source, fallback)
+            log.warning("%s: no %s for this line; estimated with %s", swath.source,
+                        "nadir depth of its own" if self.options.fallback_without_own_nadir else "sparse depth", fallback)
             members, zero_sparse = self.members(fallback), True
         bins = int(members[0].meta["bins"])
         window = int(members[0].meta["window_pings"])
@@ -153,6 +160,7 @@ def water_column(swath: Swath) -> np.ndarray:
     return track.first_return_m
 
 
-def _has_sparse(sparse: SparseDepth) -> bool:
-    """Whether the line has any sparse depth: its own soundings or ones associated into it."""
-    return sparse.image.count > 0 or bool(np.isfinite(sparse.soundings.nadir_depth_m).any())
+def _has_sparse(sparse: SparseDepth, own_nadir_only: bool = False) -> bool:
+    """Whether the line has sparse depth: its own soundings or ones associated into it (``own_nadir_only``: its own)."""
+    own = bool(np.isfinite(sparse.soundings.nadir_depth_m).any())
+    return own if own_nadir_only else own or sparse.image.count > 0

@@ -268,3 +268,27 @@ def test_sidescan_only_weights_estimate_nothing_in_the_water_column(data, tmp_pa
         first = np.argmax(~water, axis=1)[:, None]
         assert not (estimated & water & (samples < first - 5)).any()
         assert (estimated & water).sum() < 0.01 * water.sum()
+
+
+def test_fallback_without_own_nadir_covers_lines_with_only_other_lines_soundings(data, tmp_path: Path) -> None:
+    survey, dataset = data
+    with_sparse, without = tmp_path / "with", tmp_path / "without"
+    train(dataset, with_sparse, TrainSettings(epochs=1, **FAST))
+    train(dataset, without, TrainSettings(epochs=1, zero_sparse=True, **FAST))
+    paths = sorted((survey / "lines").glob("*.npz"))
+    swaths = [load_swath(path) for path in paths]
+    ctx = RunContext(crs=swaths[0].crs, resolution_m=1.0)
+    others = concat_soundings([AltimeterSource(AltimeterOptions(), ctx).soundings(s) for s in swaths[1:]])
+    source = AltimeterSource(AltimeterOptions(fraction=0.0), ctx)
+    source.select_lines([swaths[0].source])
+    own = source.soundings(swaths[0])
+    sparse = SparseDepth(own, associate(swaths[0], others))
+    assert own.count == 0 and sparse.image.count > 0  # the crossing line's soundings only
+    main, fallback = str(with_sparse / "best.pt"), str(without / "best.pt")
+    default = FcnEstimator(FcnOptions(weights=main, no_sparse_weights=fallback), ctx).estimate(swaths[0], sparse)
+    strict = FcnEstimator(FcnOptions(weights=main, no_sparse_weights=fallback, fallback_without_own_nadir=True), ctx).estimate(swaths[0], sparse)
+    direct_main = FcnEstimator(FcnOptions(weights=main), ctx).estimate(swaths[0], sparse)
+    direct_fallback = FcnEstimator(FcnOptions(weights=fallback), ctx).estimate(swaths[0], sparse)
+    np.testing.assert_array_equal(np.nan_to_num(default.port_depth_m), np.nan_to_num(direct_main.port_depth_m))
+    np.testing.assert_array_equal(np.nan_to_num(strict.port_depth_m), np.nan_to_num(direct_fallback.port_depth_m))
+    assert not np.array_equal(np.nan_to_num(strict.port_depth_m), np.nan_to_num(default.port_depth_m))
