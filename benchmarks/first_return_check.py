@@ -7,7 +7,9 @@ true first return of a ping is the nearest range bin, on either side, that the s
 mark as water column. Prints, for sparse.bottom_track's default settings and for the stricter ones
 estimators.fcn blanks the water column with (``WATER_COLUMN_TRACKER``), the median signed error
 (positive: picked late) and the share of pings picked more than 0.5 m late or early. An early pick
-is the harmful one for blanking: it keeps water-column pixels.
+is the harmful one for blanking: it keeps water-column pixels. Then the altitude that
+sparse.bottom_track measures with its defaults (a beam reaching the nadir), against the true
+altitude (the simulator's nadir depth less the sensor depth), beside the simulated altimeter's.
 """
 
 from __future__ import annotations
@@ -41,17 +43,34 @@ def main() -> None:
     parser.add_argument("surveys", nargs="+", type=Path)
     args = parser.parse_args()
     lines = []
+    per_survey: dict[str, slice] = {}
     for survey in args.surveys:
+        first = len(lines)
         for path in sorted((survey / "lines").glob("*.npz")):
             swath = load_swath(path)
-            lines.append((swath, true_first_return(swath, load_truth(survey / "truth" / path.name))))
-    print(f"{len(lines)} lines, {sum(s.n_pings for s, _ in lines)} pings")
+            truth = load_truth(survey / "truth" / path.name)
+            lines.append((swath, true_first_return(swath, truth), truth["nadir_depth_m"] - swath.sensor_depth_m))
+        per_survey[survey.name] = slice(first, len(lines))
+    print(f"{len(lines)} lines, {sum(s.n_pings for s, _, _ in lines)} pings")
     print("| settings | median error (m) | late > 0.5 m | early > 0.5 m | no pick |")
     print("| --- | --- | --- | --- | --- |")
     for name, settings in (("sparse.bottom_track defaults", TrackerSettings()), ("water-column blanking", WATER_COLUMN_TRACKER)):
-        error = np.concatenate([track_bottom(swath, settings).first_return_m - truth for swath, truth in lines])
+        error = np.concatenate([track_bottom(swath, settings).first_return_m - truth for swath, truth, _ in lines])
         print(f"| {name} | {np.nanmedian(error):+.3f} | {np.mean(error > 0.5):.1%} | {np.mean(error < -0.5):.1%} | {np.mean(np.isnan(error)):.1%} |")
-
+    print("\n| survey | sparse.bottom_track defaults: early > 1 m | late > 1 m |")
+    print("| --- | --- | --- |")
+    for name, part in per_survey.items():
+        error = np.concatenate([track_bottom(swath).first_return_m - truth for swath, truth, _ in lines[part]])
+        print(f"| {name} | {np.mean(error < -1):.1%} | {np.mean(error > 1):.1%} |")
+    print("\n| altitude | median abs. error | 95 % abs. error | bias | off by more than 1 m |")
+    print("| --- | --- | --- | --- | --- |")
+    sources = {"sparse.bottom_track (defaults)": lambda swath: track_bottom(swath).altitude_m,
+               "sparse.altimeter (the simulated altimeter)": lambda swath: swath.altitude_m}
+    for name, measure in sources.items():
+        error = np.concatenate([measure(swath) - altitude for swath, _, altitude in lines])
+        error = error[np.isfinite(error)]
+        print(f"| {name} | {np.median(np.abs(error)):.3f} m | {np.percentile(np.abs(error), 95):.3f} m | "
+              f"{np.mean(error):+.3f} m | {np.mean(np.abs(error) > 1):.1%} |")
 
 if __name__ == "__main__":
     main()

@@ -1,0 +1,58 @@
+"""Which lines should fall back on the sidescan-only weights when part of the sparse depth is missing.
+
+    python benchmarks/fallback_rule.py --work DIR [--weights builtin] > docs/results/fallback_rule.md
+
+DIR holds the held-out surveys of ``benchmarks/ablation.py --work DIR`` (D1, D2, D3). Runs the
+ablation's 50 % and 30 % rows twice: with ``estimators.fcn``'s default rule (a line falls back
+only when it has no sparse depth at all) and with ``fallback_without_own_nadir`` (also when its
+only soundings are other lines'), and prints the fused MAE of each.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from ablation import run_row, runs  # noqa: E402  (a sibling script, not a package)
+
+from sssbathy.evaluate import load_comparison, metrics  # noqa: E402
+
+ROWS = ("fcn 50%", "fcn 30%")
+SURVEYS = ("D1", "D2", "D3")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--work", type=Path, required=True, help="the --work folder of benchmarks/ablation.py")
+    parser.add_argument("--weights", default="builtin")
+    args = parser.parse_args()
+    started = time.perf_counter()
+    specs = dict(runs(args.weights))
+    print("| survey | row | fallback only without any sparse depth (default) | also without an own nadir depth |")
+    print("| --- | --- | --- | --- |")
+    for key in SURVEYS:
+        survey = args.work / key
+        if not (survey / "lines").is_dir():
+            sys.exit(f"{survey}: no lines/ (run benchmarks/ablation.py --work {args.work} first)")
+        out = survey / "runs-fallback"
+        out.mkdir(exist_ok=True)
+        for row in ROWS:
+            cells = []
+            for strict in (False, True):
+                spec = copy.deepcopy(specs[row])
+                spec["estimator"]["options"]["fallback_without_own_nadir"] = strict
+                folder = out / ("strict" if strict else "default")
+                folder.mkdir(exist_ok=True)
+                depth = run_row(survey, row, spec, folder)
+                m = metrics(load_comparison(depth, survey / "terrain.tif", depth.with_suffix(".conf.tif")))
+                cells.append(f"{m['mae_m']:.3f}")
+            print(f"| {key} | {row} | {' | '.join(cells)} |", flush=True)
+    print(f"\nMAE (m) of the fused map; done in {(time.perf_counter() - started) / 60:.1f} min")
+
+
+if __name__ == "__main__":
+    main()
