@@ -97,6 +97,12 @@ def main() -> None:
         ["The same fused maps by distance of each cell from the edge of the surveyed area: \"outside\" is the apron,",
          "seen only by the outer lines' far range; \"30 m inside\" and more is where lines overlap."])
     parts += printed_table(
+        "fallback_rule.md", "Which lines fall back on the sidescan-only weights", "benchmarks/fallback_rule.py",
+        ["The 50 % and 30 % rows with `estimators.fcn`'s default rule (a line falls back on the sidescan-only weights",
+         "only when it has no sparse depth at all) and with `fallback_without_own_nadir` (also when its only soundings",
+         "are other lines'). The second is better where such lines meet only crossing lines (D3), worse where parallel",
+         "neighbours' soundings run along them (D1, D2), so the default stays."])
+    parts += printed_table(
         "replicates.md", "Other draws of the same surveys", "benchmarks/replicates.py",
         ["D1, D2 and D3 with the same settings and line layout but other seeds (so another seabed, sonar noise and",
          "track): how much of the network's lead over the best baseline is one seabed's luck."])
