@@ -9,6 +9,7 @@ import numpy as np
 import torch
 
 from sssbathy.errors import ConfigError
+from sssbathy.estimators.flat import bridge_gaps
 from sssbathy.intensity import downsample_bins, downsample_mean_valid, normalize
 from sssbathy.nn.checkpoint import LoadedModel, load_checkpoint
 from sssbathy.nn.infer import predict_side
@@ -58,9 +59,9 @@ class FcnEstimator(Estimator):
     Each side is downsampled to the network's range bins, normalised, tiled along track and
     predicted; depth below the sonar and its standard deviation are brought back to the line's
     samples by linear interpolation across range. Pixels the network places in the water column
-    (depth below the sonar not less than the slant range) get no estimate. Without sparse depth
-    (the sidescan-only weights) the pixels before each ping's first seabed return, found in the
-    waterfall itself by the bottom tracker, get none either (see :func:`water_column`).
+    (depth below the sonar not less than the slant range) get no estimate, nor do those in the
+    water column: nearer than the ping's altitude, or for a line without a nadir depth of its own,
+    than its first seabed return in the waterfall (see :func:`water_column`).
     """
 
     name = "estimators.fcn"
@@ -114,7 +115,7 @@ class FcnEstimator(Estimator):
         out = {}
         r_native = (np.arange(swath.n_samples) + 0.5) / swath.n_samples
         r_bins = (np.arange(bins) + 0.5) / bins
-        first_return = water_column(swath) if zero_sparse else None
+        water_until = water_column(swath, None if zero_sparse else sparse)
         for side in ("port", "starboard"):
             intensity = normalize(downsample_bins(getattr(swath, side), bins))
             if zero_sparse:
@@ -132,26 +133,35 @@ class FcnEstimator(Estimator):
             sd_full = np.stack([np.interp(r_native, r_bins, row) for row in sd])
             r_s = r_native[None, :] * swath.slant_range_m[:, None]
             valid = (dz_full > 0) & (dz_full < r_s)
-            if first_return is not None:
-                # NaN (no first return found) compares False: such pings get no estimate at all.
-                valid &= r_s >= first_return[:, None]
+            # NaN (no altitude, no first return found) compares False: such pings get no estimate.
+            valid &= r_s >= water_until[:, None]
             depth = np.where(valid, dz_full + swath.sensor_depth_m[:, None], np.nan)
             out[side] = (depth.astype(np.float32), np.where(valid, sd_full, np.nan).astype(np.float32))
         return DepthEstimate(out["port"][0], out["starboard"][0], out["port"][1], out["starboard"][1])
 
 
-def water_column(swath: Swath) -> np.ndarray:
-    """Slant range (m) of each ping's first seabed return, from the waterfall; NaN where none was found.
+def water_column(swath: Swath, sparse: SparseDepth | None = None) -> np.ndarray:
+    """Slant range (m) up to which each ping's samples are water column; NaN where that is not known.
 
     The network is trained with the water column masked out, so what it outputs there means
-    nothing. With a sparse prior those pixels take the nadir depth, which is deeper than their
-    slant range, and are dropped; without one (the sidescan-only weights) the output there is
-    often shallower than the slant range and would pass as seabed: every water-column pixel then
-    lands at the nadir, too shallow (on the held-out survey D1 this made the sidescan-only map
-    5.4 m too shallow, against 0.8 m for its seabed pixels). The first return is what a sidescan
-    processor blanks the water column by; it is not fed to the network. A ping without one gets no
-    estimate: where its water column ends is not known.
+    nothing, and it is often shallower than the slant range, so it would pass as seabed and land
+    at the nadir far too shallow. On the held-out survey D1 6-8 % of the shipped ensemble's
+    estimated pixels were water column, 7 m too shallow on average; the confidence weighting hid
+    most of it (their sigma is large) but the plain mean did not (0.622 m against 0.428 m with them
+    blanked), and the sidescan-only map was 5.4 m too shallow (0.8 m on its seabed pixels).
+
+    With ``sparse`` (a line with its own nadir depth) the limit is the ping's altitude, bridged
+    over gaps: exact where the seabed is level, and on a slope it only drops the up-slope seabed
+    nearer than the altitude. Otherwise (the sidescan-only weights, or a line whose only soundings
+    are other lines') it is the first seabed return found in the waterfall by the bottom tracker,
+    with the strict :data:`WATER_COLUMN_TRACKER`; a ping without one gets no estimate. The first
+    return is not fed to the network: it is what any sidescan processor blanks the water column
+    by. The tracker is not used for lines with an altitude because its picks lie 0.7 m beyond the
+    first return (median), which drops the best seabed, right under the track (D1 fused 0.425 m
+    against 0.399 m).
     """
+    if sparse is not None and np.isfinite(sparse.soundings.nadir_depth_m).any():
+        return bridge_gaps(sparse.soundings.nadir_depth_m - swath.sensor_depth_m, 10**9)
     track = track_bottom(swath, WATER_COLUMN_TRACKER)
     found = np.count_nonzero(np.isfinite(track.first_return_m))
     if found < swath.n_pings:

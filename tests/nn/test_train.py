@@ -248,26 +248,32 @@ def test_the_cli_widens_with_init(data, tmp_path: Path) -> None:
     assert meta["provenance"]["initialised_from"]["width"] == 4
 
 
-def test_sidescan_only_weights_estimate_nothing_in_the_water_column(data, tmp_path: Path) -> None:
-    """Without sparse depth the network's output before the first return means nothing; it must not be kept."""
+@pytest.mark.parametrize("sidescan_only", [True, False])
+def test_no_estimates_in_the_water_column(data, tmp_path: Path, sidescan_only: bool) -> None:
+    """The network's output before the first return means nothing (it was masked in training); it must not be kept."""
     survey, dataset = data
-    train(dataset, tmp_path, TrainSettings(epochs=1, zero_sparse=True, **FAST))
+    train(dataset, tmp_path, TrainSettings(epochs=1, zero_sparse=sidescan_only, **FAST))
     line = sorted((survey / "lines").glob("*.npz"))[0]
     swath = load_swath(line)
     truth = load_truth(survey / "truth" / line.name)
     ctx = RunContext(crs=swath.crs, resolution_m=1.0)
     soundings = AltimeterSource(AltimeterOptions(), ctx).soundings(swath)
     estimate = FcnEstimator(FcnOptions(weights=str(tmp_path / "best.pt")), ctx).estimate(swath, SparseDepth(soundings, associate(swath, soundings)))
+    r_s = (np.arange(swath.n_samples) + 0.5) * swath.sample_spacing_m[:, None]
     for side in ("port", "starboard"):
         water = truth[f"{side}_code"] == WATER_COLUMN
         estimated = np.isfinite(getattr(estimate, f"{side}_depth_m"))
         assert water.mean() > 0.05 and estimated.mean() > 0.3
-        # The bottom tracker's pick sits on the rise of the first return: allow the rise itself
-        # (a few samples), nothing further into the water column.
-        samples = np.arange(swath.n_samples)[None, :]
-        first = np.argmax(~water, axis=1)[:, None]
-        assert not (estimated & water & (samples < first - 5)).any()
-        assert (estimated & water).sum() < 0.01 * water.sum()
+        if sidescan_only:
+            # Blanked at the bottom tracker's pick, which sits on the rise of the first return:
+            # allow the rise itself (a few samples), nothing further into the water column.
+            first = np.argmax(~water, axis=1)[:, None]
+            assert not (estimated & water & (np.arange(swath.n_samples)[None, :] < first - 5)).any()
+            assert (estimated & water).sum() < 0.01 * water.sum()
+        else:
+            # Blanked at the altitude: nothing nearer than it, so nothing in the water column.
+            assert not (estimated & (r_s < swath.altitude_m[:, None])).any()
+            assert not (estimated & water).any()
 
 
 def test_fallback_without_own_nadir_covers_lines_with_only_other_lines_soundings(data, tmp_path: Path) -> None:
