@@ -102,6 +102,11 @@ def run_history(folder: Path) -> list[dict]:
         own = load_checkpoint(folder / "best.pt").meta.get("history") or []
     command = folder / "train_command.json"
     init = json.loads(command.read_text()).get("init") if command.is_file() else None
+    if init and Path(init).resolve().parent == WEIGHTS_DIR.resolve():
+        # Registering overwrites the package's files, so the history of the run it started from
+        # would be read from the new weights themselves.
+        sys.exit(f"{command}: the run started from {init}, a file that registering replaces; "
+                 "copy the shipped file out of the package and name the copy as --init")
     if not init or not own or not Path(init).is_file():
         return own
     before = run_history(Path(init).parent)

@@ -11,7 +11,8 @@
 # INIT=DIR starts each member from DIR/ensemble/member_N/best.pt, widened to WIDTH (default 8)
 # when narrower (sssbathy train --init), with LR (default 1e-3) and WARMUP steps (default 0).
 # SKIP_MEMBERS=1 trains only the sidescan-only model; SIDESCAN_INIT=CHECKPOINT starts it from
-# trained weights (e.g. the shipped sssbathy/weights/fcn-sidescan-only-0.pt). THREADS (default 1)
+# trained weights (a copy of the shipped sssbathy/weights/fcn-sidescan-only-0.pt taken out of the
+# package: registering replaces that file). THREADS (default 1)
 # is each process's thread count: 2 when one process has this machine to itself.
 set -euo pipefail
 # Use the project's virtual environment (make demo / make test create it) when there is one.
