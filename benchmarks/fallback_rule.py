@@ -3,9 +3,11 @@
     python benchmarks/fallback_rule.py --work DIR [--weights builtin] > docs/results/fallback_rule.md
 
 DIR holds the held-out surveys of ``benchmarks/ablation.py --work DIR`` (D1, D2, D3). Runs the
-ablation's 50 % and 30 % rows twice: with ``estimators.fcn``'s default rule (a line falls back
-only when it has no sparse depth at all) and with ``fallback_without_own_nadir`` (also when its
-only soundings are other lines'), and prints the fused MAE of each.
+ablation's 50 % and 30 % rows (where some lines have no nadir depth of their own, only other
+lines' soundings) with each value of ``estimators.fcn``'s ``without_own_nadir``: such lines
+estimated by the main weights, by the sidescan-only weights, or by both combined per pixel, and
+prints the fused MAE of each. A line with no sparse depth at all uses the sidescan-only weights in
+every case.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from sssbathy.evaluate import load_comparison, metrics  # noqa: E402
 
 ROWS = ("fcn 50%", "fcn 30%")
 SURVEYS = ("D1", "D2", "D3")
+MODES = ("main", "sidescan-only", "both")  # "both" is the default
 
 
 def main() -> None:
@@ -32,8 +35,8 @@ def main() -> None:
     args = parser.parse_args()
     started = time.perf_counter()
     specs = dict(runs(args.weights))
-    print("| survey | row | fallback only without any sparse depth (default) | also without an own nadir depth |")
-    print("| --- | --- | --- | --- |")
+    print("| survey | row | " + " | ".join(f"`{m}`" for m in MODES) + " |")
+    print("| --- | --- |" + " --- |" * len(MODES))
     for key in SURVEYS:
         survey = args.work / key
         if not (survey / "lines").is_dir():
@@ -42,10 +45,10 @@ def main() -> None:
         out.mkdir(exist_ok=True)
         for row in ROWS:
             cells = []
-            for strict in (False, True):
+            for mode in MODES:
                 spec = copy.deepcopy(specs[row])
-                spec["estimator"]["options"]["fallback_without_own_nadir"] = strict
-                folder = out / ("strict" if strict else "default")
+                spec["estimator"]["options"]["without_own_nadir"] = mode
+                folder = out / mode
                 folder.mkdir(exist_ok=True)
                 depth = run_row(survey, row, spec, folder)
                 m = metrics(load_comparison(depth, survey / "terrain.tif", depth.with_suffix(".conf.tif")))

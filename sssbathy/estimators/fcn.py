@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 import torch
@@ -45,11 +46,11 @@ class FcnOptions(StageOptions):
         description="weights for a line with no sparse depth at all (none of its own, none associated) when the main "
         "weights need it; 'none': such a line gets no estimate",
     )
-    fallback_without_own_nadir: bool = option(
-        False,
-        description="also use no_sparse_weights for a line that has soundings of other lines associated into it but no "
-        "nadir depth of its own (the main weights were trained only on lines with their own altimeter): better where "
-        "such lines only meet crossing lines, worse where parallel neighbours' soundings run along them",
+    without_own_nadir: Literal["main", "sidescan-only", "both"] = option(
+        "both",
+        description="weights for a line that has soundings of other lines associated into it but no nadir depth of its "
+        "own, which the main weights never saw in training: 'main', 'sidescan-only' (no_sparse_weights), or 'both' "
+        "(default), combined per pixel with weights 1/sigma^2 (mean of the mixture; its variance includes the spread)",
     )
 
 
@@ -98,18 +99,29 @@ class FcnEstimator(Estimator):
     def estimate(self, swath: Swath, sparse: SparseDepth) -> DepthEstimate:
         members = self.members()
         zero_sparse = not self.options.use_sparse or members[0].meta.get("sparse_channel") == "zeroed"
-        if not zero_sparse and not _has_sparse(sparse, own_nadir_only=self.options.fallback_without_own_nadir):
-            # Networks trained with a sparse prior have never seen a window without one; the
-            # sidescan-only weights were trained for exactly this (e.g. lines left out by
-            # ``fraction``, or beyond every other line's soundings).
-            fallback = self.options.no_sparse_weights
-            if fallback == "none":
-                log.warning("%s: no sparse depth for this line; no estimate (no_sparse_weights: none)", swath.source)
-                empty = np.full(swath.port.shape, np.nan, np.float32)
-                return DepthEstimate(empty, empty.copy(), empty.copy(), empty.copy())
-            log.warning("%s: no %s for this line; estimated with %s", swath.source,
-                        "nadir depth of its own" if self.options.fallback_without_own_nadir else "sparse depth", fallback)
-            members, zero_sparse = self.members(fallback), True
+        if zero_sparse or _has_sparse(sparse, own_nadir_only=True):
+            return self._estimate_with(members, zero_sparse, swath, sparse)
+        fallback = self.options.no_sparse_weights
+        has_other = _has_sparse(sparse)
+        if has_other and (self.options.without_own_nadir == "main" or fallback == "none"):
+            return self._estimate_with(members, False, swath, sparse)
+        # Networks trained with a sparse prior have never seen a window without one, nor one
+        # without the line's own nadir depth; the sidescan-only weights were trained for windows
+        # without any (e.g. lines left out by ``fraction``, or beyond every other line's soundings).
+        if fallback == "none":
+            log.warning("%s: no sparse depth for this line; no estimate (no_sparse_weights: none)", swath.source)
+            empty = np.full(swath.port.shape, np.nan, np.float32)
+            return DepthEstimate(empty, empty.copy(), empty.copy(), empty.copy())
+        alone = self._estimate_with(self.members(fallback), True, swath, sparse)
+        if has_other and self.options.without_own_nadir == "both":
+            log.info("%s: no nadir depth of its own; main and %s weights combined", swath.source, fallback)
+            return combine_estimates(self._estimate_with(members, False, swath, sparse), alone)
+        log.warning("%s: no %s for this line; estimated with %s", swath.source,
+                    "nadir depth of its own" if has_other else "sparse depth", fallback)
+        return alone
+
+    def _estimate_with(self, members: list[LoadedModel], zero_sparse: bool, swath: Swath, sparse: SparseDepth) -> DepthEstimate:
+        """Both sides of ``swath`` estimated by ``members`` (with the sparse channel zeroed if ``zero_sparse``)."""
         bins = int(members[0].meta["bins"])
         window = int(members[0].meta["window_pings"])
         out = {}
@@ -138,6 +150,27 @@ class FcnEstimator(Estimator):
             depth = np.where(valid, dz_full + swath.sensor_depth_m[:, None], np.nan)
             out[side] = (depth.astype(np.float32), np.where(valid, sd_full, np.nan).astype(np.float32))
         return DepthEstimate(out["port"][0], out["starboard"][0], out["port"][1], out["starboard"][1])
+
+
+def combine_estimates(a: DepthEstimate, b: DepthEstimate) -> DepthEstimate:
+    """Per pixel, the mixture of two estimates with weights 1/sigma^2: its mean, and its standard deviation
+    (the weighted variances plus the spread of the means). Where only one has an estimate, that one."""
+    sides = []
+    for side in ("port", "starboard"):
+        d1, d2 = getattr(a, f"{side}_depth_m"), getattr(b, f"{side}_depth_m")
+        s1, s2 = getattr(a, f"{side}_sigma_m"), getattr(b, f"{side}_sigma_m")
+        w1 = np.where(np.isfinite(d1), 1.0 / np.maximum(s1, 1e-6) ** 2, 0.0)
+        w2 = np.where(np.isfinite(d2), 1.0 / np.maximum(s2, 1e-6) ** 2, 0.0)
+        total = w1 + w2
+        with np.errstate(invalid="ignore", divide="ignore"):
+            p1, p2 = w1 / total, w2 / total
+            x1, x2 = np.nan_to_num(d1), np.nan_to_num(d2)
+            mean = p1 * x1 + p2 * x2
+            var = p1 * (np.nan_to_num(s1) ** 2 + x1**2) + p2 * (np.nan_to_num(s2) ** 2 + x2**2) - mean**2
+        none = total == 0
+        sides.append((np.where(none, np.nan, mean).astype(np.float32),
+                      np.where(none, np.nan, np.sqrt(np.maximum(var, 0.0))).astype(np.float32)))
+    return DepthEstimate(sides[0][0], sides[1][0], sides[0][1], sides[1][1])
 
 
 def water_column(swath: Swath, sparse: SparseDepth | None = None) -> np.ndarray:

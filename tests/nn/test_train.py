@@ -13,7 +13,7 @@ from click.testing import CliRunner
 from sssbathy.cli.main import cli
 from sssbathy.dataset import build_dataset, survey_from_folder
 from sssbathy.errors import ConfigError
-from sssbathy.estimators.fcn import FcnEstimator, FcnOptions
+from sssbathy.estimators.fcn import FcnEstimator, FcnOptions, combine_estimates
 from sssbathy.formats.npz import load_swath
 from sssbathy.nn.checkpoint import load_checkpoint
 from sssbathy.nn.train import TrainSettings, train
@@ -276,7 +276,7 @@ def test_no_estimates_in_the_water_column(data, tmp_path: Path, sidescan_only: b
             assert not (estimated & water).any()
 
 
-def test_fallback_without_own_nadir_covers_lines_with_only_other_lines_soundings(data, tmp_path: Path) -> None:
+def test_without_own_nadir_chooses_the_weights_of_lines_with_only_other_lines_soundings(data, tmp_path: Path) -> None:
     survey, dataset = data
     with_sparse, without = tmp_path / "with", tmp_path / "without"
     train(dataset, with_sparse, TrainSettings(epochs=1, **FAST))
@@ -291,10 +291,19 @@ def test_fallback_without_own_nadir_covers_lines_with_only_other_lines_soundings
     sparse = SparseDepth(own, associate(swaths[0], others))
     assert own.count == 0 and sparse.image.count > 0  # the crossing line's soundings only
     main, fallback = str(with_sparse / "best.pt"), str(without / "best.pt")
-    default = FcnEstimator(FcnOptions(weights=main, no_sparse_weights=fallback), ctx).estimate(swaths[0], sparse)
-    strict = FcnEstimator(FcnOptions(weights=main, no_sparse_weights=fallback, fallback_without_own_nadir=True), ctx).estimate(swaths[0], sparse)
-    direct_main = FcnEstimator(FcnOptions(weights=main), ctx).estimate(swaths[0], sparse)
+    def estimate(**options: str):
+        return FcnEstimator(FcnOptions(weights=main, no_sparse_weights=fallback, **options), ctx).estimate(swaths[0], sparse)
+
+    main_only, alone, both = estimate(without_own_nadir="main"), estimate(without_own_nadir="sidescan-only"), estimate()
     direct_fallback = FcnEstimator(FcnOptions(weights=fallback), ctx).estimate(swaths[0], sparse)
-    np.testing.assert_array_equal(np.nan_to_num(default.port_depth_m), np.nan_to_num(direct_main.port_depth_m))
-    np.testing.assert_array_equal(np.nan_to_num(strict.port_depth_m), np.nan_to_num(direct_fallback.port_depth_m))
-    assert not np.array_equal(np.nan_to_num(strict.port_depth_m), np.nan_to_num(default.port_depth_m))
+    np.testing.assert_array_equal(np.nan_to_num(alone.port_depth_m), np.nan_to_num(direct_fallback.port_depth_m))
+    assert not np.array_equal(np.nan_to_num(alone.port_depth_m), np.nan_to_num(main_only.port_depth_m))
+    # The default combines the two.
+    combined = combine_estimates(main_only, direct_fallback)
+    np.testing.assert_array_equal(np.nan_to_num(both.port_depth_m), np.nan_to_num(combined.port_depth_m))
+    # Where both have an estimate the combined depth lies between them.
+    a, b, c = main_only.starboard_depth_m, direct_fallback.starboard_depth_m, both.starboard_depth_m
+    in_both = np.isfinite(a) & np.isfinite(b)
+    assert in_both.any()
+    assert np.all(c[in_both] >= np.minimum(a, b)[in_both] - 1e-4) and np.all(c[in_both] <= np.maximum(a, b)[in_both] + 1e-4)
+
