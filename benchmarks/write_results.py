@@ -27,7 +27,10 @@ def printed_table(name: str, title: str, script: str, prose: list[str]) -> list[
 
 
 # Weights trained and measured but not shipped: their ablation figures (written by the same benchmarks)
-# beside the shipped ones, with why they were not shipped.
+# beside the shipped ones, with why they were not shipped. Both were measured before estimators.fcn
+# blanked the water column, so the shipped column comes from the ablation run of that code
+# (results_before_water_column_blanking.json), not from the current results.json.
+SHIPPED_THEN = "results_before_water_column_blanking.json"
 NOT_SHIPPED = [
     {"file": "results_width16.json", "title": "Width 16, not shipped", "labels": ("width 8", "width 16"),
      # No 30 % row: its lines without sparse depth fall back on the sidescan-only weights, whose
@@ -75,7 +78,9 @@ def main() -> None:
              "fusion unless the row says otherwise; MAE over the cells with an estimate, against the simulated terrain averaged",
              "over each cell. The paper's column is its real-data result (different data: it is a reference, not a target",
              "reached). In the 50 % and 30 % rows, a line left with no sparse depth at all (none of its own, none",
-             "associated from other lines) is estimated with the sidescan-only weights (`no_sparse_weights`). The thresholded",
+             "associated from other lines) is estimated with the sidescan-only weights (`no_sparse_weights`), and one with",
+             "only other lines' soundings with those and the main weights combined per pixel (`without_own_nadir: both`,",
+             "\"Which weights estimate a line without a nadir depth of its own\" below). The thresholded",
              "row drops estimates with sigma above 0.9 m, so it covers fewer cells (second table). \"sparse interpolation",
              "(slant range)\" is the older interpolation, not anchored on each ping's nadir depth (docs/network.md); it",
              "stays as a baseline, and the better of the two counts as the best baseline.", "", tables, "",
@@ -97,11 +102,10 @@ def main() -> None:
         ["The same fused maps by distance of each cell from the edge of the surveyed area: \"outside\" is the apron,",
          "seen only by the outer lines' far range; \"30 m inside\" and more is where lines overlap."])
     parts += printed_table(
-        "fallback_rule.md", "Which lines fall back on the sidescan-only weights", "benchmarks/fallback_rule.py",
-        ["The 50 % and 30 % rows with `estimators.fcn`'s default rule (a line falls back on the sidescan-only weights",
-         "only when it has no sparse depth at all) and with `fallback_without_own_nadir` (also when its only soundings",
-         "are other lines'). The second is better where such lines meet only crossing lines (D3), worse where parallel",
-         "neighbours' soundings run along them (D1, D2), so the default stays."])
+        "fallback_rule.md", "Which weights estimate a line without a nadir depth of its own", "benchmarks/fallback_rule.py",
+        ["The 50 % and 30 % rows with each value of `estimators.fcn`'s `without_own_nadir`, for the lines whose only",
+         "soundings are other lines': the main weights (which never saw such lines in training), the sidescan-only",
+         "weights, or both combined per pixel with weights 1/sigma^2 (the default: never worse than `main` here)."])
     parts += printed_table(
         "replicates.md", "Other draws of the same surveys", "benchmarks/replicates.py",
         ["D1, D2 and D3 with the same settings and line layout but other seeds (so another seabed, sonar noise and",
@@ -132,8 +136,11 @@ def main() -> None:
             other = json.loads(other_file.read_text())["results"]
             rows = [r for r in comparison["rows"] if r in other.get("D1", {})]
             shipped_label, other_label = comparison["labels"]
+            shipped = json.loads((DOCS / "results" / SHIPPED_THEN).read_text())["results"]
             parts += [f"### {comparison['title']}", "", *comparison["text"], "",
-                      *side_by_side(rows, {shipped_label: results["results"], other_label: other}), ""]
+                      *side_by_side(rows, {shipped_label: shipped, other_label: other}), "",
+                      f"The {shipped_label} column is from docs/results/{SHIPPED_THEN}, the ablation run with the code of",
+                      "that time, before the water column was blanked (the plain means in the first table are lower).", ""]
     speed = DOCS / "results" / "speed.json"
     if speed.is_file():
         s = json.loads(speed.read_text())
