@@ -107,6 +107,11 @@ def main() -> None:
          "soundings are other lines': the main weights (which never saw such lines in training), the sidescan-only",
          "weights, or both combined per pixel with weights 1/sigma^2 (the default: never worse than `main` here)."])
     parts += printed_table(
+        "mixture_calibration.md", "Sigma on lines without their own altimeter", "benchmarks/mixture_calibration.py",
+        ["Each line of three calibration surveys (the held-out layouts, seeds 931-933) estimated from the other lines'",
+         "soundings only, scored per seabed pixel against the simulator's truth; for reference the main weights with the",
+         "line's own altimeter too. A calibrated sigma has RMS error / sigma 1 (docs/network.md, \"Inference\")."])
+    parts += printed_table(
         "replicates.md", "Other draws of the same surveys", "benchmarks/replicates.py",
         ["D1, D2 and D3 with the same settings and line layout but other seeds (so another seabed, sonar noise and",
          "track): how much of the network's lead over the best baseline is one seabed's luck."])
