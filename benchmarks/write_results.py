@@ -107,6 +107,10 @@ def main() -> None:
          "soundings are other lines': the main weights (which never saw such lines in training), the sidescan-only",
          "weights, or both combined per pixel with weights 1/sigma^2 (the default: never worse than `main` here)."])
     parts += printed_table(
+        "fallback_rule_replicates.md", "The same choice on the replicates' seabeds", "benchmarks/fallback_rule.py --surveys D1_911,...",
+        ["The comparison above on the six other draws of `benchmarks/replicates.py` (seeds 911-923, simulated into DIR",
+         "with the same settings), which the default was not chosen on."])
+    parts += printed_table(
         "mixture_calibration.md", "Sigma on lines without their own altimeter", "benchmarks/mixture_calibration.py",
         ["Each line of three calibration surveys (the held-out layouts, seeds 931-933) estimated from the other lines'",
          "soundings only, scored per seabed pixel against the simulator's truth; for reference the main weights with the",
