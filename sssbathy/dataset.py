@@ -24,6 +24,8 @@ Layout of a dataset folder (all arrays are ``.npy``, memory-mappable with ``np.l
 
 Splits are by line, drawn reproducibly from the seed, so no line is in two splits. Along-track
 flips are applied when training (``sssbathy train`` flips each window at random), not stored.
+With ``without_own_share`` some lines are cut twice, the second time without their own soundings
+(``own_sparse: false`` and ``copy_of`` in ``meta.json``; same split as the line).
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ from sssbathy.progress import progress
 from sssbathy.raster import Raster
 from sssbathy.nn.inputs import DEFAULT_PRIOR, check_prior, sparse_prior
 from sssbathy.products import SparseDepth
+from sssbathy.sparse.base import empty_soundings
 from sssbathy.stages.base import SparseSource
 from sssbathy.survey_info import read_any
 from sssbathy.swath import Swath
@@ -121,16 +124,26 @@ def assign_splits(n_lines: int, fractions: tuple[float, float, float], seed: int
 
 def build_dataset(surveys: list[SurveyInput], sparse: SparseSource, out_dir: Path, *, bins: int = 256,
                   window: int = 256, overlap: float = 0.75, fractions: tuple[float, float, float] = (0.7, 0.15, 0.15),
-                  seed: int = 0, prior: str = DEFAULT_PRIOR) -> dict:
-    """Build a dataset folder (see the module docs); returns its metadata."""
+                  seed: int = 0, prior: str = DEFAULT_PRIOR, without_own_share: float = 0.0) -> dict:
+    """Build a dataset folder (see the module docs); returns its metadata.
+
+    ``without_own_share``: this share of the lines (chosen with ``seed``) is cut a second time as if
+    its own sparse depth had failed: no soundings of its own, only the other lines' associated. The
+    copy goes in the same split as the line. Without it every window has the line's own nadir depth,
+    and a network trained on them is confidently wrong on a line that has only other lines'
+    soundings (docs/network.md, "Inference").
+    """
     try:
         check_prior(prior)
     except ValueError as error:
         raise ConfigError(str(error)) from error
     if not 0 <= overlap < 1:
         raise ConfigError(f"overlap must be in [0, 1), got {overlap}")
+    if not 0 <= without_own_share <= 1:
+        raise ConfigError(f"without-own share must be in [0, 1], got {without_own_share}")
     stride = max(1, int(round(window * (1 - overlap))))
     tmp = Path(tempfile.mkdtemp(prefix=".dataset-", dir=out_dir.parent if out_dir.parent.exists() else None))
+    rng = np.random.default_rng([seed, 7])  # which lines get a copy without their own sparse depth
     try:
         lines_meta: list[dict] = []
         for survey in surveys:
@@ -138,19 +151,32 @@ def build_dataset(surveys: list[SurveyInput], sparse: SparseSource, out_dir: Pat
             swaths = [read_any(path).to_crs(terrain.crs) for path in survey.lines]
             own = [sparse.soundings(s) for s in swaths]
             soundings = concat_soundings(own)
-            for path, swath, mine in progress(list(zip(survey.lines, swaths, own)), desc=f"draping {survey.name}", unit="line"):
-                image = associate(swath, soundings)
-                arrays = line_arrays(swath, terrain, SparseDepth(mine, image), bins, prior)
-                index = len(lines_meta)
-                for side, a in arrays.items():
-                    np.savez(tmp / f"{index}_{side}.npz", intensity=a.intensity, sparse=a.sparse, target=a.target, mask=a.mask,
-                             prior=a.prior, distance=a.distance)
-                lines_meta.append({"survey": survey.name, "file": str(path), "terrain": str(survey.terrain),
-                                   "pings": swath.n_pings, "samples": swath.n_samples, "soundings_associated": image.count,
-                                   "range_m": float(np.median(swath.slant_range_m))})
-        labels = assign_splits(len(lines_meta), fractions, seed)
-        for meta, label in zip(lines_meta, labels):
+            for i, (path, swath, mine) in enumerate(progress(list(zip(survey.lines, swaths, own)), desc=f"draping {survey.name}", unit="line")):
+                variants = [(SparseDepth(mine, associate(swath, soundings)), True)]
+                if without_own_share > 0 and rng.random() < without_own_share:
+                    others = concat_soundings([s for j, s in enumerate(own) if j != i])
+                    image = associate(swath, others)
+                    if image.count:  # a line no other line's soundings reach would be a window without any
+                        variants.append((SparseDepth(empty_soundings(swath, sparse.name), image), False))
+                original = len(lines_meta)
+                for line_sparse, own_sparse in variants:
+                    arrays = line_arrays(swath, terrain, line_sparse, bins, prior)
+                    index = len(lines_meta)
+                    for side, a in arrays.items():
+                        np.savez(tmp / f"{index}_{side}.npz", intensity=a.intensity, sparse=a.sparse, target=a.target, mask=a.mask,
+                                 prior=a.prior, distance=a.distance)
+                    lines_meta.append({"survey": survey.name, "file": str(path), "terrain": str(survey.terrain),
+                                       "pings": swath.n_pings, "samples": swath.n_samples,
+                                       "soundings_associated": line_sparse.image.count, "own_sparse": own_sparse,
+                                       **({} if own_sparse else {"copy_of": original}),
+                                       "range_m": float(np.median(swath.slant_range_m))})
+        # Splits are drawn over the lines themselves (the same as without copies); a copy joins its line's.
+        originals = [m for m in lines_meta if m["own_sparse"]]
+        for meta, label in zip(originals, assign_splits(len(originals), fractions, seed)):
             meta["split"] = label
+        for meta in lines_meta:
+            if not meta["own_sparse"]:
+                meta["split"] = lines_meta[meta["copy_of"]]["split"]
         counts = _write_windows(tmp, lines_meta, out_dir, window, stride, bins)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -167,6 +193,7 @@ def build_dataset(surveys: list[SurveyInput], sparse: SparseSource, out_dir: Pat
         "prior": prior,
         "augmentation": "along-track flips at training time",
         "seed": seed,
+        "without_own_share": without_own_share,
         "splits": counts,
         "lines": lines_meta,
     }

@@ -10,12 +10,14 @@ import pytest
 from click.testing import CliRunner
 
 from sssbathy.cli.main import cli
-from sssbathy.dataset import assign_splits, window_starts
+from sssbathy.dataset import assign_splits, build_dataset, survey_from_folder, window_starts
 from sssbathy.formats.npz import load_swath
 from sssbathy.geometry import to_map
 from sssbathy.raster import Raster
 from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import simulate_survey
+from sssbathy.sparse.altimeter import AltimeterOptions, AltimeterSource
+from sssbathy.stages.base import RunContext
 
 
 @pytest.fixture(scope="module")
@@ -81,3 +83,42 @@ def test_window_starts_and_split_helpers() -> None:
     labels = assign_splits(20, (0.7, 0.15, 0.15), seed=1)
     assert labels.count("train") == 14 and labels.count("val") == 3 and labels.count("test") == 3
     assert labels == assign_splits(20, (0.7, 0.15, 0.15), seed=1)
+
+
+def test_copies_without_own_sparse_depth(dataset, tmp_path: Path) -> None:
+    survey, data = dataset
+    ctx = RunContext(crs=None, resolution_m=1.0)
+    meta = build_dataset([survey_from_folder(survey)], AltimeterSource(AltimeterOptions(), ctx), tmp_path / "copies",
+                         window=128, fractions=(1, 1, 1), without_own_share=1.0)
+    plain = json.loads((data / "meta.json").read_text())
+    originals = [line for line in meta["lines"] if line["own_sparse"]]
+    copies = [line for line in meta["lines"] if not line["own_sparse"]]
+    # The lines and their splits are those of the dataset without copies; every line here meets another's soundings.
+    assert [(o["file"], o["split"]) for o in originals] == [(p["file"], p["split"]) for p in plain["lines"]]
+    assert len(copies) == len(originals)
+    for copy in copies:
+        line = meta["lines"][copy["copy_of"]]
+        assert copy["file"] == line["file"] and copy["split"] == line["split"]
+        # Only the line's own soundings are missing: one altimeter sounding per ping.
+        own = line["soundings_associated"] - copy["soundings_associated"]
+        assert 0 < copy["soundings_associated"] and 0.9 * line["pings"] <= own <= line["pings"]
+    assert sum(meta["splits"].values()) == 2 * sum(plain["splits"].values())
+    # Same pixels and targets, other sparse input.
+    index = json.loads((tmp_path / "copies" / "train" / "index.json").read_text())
+    target = np.load(tmp_path / "copies" / "train" / "target.npy")
+    inputs = np.load(tmp_path / "copies" / "train" / "inputs.npy")
+    where = {(w["line"], w["side"], w["ping"]): k for k, w in enumerate(index)}
+    copy_line = next(i for i, line in enumerate(meta["lines"]) if not line["own_sparse"] and line["split"] == "train")
+    original_line = meta["lines"][copy_line]["copy_of"]
+    pairs = [(k, where[(original_line, side, ping)]) for (line, side, ping), k in where.items() if line == copy_line]
+    assert pairs
+    for k_copy, k_orig in pairs:
+        np.testing.assert_array_equal(target[k_copy], target[k_orig])
+    assert any((inputs[k_orig, 1] > 0).sum() > (inputs[k_copy, 1] > 0).sum() for k_copy, k_orig in pairs)
+
+
+def test_without_own_share_out_of_range_is_refused(dataset, tmp_path: Path) -> None:
+    survey, _ = dataset
+    result = CliRunner().invoke(cli, ["-q", "dataset", "--survey", str(survey), "--out", str(tmp_path / "d"), "--without-own-share", "1.5"])
+    assert result.exit_code != 0 and "without-own share must be in [0, 1], got 1.5" in result.output
+    assert not (tmp_path / "d").exists()

@@ -30,7 +30,10 @@ from sssbathy.stages.base import RunContext
 @click.option("--prior", type=click.Choice(PRIORS), default=DEFAULT_PRIOR, show_default=True,
               help="How the sparse depths are interpolated into the prior channel (nadir-anchored: relative to each "
                    "ping's nadir depth; slant-range: the older interpolation).")
-def command(surveys, line_glob, terrain, out_dir, sparse_type, bins, window, overlap, split, seed, prior) -> None:
+@click.option("--without-own-share", default=0.0, show_default=True, type=float,
+              help="Share of the lines also cut without their own sparse depth (only other lines' soundings), as if "
+                   "their altimeter had failed; the copies go in their line's split.")
+def command(surveys, line_glob, terrain, out_dir, sparse_type, bins, window, overlap, split, seed, prior, without_own_share) -> None:
     """Drape lines on a terrain and cut training windows (see docs/simulator.md, "Training set")."""
     inputs = [survey_from_folder(folder) for folder in surveys]
     if line_glob or terrain:
@@ -49,5 +52,6 @@ def command(surveys, line_glob, terrain, out_dir, sparse_type, bins, window, ove
         raise ConfigError(f"--split {split!r}: expected three non-negative shares like 0.7,0.15,0.15") from None
     cls = default_registry().get(sparse_type)
     sparse = cls(cls.Options(), RunContext(crs=None, resolution_m=1.0))
-    meta = build_dataset(inputs, sparse, out_dir, bins=bins, window=window, overlap=overlap, fractions=fractions, seed=seed, prior=prior)  # type: ignore[arg-type]
+    meta = build_dataset(inputs, sparse, out_dir, bins=bins, window=window, overlap=overlap, fractions=fractions, seed=seed, prior=prior,  # type: ignore[arg-type]
+                         without_own_share=without_own_share)
     click.echo(f"{len(meta['lines'])} lines -> " + ", ".join(f"{k}: {v} windows" for k, v in meta["splits"].items()) + f" in {out_dir}")
