@@ -13,6 +13,8 @@
 # APRON (metres, default 0) simulates that much seabed around each survey's area (apron_m), so the
 # outer lines' far range does not run off the terrain; 75 covers the largest randomised range:
 #   GOTH_SEEDS="114 115 116@20 117@65 118 119@20" LAKE_SEEDS="207 208@65" APRON=75 DATASET=data4A bash benchmarks/make_training_data.sh OUT_DIR
+# WITHOUT_OWN (default 0) is passed to sssbathy dataset --without-own-share: that share of the
+# lines is also cut without its own altimeter (only other lines' soundings).
 # PRIOR (default nadir-anchored) is passed to sssbathy dataset --prior. Surveys already
 # simulated in OUT_DIR are kept, so a dataset can be rebuilt with another prior quickly.
 set -euo pipefail
@@ -42,4 +44,4 @@ simulate() {  # preset, name prefix, SEED or SEED@DIRECTION
 for spec in $goth_seeds; do simulate gothenburg goth "$spec"; done
 for spec in $lake_seeds; do simulate flat-lake lake "$spec"; done
 rm -rf "${out:?}/$dataset"
-sssbathy -q dataset "${args[@]}" --out "$out/$dataset" --seed 1 --prior "$prior"
+sssbathy -q dataset "${args[@]}" --out "$out/$dataset" --seed 1 --prior "$prior" --without-own-share "${WITHOUT_OWN:-0}"
