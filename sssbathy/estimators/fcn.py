@@ -112,22 +112,27 @@ class FcnEstimator(Estimator):
             log.warning("%s: no sparse depth for this line; no estimate (no_sparse_weights: none)", swath.source)
             empty = np.full(swath.port.shape, np.nan, np.float32)
             return DepthEstimate(empty, empty.copy(), empty.copy(), empty.copy())
-        alone = self._estimate_with(self.members(fallback), True, swath, sparse)
+        # Without a nadir depth of its own the water column ends at the first return either way: find it once.
+        water_until = water_column(swath)
+        alone = self._estimate_with(self.members(fallback), True, swath, sparse, water_until)
         if has_other and self.options.without_own_nadir == "both":
             log.info("%s: no nadir depth of its own; main and %s weights combined", swath.source, fallback)
-            return combine_estimates(self._estimate_with(members, False, swath, sparse), alone)
+            return combine_estimates(self._estimate_with(members, False, swath, sparse, water_until), alone)
         log.warning("%s: no %s for this line; estimated with %s", swath.source,
                     "nadir depth of its own" if has_other else "sparse depth", fallback)
         return alone
 
-    def _estimate_with(self, members: list[LoadedModel], zero_sparse: bool, swath: Swath, sparse: SparseDepth) -> DepthEstimate:
-        """Both sides of ``swath`` estimated by ``members`` (with the sparse channel zeroed if ``zero_sparse``)."""
+    def _estimate_with(self, members: list[LoadedModel], zero_sparse: bool, swath: Swath, sparse: SparseDepth,
+                       water_until: np.ndarray | None = None) -> DepthEstimate:
+        """Both sides of ``swath`` estimated by ``members`` (with the sparse channel zeroed if ``zero_sparse``);
+        ``water_until``: :func:`water_column` of the line, when the caller has it already."""
         bins = int(members[0].meta["bins"])
         window = int(members[0].meta["window_pings"])
         out = {}
         r_native = (np.arange(swath.n_samples) + 0.5) / swath.n_samples
         r_bins = (np.arange(bins) + 0.5) / bins
-        water_until = water_column(swath, None if zero_sparse else sparse)
+        if water_until is None:
+            water_until = water_column(swath, None if zero_sparse else sparse)
         for side in ("port", "starboard"):
             intensity = normalize(downsample_bins(getattr(swath, side), bins))
             if zero_sparse:
