@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from sssbathy.association import associate, concat_soundings
-from sssbathy.drape import SEABED, drape_line
+from sssbathy.drape import SEABED, DrapedLine, drape_line
 from sssbathy.errors import ConfigError
 from sssbathy.intensity import downsample_bins, downsample_mean_valid, normalize
 from sssbathy.progress import progress
@@ -80,10 +80,10 @@ class LineArrays:
     distance: np.ndarray
 
 
-def line_arrays(swath: Swath, terrain: Raster, sparse: SparseDepth, bins: int,
+def line_arrays(swath: Swath, draped: DrapedLine, sparse: SparseDepth, bins: int,
                 prior: str = DEFAULT_PRIOR) -> dict[str, LineArrays]:
-    """Draped target and network inputs of both sides of ``swath`` at ``bins`` range bins (``prior``: see :data:`sssbathy.nn.inputs.PRIORS`)."""
-    draped = drape_line(swath, terrain)
+    """Target (from ``draped``, the line draped on its terrain) and network inputs of both sides of ``swath`` at
+    ``bins`` range bins (``prior``: see :data:`sssbathy.nn.inputs.PRIORS`)."""
     sparse_image = sparse.image
     out = {}
     for side in ("port", "starboard"):
@@ -159,8 +159,9 @@ def build_dataset(surveys: list[SurveyInput], sparse: SparseSource, out_dir: Pat
                     if image.count:  # a line no other line's soundings reach would be a window without any
                         variants.append((SparseDepth(empty_soundings(swath, sparse.name), image), False))
                 original = len(lines_meta)
+                draped = drape_line(swath, terrain)  # once: a copy has the same target
                 for line_sparse, own_sparse in variants:
-                    arrays = line_arrays(swath, terrain, line_sparse, bins, prior)
+                    arrays = line_arrays(swath, draped, line_sparse, bins, prior)
                     index = len(lines_meta)
                     for side, a in arrays.items():
                         np.savez(tmp / f"{index}_{side}.npz", intensity=a.intensity, sparse=a.sparse, target=a.target, mask=a.mask,
