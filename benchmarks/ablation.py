@@ -106,6 +106,12 @@ def run_row(survey: Path, name: str, spec: dict, out: Path) -> Path:
     return out / f"{slug(name)}.tif"
 
 
+def row_metrics(survey: Path, name: str, spec: dict, out: Path) -> dict:
+    """Run one row (:func:`run_row`) and score its fused map, with its confidence, against the survey's terrain."""
+    depth = run_row(survey, name, spec, out)
+    return metrics(load_comparison(depth, survey / "terrain.tif", depth.with_suffix(".conf.tif")))
+
+
 def simulated(settings: SimSettings, folder: Path, seed: int, reuse: bool) -> tuple[Path, Path]:
     """The survey folder and its terrain: simulated now, or (``reuse``) the one already there if it matches."""
     manifest = folder / "manifest.json"

@@ -19,9 +19,8 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from ablation import run_row, runs, slug  # noqa: E402  (a sibling script, not a package)
+from ablation import row_metrics, runs, slug  # noqa: E402  (a sibling script, not a package)
 
-from sssbathy.evaluate import load_comparison, metrics  # noqa: E402
 
 ROWS = ("fcn 100%", "fcn 50%", "fcn 30%")
 
@@ -50,8 +49,7 @@ def main() -> None:
                         spec["estimator"]["options"]["without_own_nadir"] = mode
                     out = survey / "runs-compare" / f"{n}_{slug(mode)}"
                     out.mkdir(parents=True, exist_ok=True)
-                    depth = run_row(survey, row, spec, out)
-                    m = metrics(load_comparison(depth, survey / "terrain.tif", depth.with_suffix(".conf.tif")))
+                    m = row_metrics(survey, row, spec, out)
                     cells.append(f"{m['mae_m']:.3f}")
                 print(f"| {key} | {row} | {mode} | " + " | ".join(cells) + " |", flush=True)
     print(f"\nMAE (m) of the fused map; done in {(time.perf_counter() - started) / 60:.1f} min")

@@ -20,9 +20,8 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from ablation import run_row, runs  # noqa: E402  (a sibling script, not a package)
+from ablation import row_metrics, runs  # noqa: E402  (a sibling script, not a package)
 
-from sssbathy.evaluate import load_comparison, metrics  # noqa: E402
 
 ROWS = ("fcn 50%", "fcn 30%")
 SURVEYS = ("D1", "D2", "D3")
@@ -53,8 +52,7 @@ def main() -> None:
                 spec["estimator"]["options"]["without_own_nadir"] = mode
                 folder = out / mode
                 folder.mkdir(exist_ok=True)
-                depth = run_row(survey, row, spec, folder)
-                m = metrics(load_comparison(depth, survey / "terrain.tif", depth.with_suffix(".conf.tif")))
+                m = row_metrics(survey, row, spec, folder)
                 cells.append(f"{m['mae_m']:.3f}")
             print(f"| {key} | {row} | {' | '.join(cells)} |", flush=True)
     print(f"\nMAE (m) of the fused map; done in {(time.perf_counter() - started) / 60:.1f} min")
