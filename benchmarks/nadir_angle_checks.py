@@ -56,7 +56,7 @@ def main() -> None:
           f"correlation {corr:.2f}, angle {angle(slope):.0f} deg, 90 % interval {lo:.0f}-{hi:.0f} deg")
     depth_fit(swath, track.altitude_m, altitude)
     for fraction in (0.5, 0.3, 0.1, 0.05):
-        tracked = track_bottom(swath, TrackerSettings(rise_fraction=fraction)).altitude_m
+        tracked = track_bottom(swath, TrackerSettings(method="ping", rise_fraction=fraction)).altitude_m
         agreement = compare_with_recorded(tracked, altitude) or {}
         diff = tracked - altitude
         low, high = np.nanmedian(diff[altitude < 5]), np.nanmedian(diff[altitude > 9])

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import click
 
+from sssbathy.sparse.bottom_track import TRACKER_METHODS, TrackerSettings
 from sssbathy.sparse.calibration import calibrate_beam_edge
 from sssbathy.survey_info import read_any
 
@@ -14,14 +15,16 @@ from sssbathy.survey_info import read_any
 @click.command("calibrate-nadir")
 @click.argument("files", nargs=-1, required=True, type=click.Path(path_type=Path, dir_okay=False))
 @click.option("--nav-crs", default=None, help="CRS of projected XTF navigation (NavUnits 0).")
+@click.option("--tracker", type=click.Choice(TRACKER_METHODS), default="path", show_default=True,
+              help="Bottom tracker to calibrate (use the one sparse.nadir's 'tracker' option will use).")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
-def command(files: tuple[Path, ...], nav_crs: str | None, as_json: bool) -> None:
+def command(files: tuple[Path, ...], nav_crs: str | None, tracker: str, as_json: bool) -> None:
     """Estimate sparse.nadir's beam_edge_depression_deg on FILES (.xtf or .npz with a recorded altitude).
 
     Do it once per sonar model and mounting; then sparse.nadir tracks the bottom on lines without
     an altimeter. Prints the angle, each line's own value, and the pipeline setting to use.
     """
-    result = calibrate_beam_edge([read_any(path, nav_crs=nav_crs) for path in files])
+    result = calibrate_beam_edge([read_any(path, nav_crs=nav_crs) for path in files], TrackerSettings(method=tracker))
     if as_json:
         click.echo(json.dumps({"beam_edge_depression_deg": round(result.edge_deg, 2), "pings": result.pings,
                                "spread_deg": round(result.spread_deg, 2),
@@ -34,4 +37,5 @@ def command(files: tuple[Path, ...], nav_crs: str | None, as_json: bool) -> None
                    f"(interquartile {line.ratio_iqr[0]:.1f}-{line.ratio_iqr[1]:.1f} deg)")
     click.echo(f"beam edge over {len(result.lines)} line(s), {result.pings} pings: {result.edge_deg:.1f} deg "
                f"(lines differ by up to {result.spread_deg:.1f} deg)")
-    click.echo(f"pipeline setting:  sparse_depth: {{type: sparse.nadir, options: {{beam_edge_depression_deg: {result.edge_deg:.1f}}}}}")
+    click.echo(f"pipeline setting:  sparse_depth: {{type: sparse.nadir, options: {{tracker: {tracker}, "
+               f"beam_edge_depression_deg: {result.edge_deg:.1f}}}}}")

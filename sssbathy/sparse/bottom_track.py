@@ -1,6 +1,6 @@
 """Bottom tracking: the first seabed return in each ping of a sidescan waterfall.
 
-Per ping and side (nadir-first samples):
+Per ping and side (nadir-first samples), with ``method="ping"``:
 
 1. intensities are log-compressed, the transmit ring-down (the leading run of saturated samples
    plus ``blanking_m``) is ignored, and the image is smoothed over a few pings and samples;
@@ -10,6 +10,9 @@ Per ping and side (nadir-first samples):
    strongest edge is taken (water-column targets and a wreck further out do not win: the
    first *strong* rise does), and located at its half-rise point between the water-column
    level before it and the seabed level after it;
+With ``method="path"`` (the default) steps 1-2 are replaced by one path through all pings of a
+side (:mod:`sssbathy.sparse.seabed_path`). Then, for both methods:
+
 3. the port and starboard picks are combined (their mean where they agree, otherwise the
    nearer, since the first return is the nearest seabed), then along track a running median
    rejects gross outliers (beyond 3 robust sigmas, 3 bins and 3 % of the range), short gaps are interpolated and a short
@@ -44,6 +47,22 @@ class TrackerSettings:
     rise_fraction: float = 0.5
     median_pings: int = 15
     max_gap_pings: int = 50
+    # "path" (default): one path through all pings (sssbathy.sparse.seabed_path), which holds on
+    # weak nadir echoes; "ping": the first strong edge of each ping on its own (steps 1-2 of the
+    # module docs), a few cm more precise on a clean echo but grossly off on a weak one
+    # (docs/sparse.md). edge_m, edge_fraction and rise_fraction apply to "ping" only;
+    # noise_sigmas, max_step_m and step_penalty to "path" only.
+    method: str = "path"
+    noise_sigmas: float = 1.0
+    max_step_m: float = 0.25
+    step_penalty: float = 0.5
+
+    def __post_init__(self) -> None:
+        if self.method not in TRACKER_METHODS:
+            raise ValueError(f"bottom tracker method must be one of {', '.join(TRACKER_METHODS)}, not {self.method!r}")
+
+
+TRACKER_METHODS = ("ping", "path")
 
 
 @dataclass
@@ -78,6 +97,29 @@ def _box_smooth(image: np.ndarray, pings: int, samples: int) -> np.ndarray:
 
 def pick_side(image: np.ndarray, spacing_m: np.ndarray, settings: TrackerSettings) -> np.ndarray:
     """Slant range (m) of the first seabed return in each ping of one side; NaN where none."""
+    if settings.method == "path":
+        return _pick_side_path(image, spacing_m, settings)
+    return _pick_side_per_ping(image, spacing_m, settings)
+
+
+def _pick_side_path(image: np.ndarray, spacing_m: np.ndarray, s: TrackerSettings) -> np.ndarray:
+    """The path tracker, run separately on each run of pings with the same sample spacing (a
+    range change mid-line changes what one bin means, so a path in bins cannot cross it)."""
+    from sssbathy.sparse.seabed_path import follow_first_return
+
+    picks = np.full(image.shape[0], np.nan)
+    if image.shape[0] == 0:
+        return picks
+    change = np.flatnonzero(~np.isclose(spacing_m[1:], spacing_m[:-1], rtol=1e-6)) + 1
+    for run in np.split(np.arange(image.shape[0]), change):
+        picks[run] = follow_first_return(
+            image[run], float(spacing_m[run[0]]), blanking_m=s.blanking_m, persist_m=s.persist_m,
+            ping_smoothing=s.ping_smoothing, noise_sigmas=s.noise_sigmas,
+            max_step_m=s.max_step_m, step_penalty=s.step_penalty)
+    return picks
+
+
+def _pick_side_per_ping(image: np.ndarray, spacing_m: np.ndarray, settings: TrackerSettings) -> np.ndarray:
     data = image.astype(np.float64)
     top = np.iinfo(image.dtype).max if np.issubdtype(image.dtype, np.integer) else np.inf
     saturated_top = min(top, float(np.max(data)))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -17,6 +18,12 @@ log = logging.getLogger(__name__)
 
 
 class NadirOptions(SparseOptions):
+    tracker: Literal["path", "ping"] = option(
+        "path",
+        description="'path' (default): the first return followed from ping to ping as one path, robust to a weak "
+        "echo under the track; 'ping': each ping's first strong edge on its own (the earlier tracker, a few cm more "
+        "precise on a clean echo, grossly off on a weak one); calibrate beam_edge_depression_deg with the same tracker",
+    )
     beam_edge_depression_deg: float = option(
         90.0,
         description="depression angle at which the sonar's first seabed echo begins (90: straight down); "
@@ -24,9 +31,9 @@ class NadirOptions(SparseOptions):
         unit="deg", gt=10, le=90,
     )
     blanking_m: float = option(0.5, description="range after the transmit ring-down that is never picked", unit="m", ge=0)
-    edge_m: float = option(0.3, description="range before a candidate edge compared with what follows", unit="m", gt=0)
+    edge_m: float = option(0.3, description="tracker 'ping': range before a candidate edge compared with what follows", unit="m", gt=0)
     persist_m: float = option(1.0, description="range after a candidate edge that must stay bright", unit="m", gt=0)
-    edge_fraction: float = option(0.5, description="an edge counts if at least this share of the ping's strongest", gt=0, le=1)
+    edge_fraction: float = option(0.5, description="tracker 'ping': an edge counts if at least this share of the ping's strongest", gt=0, le=1)
     median_pings: int = option(15, description="along-track running-median window for outlier rejection", unit="pings", ge=3)
     max_gap_pings: int = option(50, description="interpolate gaps in the track up to this long", unit="pings", ge=0)
 
@@ -44,7 +51,7 @@ class NadirSource(SparseSourceBase):
 
     def measure(self, swath: Swath) -> Soundings:
         o = self.options
-        settings = TrackerSettings(blanking_m=o.blanking_m, edge_m=o.edge_m, persist_m=o.persist_m,
+        settings = TrackerSettings(method=o.tracker, blanking_m=o.blanking_m, edge_m=o.edge_m, persist_m=o.persist_m,
                                    edge_fraction=o.edge_fraction, median_pings=o.median_pings, max_gap_pings=o.max_gap_pings)
         track = track_bottom(swath, settings, o.beam_edge_depression_deg)
         agreement = compare_with_recorded(track.altitude_m, swath.altitude_m)

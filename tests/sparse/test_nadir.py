@@ -10,7 +10,7 @@ import pytest
 from sssbathy.formats.npz import load_swath
 from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import load_truth, simulate_survey
-from sssbathy.sparse.bottom_track import track_bottom
+from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
 from sssbathy.sparse.nadir import NadirOptions, NadirSource, compare_with_recorded
 from sssbathy.stages.base import RunContext
 from sssbathy.survey_info import read_any
@@ -41,7 +41,7 @@ def test_follows_the_recorded_altitude_on_the_real_file(scotsman) -> None:
 
 def test_with_the_sonars_beam_edge(scotsman) -> None:
     swath, recorded = scotsman
-    source = NadirSource(NadirOptions(beam_edge_depression_deg=64.0), RunContext(crs=swath.crs, resolution_m=1.0))
+    source = NadirSource(NadirOptions(beam_edge_depression_deg=65.7), RunContext(crs=swath.crs, resolution_m=1.0))
     soundings = source.soundings(swath)
     assert soundings.count == swath.n_pings
     agreement = compare_with_recorded(soundings.nadir_depth_m - swath.sensor_depth_m, recorded)
@@ -53,12 +53,16 @@ def test_with_the_sonars_beam_edge(scotsman) -> None:
 def test_agrees_with_simulated_truth(tmp_path: Path) -> None:
     settings, _ = resolve_settings("tiny", {"beam_tilt_deg": 30.0, "beam_width_deg": 60.0, "noise_level": 0.05}, seed=3)
     survey = simulate_survey(settings, tmp_path, seed=3)
+    # A clean echo from a beam that reaches nadir. The per-ping tracker's half-rise pick is the
+    # more precise here (3 cm); the path tracker's threshold crossing, on intensities smoothed over
+    # a few pings and samples, lies about 8 cm early (benchmarks/nadir_noise.py, lowest noise rows).
     for npz, truth_path in zip(survey.lines_npz, survey.truth):
         swath, truth = load_swath(npz), load_truth(truth_path)
         true_altitude = truth["nadir_depth_m"] - swath.sensor_depth_m
-        error = track_bottom(swath).altitude_m - true_altitude
-        assert np.isfinite(error).mean() > 0.99
-        assert np.nanmedian(np.abs(error)) < 0.06
+        for method, tolerance in (("path", 0.10), ("ping", 0.06)):
+            error = track_bottom(swath, TrackerSettings(method=method)).altitude_m - true_altitude
+            assert np.isfinite(error).mean() > 0.99
+            assert np.nanmedian(np.abs(error)) < tolerance, method
 
 
 def test_logs_agreement_when_an_altimeter_is_present(scotsman, caplog: pytest.LogCaptureFixture) -> None:

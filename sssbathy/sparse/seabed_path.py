@@ -1,0 +1,162 @@
+"""The first seabed return of one side of a waterfall, followed from ping to ping as one path.
+
+A per-ping edge detector fails where the echo under the track is weak: one speckle edge in the
+water column, or a bright patch further out, wins a ping on its own. This module instead scores
+every range bin of every ping as a boundary between water column and seabed, and then finds the
+one boundary per ping that scores best over the whole line while moving by at most a few bins
+from one ping to the next (dynamic programming, as in a Viterbi decoder).
+
+Boundary score
+    Each ping is log-compressed and smoothed (a few pings, three samples), and its samples are
+    split into a dark class (water column, shadows: no seabed echo) and a bright one by Otsu's
+    criterion. The threshold lies ``noise_sigmas`` robust spreads of the dark class above its
+    median (never above the middle between the classes): the lowest level that noise alone
+    rarely reaches. A threshold set as a share of the seabed's level fails on low-count data,
+    where the water column's speckle is most of the way up to a weak nadir echo.
+    With ``z`` the intensity less the threshold, scaled by the contrast between the classes, a
+    boundary at bin ``b`` scores ``-sum(z[start:b])``: every water-column sample nearer than
+    ``b`` that is brighter than the threshold, and every seabed sample beyond it that is darker,
+    counts against it. The maximum is at the first sustained crossing of the threshold: a short
+    blip in the water column (a fish, the surface echo) adds little before the score falls again,
+    and an acoustic shadow further out cannot win, since reaching it means passing all the bright
+    seabed before it.
+
+Path
+    ``score[k, b] - step_penalty * |b - b_prev|`` summed over pings, with ``|b - b_prev|`` at
+    most ``max_step_m`` per ping. A ping gets NaN when its samples do not fall into two clearly
+    different classes (no seabed in view), or when its pick is not followed by mostly bright
+    samples (less than half of the next ``persist_m`` above the threshold), so that a ping
+    without seabed does not get a made-up pick.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sssbathy.intensity import running_mean
+
+
+MIN_CONTRAST_SIGMAS = 3.0
+
+
+def _smoothed_log(image: np.ndarray, ping_smoothing: int) -> np.ndarray:
+    log_image = np.log1p(np.maximum(image.astype(np.float64), 0.0))
+    return running_mean(running_mean(log_image, ping_smoothing, axis=0), 3, axis=1)
+
+
+def ring_down_end(image: np.ndarray) -> np.ndarray:
+    """Index of the first sample after the leading run of saturated (top-valued) samples, per ping."""
+    data = image.astype(np.float64)
+    top = np.iinfo(image.dtype).max if np.issubdtype(image.dtype, np.integer) else np.inf
+    saturated_top = min(top, float(np.max(data))) if data.size else 0.0
+    return np.argmax(data < 0.999 * saturated_top, axis=1)
+
+
+def two_class_levels(values: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per ping, split the valid samples into a dark and a bright class (Otsu's criterion).
+
+    Returns the dark class's median and robust spread (1.4826 MAD) and the bright class's median.
+    The dark class is what carries no seabed echo: the water column, acoustic shadows.
+    """
+    pings, n = values.shape
+    counts = valid.sum(axis=1)
+    ordered = np.sort(np.where(valid, values, np.inf), axis=1)
+    dark_median = np.full(pings, np.nan)
+    dark_spread = np.full(pings, np.nan)
+    bright_median = np.full(pings, np.nan)
+    for k in np.flatnonzero(counts >= 8):
+        v = ordered[k, : counts[k]]
+        m = v.size
+        c = np.cumsum(v)
+        i = np.arange(1, m)  # the dark class is v[:i]
+        mean_dark = c[:-1] / i
+        mean_bright = (c[-1] - c[:-1]) / (m - i)
+        between = i * (m - i) * (mean_bright - mean_dark) ** 2
+        split = int(i[np.argmax(between)])
+        dark = v[:split]
+        dark_median[k] = np.median(dark)
+        dark_spread[k] = 1.4826 * np.median(np.abs(dark - dark_median[k]))
+        bright_median[k] = np.median(v[split:])
+    return dark_median, dark_spread, bright_median
+
+
+def boundary_scores(image: np.ndarray, spacing_m: float, *, blanking_m: float, ping_smoothing: int,
+                    noise_sigmas: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Score of a water/seabed boundary at every bin of every ping (module docs), ``z``, and
+    whether each ping has a seabed class at all.
+
+    Bins inside the ring-down and blanking get ``-inf``. A ping "has seabed" when its bright
+    class lies at least ``MIN_CONTRAST_SIGMAS`` spreads of the dark class above it: pure noise,
+    split in two, gives 1.9-2.5 (1st and 50th percentile of Poisson counts).
+    """
+    x = _smoothed_log(image, ping_smoothing)
+    pings, n = x.shape
+    start = ring_down_end(image) + int(round(blanking_m / spacing_m))
+    valid = np.arange(n)[None, :] >= start[:, None]
+    dark, spread, bright = two_class_levels(x, valid)
+    contrast = np.maximum(np.nan_to_num(bright - dark), 1e-3)
+    # Above the noise of the dark class, but never above the middle between the classes.
+    threshold = np.nan_to_num(dark) + np.minimum(noise_sigmas * np.nan_to_num(spread), 0.5 * contrast)
+    z = np.where(valid, (x - threshold[:, None]) / contrast[:, None], 0.0)
+    cumulative = np.concatenate([np.zeros((pings, 1)), np.cumsum(z, axis=1)[:, :-1]], axis=1)
+    score = np.where(valid, -cumulative, -np.inf)
+    has_seabed = np.isfinite(dark) & (bright - dark >= MIN_CONTRAST_SIGMAS * np.maximum(spread, 1e-6))
+    return score, z, has_seabed
+
+
+def best_path(score: np.ndarray, max_step: int, step_penalty: float) -> np.ndarray:
+    """Bin per ping maximising the summed score less ``step_penalty`` per bin moved between pings.
+
+    Moves are limited to ``max_step`` bins per ping. Exact (dynamic programming); ``O(pings x bins
+    x max_step)`` time and one byte per ping and bin for the back-pointers.
+    """
+    pings, n = score.shape
+    if pings == 0:
+        return np.zeros(0, dtype=np.int64)
+    max_step = int(min(max(max_step, 0), 127, n - 1))
+    # A large finite floor instead of -inf, so that differences stay defined.
+    floor = -1e12
+    s = np.where(np.isfinite(score), score, floor)
+    total = s[0].copy()
+    back = np.zeros((pings, n), dtype=np.int8)
+    for k in range(1, pings):
+        best = total.copy()
+        step = np.zeros(n, dtype=np.int8)
+        for d in range(1, max_step + 1):
+            cost = step_penalty * d
+            # From bin j - d (moving out by d) and from bin j + d (moving in by d).
+            for shift in (d, -d):
+                candidate = np.full(n, floor)
+                if shift > 0:
+                    candidate[shift:] = total[:-shift] - cost
+                else:
+                    candidate[:shift] = total[-shift:] - cost
+                better = candidate > best
+                best[better] = candidate[better]
+                step[better] = shift
+        total = best + s[k]
+        back[k] = step
+    path = np.empty(pings, dtype=np.int64)
+    path[-1] = int(np.argmax(total))
+    for k in range(pings - 1, 0, -1):
+        path[k - 1] = path[k] - back[k, path[k]]
+    return path
+
+
+def follow_first_return(image: np.ndarray, spacing_m: float, *, blanking_m: float, persist_m: float,
+                        ping_smoothing: int, noise_sigmas: float, max_step_m: float, step_penalty: float) -> np.ndarray:
+    """Slant range (m) of the first seabed return along one side at a constant sample spacing; NaN where none."""
+    pings, n = image.shape
+    picks = np.full(pings, np.nan)
+    if pings == 0 or n < 4:
+        return picks
+    score, z, has_seabed = boundary_scores(image, spacing_m, blanking_m=blanking_m, ping_smoothing=ping_smoothing,
+                               noise_sigmas=noise_sigmas)
+    path = best_path(score, max(1, int(round(max_step_m / spacing_m))), step_penalty)
+    persist = max(2, int(round(persist_m / spacing_m)))
+    bright = np.concatenate([np.zeros((pings, 1)), np.cumsum(z > 0, axis=1)], axis=1)
+    end = np.minimum(path + persist, n)
+    share_bright = (bright[np.arange(pings), end] - bright[np.arange(pings), path]) / np.maximum(end - path, 1)
+    good = has_seabed & np.isfinite(score[np.arange(pings), path]) & (share_bright >= 0.5) & (path + persist <= n)
+    picks[good] = (path[good] + 0.5) * spacing_m
+    return picks

@@ -1,0 +1,112 @@
+"""The path bottom tracker: exact dynamic programming, and the first return of a weak, noisy echo."""
+
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sssbathy.formats.npz import load_swath
+from sssbathy.sim.settings import resolve_settings
+from sssbathy.sim.simulate import load_truth, simulate_survey
+from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
+from sssbathy.sparse.seabed_path import best_path, follow_first_return
+
+
+def _brute_force(score: np.ndarray, max_step: int, penalty: float) -> tuple[float, tuple[int, ...]]:
+    best = (-np.inf, ())
+    for path in itertools.product(range(score.shape[1]), repeat=score.shape[0]):
+        steps = np.abs(np.diff(path))
+        if np.any(steps > max_step):
+            continue
+        total = score[np.arange(score.shape[0]), path].sum() - penalty * steps.sum()
+        best = max(best, (total, path))
+    return best
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_best_path_is_the_exact_optimum(seed: int) -> None:
+    score = np.random.default_rng(seed).normal(size=(5, 6))
+    total, path = _brute_force(score, max_step=2, penalty=0.4)
+    found = best_path(score, max_step=2, step_penalty=0.4)
+    found_total = score[np.arange(5), found].sum() - 0.4 * np.abs(np.diff(found)).sum()
+    assert found_total == pytest.approx(total)
+    assert np.all(np.abs(np.diff(found)) <= 2)
+
+
+def test_one_strong_ping_does_not_pull_the_path_away() -> None:
+    score = np.zeros((40, 30))
+    score[:, 10] = 1.0  # the seabed, moderately strong in every ping
+    score[20, 25] = 5.0  # one ping with a much stronger edge far out
+    path = best_path(score, max_step=2, step_penalty=0.5)
+    assert np.all(path == 10)
+
+
+def _weak_echo_side(pings: int, samples: int, first_bin: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Integer counts: a dark noisy water column, then a seabed echo that only ramps up slowly
+    (over about 10 m, as under the simulator's default sonar)."""
+    bins = np.arange(samples)[None, :]
+    past = np.clip(bins - first_bin[:, None], 0, None)
+    seabed = np.where(bins >= first_bin[:, None], 1.0 + 30.0 * (1 - np.exp(-past / 200.0)), 0.0)
+    counts = rng.poisson(2.0 + seabed)
+    counts[:, 300:310] += 300  # a bright patch further out in every ping: a strong later edge
+    fish = rng.choice(pings, size=pings // 5, replace=False)
+    for k in fish:  # short bright blips in the water column
+        at = rng.integers(20, max(21, first_bin[k] - 20))
+        counts[k, at : at + 4] += 40
+    return counts.astype(np.uint16)
+
+
+def test_follows_a_weak_echo_through_speckle_blips_and_a_brighter_patch() -> None:
+    rng = np.random.default_rng(7)
+    pings, samples, spacing = 400, 600, 0.05
+    first_bin = np.round(150 + 40 * np.sin(np.arange(pings) / 60.0)).astype(int)
+    image = _weak_echo_side(pings, samples, first_bin, rng)
+    picks = follow_first_return(image, spacing, blanking_m=0.5, persist_m=1.0, ping_smoothing=5, noise_sigmas=1.0,
+                                max_step_m=0.25, step_penalty=0.5)
+    error = picks - (first_bin + 0.5) * spacing
+    assert np.isfinite(picks).all()
+    assert np.median(np.abs(error)) < 0.15  # three bins
+    assert np.mean(np.abs(error) > 0.5) < 0.01  # no gross errors
+    # The per-ping step detector is what the path replaces: on the same pings it is grossly off
+    # in many of them (a blip or the bright patch wins the ping).
+    from sssbathy.sparse.bottom_track import pick_side
+
+    per_ping = pick_side(image, np.full(pings, spacing), TrackerSettings(method="ping"))
+    assert np.mean(np.abs(per_ping - (first_bin + 0.5) * spacing) > 0.5) > 0.5
+
+
+def test_a_ping_with_no_seabed_gets_no_pick() -> None:
+    rng = np.random.default_rng(3)
+    pings, samples = 60, 400
+    image = _weak_echo_side(pings, samples, np.full(pings, 120), rng)
+    image[30:40] = rng.poisson(2.0, size=(10, samples))  # ten pings of water only (sonar out of range)
+    picks = follow_first_return(image, 0.05, blanking_m=0.5, persist_m=1.0, ping_smoothing=5, noise_sigmas=1.0,
+                                max_step_m=0.25, step_penalty=0.5)
+    # Smoothing over five pings mixes the two pings at each end of the gap with their neighbours.
+    assert np.isnan(picks[32:38]).all()
+    assert np.isfinite(picks[:28]).all() and np.isfinite(picks[42:]).all()
+
+
+def test_on_a_simulated_survey_with_strong_noise(tmp_path: Path) -> None:
+    # benchmarks/nadir_noise.py's hardest row: noise at 0.4 of the seabed return, single look.
+    settings, _ = resolve_settings("tiny", {"noise_level": 0.4, "looks": 1.0, "beam_tilt_deg": 30.0,
+                                            "beam_width_deg": 60.0, "altimeter_dropout": 0.0}, seed=3)
+    survey = simulate_survey(settings, tmp_path, seed=3)
+    errors = {"path": [], "ping": []}
+    for npz, truth_path in zip(survey.lines_npz, survey.truth):
+        swath, truth = load_swath(npz), load_truth(truth_path)
+        true_altitude = truth["nadir_depth_m"] - swath.sensor_depth_m
+        for method in errors:
+            errors[method].append(track_bottom(swath, TrackerSettings(method=method)).altitude_m - true_altitude)
+    path, ping = (np.abs(np.concatenate(errors[m])) for m in ("path", "ping"))
+    assert np.isfinite(path).mean() > 0.99
+    assert np.nanmedian(path) < 0.10 and np.nanpercentile(path, 95) < 0.5
+    assert np.nanmedian(ping) > 1.0  # the per-ping detector fails here (docs/sparse.md)
+
+
+def test_unknown_method_is_refused() -> None:
+    with pytest.raises(ValueError, match="must be one of ping, path"):
+        TrackerSettings(method="viterbi")
