@@ -4,11 +4,12 @@
 
 For each simulated survey folder (lines/, truth/; e.g. from ``benchmarks/ablation.py --work``), the
 true first return of a ping is the nearest range bin, on either side, that the simulator does not
-mark as water column. Prints, for sparse.bottom_track's default settings and for the stricter ones
-estimators.fcn blanks the water column with (``WATER_COLUMN_TRACKER``), the median signed error
+mark as water column. Prints, for sparse.nadir's default (path) tracker, the per-ping tracker
+(``tracker: ping``) and the stricter per-ping settings estimators.fcn blanks the water column with
+(``WATER_COLUMN_TRACKER``), the median signed error
 (positive: picked late) and the share of pings picked more than 0.5 m late or early. An early pick
 is the harmful one for blanking: it keeps water-column pixels. Then the altitude that
-sparse.bottom_track measures with its defaults (a beam reaching the nadir), against the true
+sparse.nadir measures with each tracker (a beam reaching the nadir), against the true
 altitude (the simulator's nadir depth less the sensor depth), beside the simulated altimeter's.
 """
 
@@ -25,6 +26,9 @@ from sssbathy.sim.simulate import load_truth
 from sssbathy.sim.sonar import WATER_COLUMN
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
 from sssbathy.swath import Swath
+
+TRACKERS = {"sparse.nadir default (path)": TrackerSettings(), "sparse.nadir tracker: ping": TrackerSettings(method="ping"),
+            "water-column blanking (ping, strict)": WATER_COLUMN_TRACKER}
 
 
 def true_first_return(swath: Swath, truth: dict[str, np.ndarray]) -> np.ndarray:
@@ -54,20 +58,22 @@ def main() -> None:
     print(f"{len(lines)} lines, {sum(s.n_pings for s, _, _ in lines)} pings")
     print("| settings | median error (m) | late > 0.5 m | early > 0.5 m | no pick |")
     print("| --- | --- | --- | --- | --- |")
-    for name, settings in (("sparse.bottom_track defaults", TrackerSettings()), ("water-column blanking", WATER_COLUMN_TRACKER)):
-        error = np.concatenate([track_bottom(swath, settings).first_return_m - truth for swath, truth, _ in lines])
+    tracks = {name: [track_bottom(swath, settings) for swath, _, _ in lines] for name, settings in TRACKERS.items()}
+    for name, per_line in tracks.items():
+        error = np.concatenate([track.first_return_m - truth for track, (_, truth, _) in zip(per_line, lines)])
         print(f"| {name} | {np.nanmedian(error):+.3f} | {np.mean(error > 0.5):.1%} | {np.mean(error < -0.5):.1%} | {np.mean(np.isnan(error)):.1%} |")
-    print("\n| survey | sparse.bottom_track defaults: early > 1 m | late > 1 m |")
-    print("| --- | --- | --- |")
-    for name, part in per_survey.items():
-        error = np.concatenate([track_bottom(swath).first_return_m - truth for swath, truth, _ in lines[part]])
-        print(f"| {name} | {np.mean(error < -1):.1%} | {np.mean(error > 1):.1%} |")
+    print("\n| survey | tracker | early > 1 m | late > 1 m |")
+    print("| --- | --- | --- | --- |")
+    for survey, part in per_survey.items():
+        for name in list(TRACKERS)[:2]:
+            error = np.concatenate([track.first_return_m - truth for track, (_, truth, _) in zip(tracks[name][part], lines[part])])
+            print(f"| {survey} | {name} | {np.mean(error < -1):.1%} | {np.mean(error > 1):.1%} |")
     print("\n| altitude | median abs. error | 95 % abs. error | bias | off by more than 1 m |")
     print("| --- | --- | --- | --- | --- |")
-    sources = {"sparse.bottom_track (defaults)": lambda swath: track_bottom(swath).altitude_m,
-               "sparse.altimeter (the simulated altimeter)": lambda swath: swath.altitude_m}
-    for name, measure in sources.items():
-        error = np.concatenate([measure(swath) - altitude for swath, _, altitude in lines])
+    altitudes = {name: [track.altitude_m for track in tracks[name]] for name in list(TRACKERS)[:2]}
+    altitudes["sparse.altimeter (the simulated altimeter)"] = [swath.altitude_m for swath, _, _ in lines]
+    for name, per_line in altitudes.items():
+        error = np.concatenate([measured - altitude for measured, (_, _, altitude) in zip(per_line, lines)])
         error = error[np.isfinite(error)]
         print(f"| {name} | {np.median(np.abs(error)):.3f} m | {np.percentile(np.abs(error), 95):.3f} m | "
               f"{np.mean(error):+.3f} m | {np.mean(np.abs(error) > 1):.1%} |")
