@@ -29,7 +29,7 @@ log = logging.getLogger(__name__)
 # while one too late only drops seabed next to the track. On the 20 lines of the held-out surveys
 # D1-D3 the default settings pick more than 0.5 m before the true first return in 15.6 % of pings
 # (weak seabed echo under the track, speckled water column), these in 0.0 %, at +0.73 m median.
-WATER_COLUMN_TRACKER = TrackerSettings(method="ping", edge_fraction=0.7, ping_smoothing=11)
+WATER_COLUMN_TRACKER = TrackerSettings()
 
 
 class FcnOptions(StageOptions):

@@ -34,6 +34,10 @@ class NadirOptions(SparseOptions):
     edge_m: float = option(0.3, description="tracker 'ping': range before a candidate edge compared with what follows", unit="m", gt=0)
     persist_m: float = option(1.0, description="range after a candidate edge that must stay bright", unit="m", gt=0)
     edge_fraction: float = option(0.5, description="tracker 'ping': an edge counts if at least this share of the ping's strongest", gt=0, le=1)
+    noise_sigmas: float = option(1.0, description="tracker 'path': the seabed threshold, in robust spreads of the dark "
+                                 "class (water column, shadows) above its median", gt=0)
+    max_step_m: float = option(0.25, description="tracker 'path': the most the first return may move from one ping to the next",
+                               unit="m", gt=0)
     median_pings: int = option(15, description="along-track running-median window for outlier rejection", unit="pings", ge=3)
     max_gap_pings: int = option(50, description="interpolate gaps in the track up to this long", unit="pings", ge=0)
 
@@ -52,7 +56,8 @@ class NadirSource(SparseSourceBase):
     def measure(self, swath: Swath) -> Soundings:
         o = self.options
         settings = TrackerSettings(method=o.tracker, blanking_m=o.blanking_m, edge_m=o.edge_m, persist_m=o.persist_m,
-                                   edge_fraction=o.edge_fraction, median_pings=o.median_pings, max_gap_pings=o.max_gap_pings)
+                                   edge_fraction=o.edge_fraction, noise_sigmas=o.noise_sigmas,
+                                   max_step_m=o.max_step_m, median_pings=o.median_pings, max_gap_pings=o.max_gap_pings)
         track = track_bottom(swath, settings, o.beam_edge_depression_deg)
         agreement = compare_with_recorded(track.altitude_m, swath.altitude_m)
         if agreement:
