@@ -24,11 +24,12 @@ from sssbathy.weights import builtin_members
 
 log = logging.getLogger(__name__)
 
-# Bottom-tracker settings for blanking the water column: stricter than sparse.bottom_track's
-# defaults, because here a pick too early keeps water-column pixels (wrong depths at the nadir)
-# while one too late only drops seabed next to the track. On the 20 lines of the held-out surveys
-# D1-D3 the default settings pick more than 0.5 m before the true first return in 15.6 % of pings
-# (weak seabed echo under the track, speckled water column), these in 0.0 %, at +0.73 m median.
+# The first return that blanks the water column of lines without their own altitude. A pick too
+# early keeps water-column pixels (wrong depths at the nadir), one too late only drops seabed next
+# to the track. On the 20 lines of the held-out surveys D1-D3 (benchmarks/first_return_check.py)
+# the path tracker picks more than 0.5 m before the true first return in 0.0 % of pings, at
+# +0.22 m median; the strict per-ping settings used before (edge_fraction 0.7, 11 pings of
+# smoothing) also in 0.0 %, but at +0.73 m, and sparse.nadir's per-ping defaults in 15.6 %.
 WATER_COLUMN_TRACKER = TrackerSettings()
 
 
@@ -192,11 +193,14 @@ def water_column(swath: Swath, sparse: SparseDepth | None = None) -> np.ndarray:
     over gaps: exact where the seabed is level, and on a slope it only drops the up-slope seabed
     nearer than the altitude. Otherwise (the sidescan-only weights, or a line whose only soundings
     are other lines') it is the first seabed return found in the waterfall by the bottom tracker,
-    with the strict :data:`WATER_COLUMN_TRACKER`; a ping without one gets no estimate. The first
-    return is not fed to the network: it is what any sidescan processor blanks the water column
-    by. The tracker is not used for lines with an altitude because its picks lie 0.7 m beyond the
-    first return (median), which drops the best seabed, right under the track (D1 fused 0.425 m
-    against 0.399 m).
+    with :data:`WATER_COLUMN_TRACKER` (the path tracker; a ping without a pick gets no estimate).
+    On the held-out surveys it picks 0.22 m beyond the true first return (median) and never more
+    than 0.5 m before it; the strict per-ping settings used before picked 0.73 m beyond, and the
+    change made all nine 50 % / 30 % / sidescan-only rows of benchmarks/ablation.py better
+    (docs/network.md). The first return is not fed to the network: it is what any sidescan
+    processor blanks the water column by. The tracker is not used for lines with an altitude
+    because the per-ping tracker's late picks dropped the best seabed, right under the track (D1
+    fused 0.425 m against 0.399 m); that was not measured again with the path tracker.
     """
     if sparse is not None and np.isfinite(sparse.soundings.nadir_depth_m).any():
         return bridge_gaps(sparse.soundings.nadir_depth_m - swath.sensor_depth_m, 10**9)
