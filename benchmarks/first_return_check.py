@@ -27,8 +27,10 @@ from sssbathy.sim.sonar import WATER_COLUMN
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
 from sssbathy.swath import Swath
 
-TRACKERS = {"sparse.nadir default (path)": TrackerSettings(), "sparse.nadir tracker: ping": TrackerSettings(method="ping"),
-            "water-column blanking (ping, strict)": WATER_COLUMN_TRACKER}
+# estimators.fcn's WATER_COLUMN_TRACKER is the default (path) tracker since session 11; the third
+# row is the strict per-ping setting it used before.
+TRACKERS = {"sparse.nadir default (path)": WATER_COLUMN_TRACKER, "sparse.nadir tracker: ping": TrackerSettings(method="ping"),
+            "water-column blanking (ping, strict)": TrackerSettings(method="ping", edge_fraction=0.7, ping_smoothing=11)}
 
 
 def true_first_return(swath: Swath, truth: dict[str, np.ndarray]) -> np.ndarray:
