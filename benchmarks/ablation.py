@@ -53,6 +53,8 @@ SURVEYS = {
 # D3 runs the rows its acceptance needs only (its lines are longer, the run time counts).
 CORE_ONLY = {"D3"}
 CORE_ROWS = {"fcn 100%", "fcn 50%", "fcn 30%", "fcn 0% (sidescan only)", "fcn 100%, plain mean", "sparse interpolation",
+             "fcn, bottom-tracked nadir (no altimeter)", "fcn, bottom-tracked nadir (tracker: ping)",
+             "fcn 30%, bottom track on the other lines",
              "sparse interpolation (slant range)", "flat seabed", "shape from shading"}
 
 
@@ -65,6 +67,13 @@ def runs(weights: str) -> list[tuple[str, dict]]:
         ("fcn 30%", {"estimator": fcn, "sparse_fraction": 0.3}),
         ("fcn 0% (sidescan only)", {"estimator": {"type": "estimators.fcn", "options": {"weights": f"{weights}-sidescan-only"}},
                                     "sparse": "sparse.none"}),
+        # No altimeter at all: every line's nadir depth from sparse.nadir's bottom track (default path tracker).
+        ("fcn, bottom-tracked nadir (no altimeter)", {"estimator": fcn, "sparse": "sparse.nadir"}),
+        ("fcn, bottom-tracked nadir (tracker: ping)", {"estimator": fcn, "sparse": "sparse.nadir",
+                                                       "sparse_options": {"tracker": "ping"}}),
+        # The 30 % row's lines without altimeter bottom-tracked instead of left without a nadir depth.
+        ("fcn 30%, bottom track on the other lines", {"estimator": fcn, "sparse_fraction": 0.3,
+                                                      "sparse_options": {"without_altimeter": "bottom-track"}}),
         ("fcn 100%, plain mean", {"estimator": fcn, "fuser": {"type": "fusers.mean"}}),
         ("fcn 100%, thresholded (sigma <= 0.9 m)", {"estimator": fcn, "fuser": {"type": "fusers.threshold", "options": {"max_sigma_m": 0.9}}}),
         ("fcn 100%, 0.25 m grid", {"estimator": fcn, "resolution": 0.25}),
@@ -84,7 +93,8 @@ def slug(name: str) -> str:
 def pipeline_for(survey: Path, name: str, spec: dict, out: Path) -> Path:
     stem = slug(name)
     sparse_type = spec.get("sparse", "sparse.altimeter")
-    sparse = {"type": sparse_type, "options": {"fraction": spec["sparse_fraction"], "seed": 1}} if "sparse_fraction" in spec else {"type": sparse_type}
+    options = ({"fraction": spec["sparse_fraction"], "seed": 1} if "sparse_fraction" in spec else {}) | spec.get("sparse_options", {})
+    sparse = {"type": sparse_type, "options": options} if options else {"type": sparse_type}
     doc = {
         "version": 1, "crs": "auto",
         "reader": {"type": "readers.npz", "options": {"paths": [str(survey / "lines" / "*.npz")]}},

@@ -21,3 +21,33 @@ def test_soundings_at_nadir_with_dropouts() -> None:
     np.testing.assert_allclose(s.x, swath.x[s.ping])
     assert np.isnan(s.nadir_depth_m[[2, 5]]).all() and s.nadir_depth_m[0] == 11.0
     assert s.source == "sparse.altimeter"
+
+
+def test_lines_without_altimeter_can_be_bottom_tracked(tmp_path) -> None:
+    from sssbathy.formats.npz import load_swath
+    from sssbathy.sim.settings import resolve_settings
+    from sssbathy.sim.simulate import load_truth, simulate_survey
+    from sssbathy.sparse.altimeter import AltimeterOptions, AltimeterSource
+    from sssbathy.stages.base import RunContext
+
+    settings, _ = resolve_settings("tiny", {"beam_tilt_deg": 30.0, "beam_width_deg": 60.0, "noise_level": 0.05}, seed=3)
+    survey = simulate_survey(settings, tmp_path, seed=3)
+    lines = [(load_swath(npz), load_truth(truth)) for npz, truth in zip(survey.lines_npz, survey.truth)]
+    context = RunContext(crs=lines[0][0].crs, resolution_m=1.0)
+    paths = [swath.source for swath, _ in lines]
+    for fill in ("none", "bottom-track"):
+        source = AltimeterSource(AltimeterOptions(fraction=0.5, seed=2, without_altimeter=fill), context)
+        kept = set(source.select_lines(paths))
+        assert 0 < len(kept) < len(paths)
+        for swath, truth in lines:
+            soundings = source.soundings(swath)
+            if swath.source in kept:
+                assert soundings.source == "sparse.altimeter" and soundings.count > 0.9 * swath.n_pings
+            elif fill == "none":
+                assert soundings.count == 0
+            else:
+                # The line left without an altimeter is bottom-tracked: its nadir depth against the
+                # simulator's true depth under the sonar (path tracker: about 8 cm early here).
+                assert soundings.source == "sparse.nadir" and soundings.count > 0.99 * swath.n_pings
+                error = soundings.nadir_depth_m - truth["nadir_depth_m"]
+                assert np.nanmedian(np.abs(error)) < 0.10
