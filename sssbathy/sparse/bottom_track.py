@@ -56,7 +56,6 @@ class TrackerSettings:
     noise_sigmas: float = 1.0
     max_step_m: float = 0.25
     step_penalty: float = 0.5
-    refine_m: float = 0.0
 
     def __post_init__(self) -> None:
         if self.method not in TRACKER_METHODS:
@@ -116,7 +115,7 @@ def _pick_side_path(image: np.ndarray, spacing_m: np.ndarray, s: TrackerSettings
         picks[run] = follow_first_return(
             image[run], float(spacing_m[run[0]]), blanking_m=s.blanking_m, persist_m=s.persist_m,
             ping_smoothing=s.ping_smoothing, noise_sigmas=s.noise_sigmas,
-            max_step_m=s.max_step_m, step_penalty=s.step_penalty, refine_m=s.refine_m)
+            max_step_m=s.max_step_m, step_penalty=s.step_penalty)
     return picks
 
 

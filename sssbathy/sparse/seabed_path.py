@@ -81,9 +81,9 @@ def two_class_levels(values: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray,
 
 
 def boundary_scores(image: np.ndarray, spacing_m: float, *, blanking_m: float, ping_smoothing: int,
-                    noise_sigmas: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Score of a water/seabed boundary at every bin of every ping (module docs), ``z``, whether
-    each ping has a seabed class at all, and each ping's threshold and contrast.
+                    noise_sigmas: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Score of a water/seabed boundary at every bin of every ping (module docs), ``z``, and
+    whether each ping has a seabed class at all.
 
     Bins inside the ring-down and blanking get ``-inf``. A ping "has seabed" when its bright
     class lies at least ``MIN_CONTRAST_SIGMAS`` spreads of the dark class above it: pure noise,
@@ -101,29 +101,7 @@ def boundary_scores(image: np.ndarray, spacing_m: float, *, blanking_m: float, p
     cumulative = np.concatenate([np.zeros((pings, 1)), np.cumsum(z, axis=1)[:, :-1]], axis=1)
     score = np.where(valid, -cumulative, -np.inf)
     has_seabed = np.isfinite(dark) & (bright - dark >= MIN_CONTRAST_SIGMAS * np.maximum(spread, 1e-6))
-    return score, z, has_seabed, threshold, contrast
-
-
-def refine_in_ping(image: np.ndarray, path: np.ndarray, start: np.ndarray, threshold: np.ndarray,
-                   contrast: np.ndarray, half_window: int) -> np.ndarray:
-    """Move each ping's boundary to the best one of that ping alone within ``half_window`` bins.
-
-    The path is found on intensities smoothed over several pings, which blurs a sharp echo's
-    onset towards the earliest of the neighbouring pings; the same boundary score on the ping's
-    own samples (smoothed over three samples only), searched close to the path, undoes that
-    without letting a ping wander off on its own.
-    """
-    x = _smoothed_log(image, 1)
-    pings, n = x.shape
-    valid = np.arange(n)[None, :] >= start[:, None]
-    z = np.where(valid, (x - threshold[:, None]) / contrast[:, None], 0.0)
-    cumulative = np.concatenate([np.zeros((pings, 1)), np.cumsum(z, axis=1)[:, :-1]], axis=1)
-    offsets = np.arange(-half_window, half_window + 1)
-    candidates = np.clip(path[:, None] + offsets[None, :], 0, n - 1)
-    allowed = candidates >= start[:, None]
-    values = np.where(allowed, cumulative[np.arange(pings)[:, None], candidates], np.inf)
-    best = np.argmin(values, axis=1)
-    return np.where(allowed.any(axis=1), candidates[np.arange(pings), best], path)
+    return score, z, has_seabed
 
 
 def best_path(score: np.ndarray, max_step: int, step_penalty: float) -> np.ndarray:
@@ -166,19 +144,15 @@ def best_path(score: np.ndarray, max_step: int, step_penalty: float) -> np.ndarr
 
 
 def follow_first_return(image: np.ndarray, spacing_m: float, *, blanking_m: float, persist_m: float,
-                        ping_smoothing: int, noise_sigmas: float, max_step_m: float, step_penalty: float,
-                        refine_m: float = 0.0) -> np.ndarray:
+                        ping_smoothing: int, noise_sigmas: float, max_step_m: float, step_penalty: float) -> np.ndarray:
     """Slant range (m) of the first seabed return along one side at a constant sample spacing; NaN where none."""
     pings, n = image.shape
     picks = np.full(pings, np.nan)
     if pings == 0 or n < 4:
         return picks
-    score, z, has_seabed, threshold, contrast = boundary_scores(image, spacing_m, blanking_m=blanking_m, ping_smoothing=ping_smoothing,
+    score, z, has_seabed = boundary_scores(image, spacing_m, blanking_m=blanking_m, ping_smoothing=ping_smoothing,
                                noise_sigmas=noise_sigmas)
     path = best_path(score, max(1, int(round(max_step_m / spacing_m))), step_penalty)
-    if refine_m > 0:
-        start = np.argmax(np.isfinite(score), axis=1)
-        path = refine_in_ping(image, path, start, threshold, contrast, max(1, int(round(refine_m / spacing_m))))
     persist = max(2, int(round(persist_m / spacing_m)))
     bright = np.concatenate([np.zeros((pings, 1)), np.cumsum(z > 0, axis=1)], axis=1)
     end = np.minimum(path + persist, n)
