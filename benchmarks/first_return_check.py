@@ -16,6 +16,7 @@ altitude (the simulator's nadir depth less the sensor depth), beside the simulat
 from __future__ import annotations
 
 import argparse
+import time
 from pathlib import Path
 
 import numpy as np
@@ -60,7 +61,12 @@ def main() -> None:
     print(f"{len(lines)} lines, {sum(s.n_pings for s, _, _ in lines)} pings")
     print("| settings | median error (m) | late > 0.5 m | early > 0.5 m | no pick |")
     print("| --- | --- | --- | --- | --- |")
-    tracks = {name: [track_bottom(swath, settings) for swath, _, _ in lines] for name, settings in TRACKERS.items()}
+    tracks: dict[str, list] = {}
+    seconds: dict[str, float] = {}
+    for name, settings in TRACKERS.items():
+        started = time.perf_counter()
+        tracks[name] = [track_bottom(swath, settings) for swath, _, _ in lines]
+        seconds[name] = time.perf_counter() - started
     for name, per_line in tracks.items():
         error = np.concatenate([track.first_return_m - truth for track, (_, truth, _) in zip(per_line, lines)])
         print(f"| {name} | {np.nanmedian(error):+.3f} | {np.mean(error > 0.5):.1%} | {np.mean(error < -0.5):.1%} | {np.mean(np.isnan(error)):.1%} |")
@@ -79,6 +85,12 @@ def main() -> None:
         error = error[np.isfinite(error)]
         print(f"| {name} | {np.median(np.abs(error)):.3f} m | {np.percentile(np.abs(error), 95):.3f} m | "
               f"{np.mean(error):+.3f} m | {np.mean(np.abs(error) > 1):.1%} |")
+
+    pings = sum(swath.n_pings for swath, _, _ in lines)
+    print("\n| tracker | seconds | pings per second (both sides) |\n| --- | --- | --- |")
+    for name, value in seconds.items():
+        print(f"| {name} | {value:.1f} | {pings / value:,.0f} |")
+
 
 if __name__ == "__main__":
     main()
