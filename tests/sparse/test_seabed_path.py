@@ -110,3 +110,18 @@ def test_on_a_simulated_survey_with_strong_noise(tmp_path: Path) -> None:
 def test_unknown_method_is_refused() -> None:
     with pytest.raises(ValueError, match="must be one of ping, path"):
         TrackerSettings(method="viterbi")
+
+
+def test_two_class_levels_recover_the_water_and_the_seabed() -> None:
+    from sssbathy.sparse.seabed_path import two_class_levels
+
+    rng = np.random.default_rng(5)
+    water = rng.normal(2.0, 0.2, size=(20, 300))
+    seabed = rng.normal(5.0, 0.5, size=(20, 700))
+    values = np.concatenate([water, seabed], axis=1)
+    valid = np.ones_like(values, dtype=bool)
+    valid[:, :10] = False  # the ring-down is left out
+    dark, spread, bright = two_class_levels(values, valid)
+    np.testing.assert_allclose(dark, 2.0, atol=0.05)
+    np.testing.assert_allclose(spread, 0.2, atol=0.05)
+    np.testing.assert_allclose(bright, 5.0, atol=0.1)
