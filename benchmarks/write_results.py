@@ -111,6 +111,16 @@ def main() -> None:
         ["The comparison above on the six other draws of `benchmarks/replicates.py` (seeds 911-923, simulated into DIR",
          "with the same settings), which the default was not chosen on."])
     parts += printed_table(
+        "fallback_rule_replicates_path_blanking.md", "The same choice once the water column is blanked with the path tracker",
+        "benchmarks/fallback_rule.py --surveys D1_911,...",
+        ["The table above run again after session 11 blanked the water column of lines without their own altitude with",
+         "the path bottom tracker instead of the strict per-ping one (docs/network.md)."])
+    parts += printed_table(
+        "replicates_bottom_track.md", "Bottom-tracked nadir depths on the replicates' seabeds",
+        "benchmarks/replicates.py --rows 'fcn 0% (sidescan only);fcn, bottom-tracked nadir (no altimeter);fcn 30%, bottom track on the other lines'",
+        ["The bottom-track rows of the ablation (docs/network.md, \"Lines without an altimeter, bottom-tracked\") on the six",
+         "other draws; \"fcn 100%\" (the altimeter on every line) is in the replicates table below."])
+    parts += printed_table(
         "mixture_calibration.md", "Sigma on lines without their own altimeter", "benchmarks/mixture_calibration.py",
         ["Each line of three calibration surveys (the held-out layouts, seeds 931-933) estimated from the other lines'",
          "soundings only, scored per seabed pixel against the simulator's truth; for reference the main weights with the",
