@@ -198,9 +198,10 @@ def water_column(swath: Swath, sparse: SparseDepth | None = None) -> np.ndarray:
     than 0.5 m before it; the strict per-ping settings used before picked 0.73 m beyond, and the
     change made all nine 50 % / 30 % / sidescan-only rows of benchmarks/ablation.py better
     (docs/network.md). The first return is not fed to the network: it is what any sidescan
-    processor blanks the water column by. The tracker is not used for lines with an altitude
-    because the per-ping tracker's late picks dropped the best seabed, right under the track (D1
-    fused 0.425 m against 0.399 m); that was not measured again with the path tracker.
+    processor blanks the water column by. The tracker is not used for lines with an altitude:
+    the per-ping tracker's late picks dropped the best seabed, right under the track (D1 fused
+    0.425 m against 0.399 m), and the nearer of altitude and path-tracked first return changed the
+    100 % rows by less than 0.1 mm (D3 0.34394 -> 0.34397 m), so it is not worth a tracker run.
     """
     if sparse is not None and np.isfinite(sparse.soundings.nadir_depth_m).any():
         return bridge_gaps(sparse.soundings.nadir_depth_m - swath.sensor_depth_m, 10**9)
