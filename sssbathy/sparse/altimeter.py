@@ -51,6 +51,8 @@ class AltimeterSource(SparseSourceBase):
         return nadir_soundings(swath, np.where(good, altitude, np.nan), np.full(swath.n_pings, self.options.sigma_m), self.name)
 
     def soundings(self, swath: Swath) -> Soundings:
+        """The altimeter's soundings (with fraction, noise and bias), or, for a line left with none and
+        ``without_altimeter: bottom-track``, the bottom track's."""
         soundings = super().soundings(swath)
         if soundings.count > 0 or self.options.without_altimeter == "none":
             return soundings
