@@ -4,9 +4,9 @@
 
 For each simulated survey folder (lines/, truth/; e.g. from ``benchmarks/ablation.py --work``), the
 true first return of a ping is the nearest range bin, on either side, that the simulator does not
-mark as water column. Prints, for sparse.nadir's default (path) tracker, the per-ping tracker
-(``tracker: ping``) and the stricter per-ping settings estimators.fcn blanks the water column with
-(``WATER_COLUMN_TRACKER``), the median signed error
+mark as water column. Prints, for sparse.nadir's default (path) tracker, which is also what
+estimators.fcn blanks the water column with (``WATER_COLUMN_TRACKER``), the per-ping tracker
+(``tracker: ping``) and the stricter per-ping settings estimators.fcn used before, the median signed error
 (positive: picked late) and the share of pings picked more than 0.5 m late or early. An early pick
 is the harmful one for blanking: it keeps water-column pixels. Then the altitude that
 sparse.nadir measures with each tracker (a beam reaching the nadir), against the true
@@ -21,7 +21,6 @@ from pathlib import Path
 
 import numpy as np
 
-from sssbathy.estimators.fcn import WATER_COLUMN_TRACKER
 from sssbathy.formats.npz import load_swath
 from sssbathy.sim.simulate import load_truth
 from sssbathy.sim.sonar import WATER_COLUMN
@@ -30,7 +29,7 @@ from sssbathy.swath import Swath
 
 # estimators.fcn's WATER_COLUMN_TRACKER is the default (path) tracker since session 11; the third
 # row is the strict per-ping setting it used before.
-TRACKERS = {"sparse.nadir default (path)": WATER_COLUMN_TRACKER, "sparse.nadir tracker: ping": TrackerSettings(method="ping"),
+TRACKERS = {"sparse.nadir default (path)": TrackerSettings(), "sparse.nadir tracker: ping": TrackerSettings(method="ping"),
             "water-column blanking (ping, strict)": TrackerSettings(method="ping", edge_fraction=0.7, ping_smoothing=11)}
 
 

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sssbathy.intensity import running_mean
+from sssbathy.sparse.seabed_path import follow_first_return, ring_down_end, smoothed_log
 from sssbathy.swath import Swath
 
 
@@ -91,10 +91,6 @@ def _running(values: np.ndarray, width: int, func) -> np.ndarray:
             return func(windows, axis=1)
 
 
-def _box_smooth(image: np.ndarray, pings: int, samples: int) -> np.ndarray:
-    return running_mean(running_mean(image, pings, axis=0), samples, axis=1)
-
-
 def pick_side(image: np.ndarray, spacing_m: np.ndarray, settings: TrackerSettings) -> np.ndarray:
     """Slant range (m) of the first seabed return in each ping of one side; NaN where none."""
     if settings.method == "path":
@@ -105,8 +101,6 @@ def pick_side(image: np.ndarray, spacing_m: np.ndarray, settings: TrackerSetting
 def _pick_side_path(image: np.ndarray, spacing_m: np.ndarray, s: TrackerSettings) -> np.ndarray:
     """The path tracker, run separately on each run of pings with the same sample spacing (a
     range change mid-line changes what one bin means, so a path in bins cannot cross it)."""
-    from sssbathy.sparse.seabed_path import follow_first_return
-
     picks = np.full(image.shape[0], np.nan)
     if image.shape[0] == 0:
         return picks
@@ -120,16 +114,13 @@ def _pick_side_path(image: np.ndarray, spacing_m: np.ndarray, s: TrackerSettings
 
 
 def _pick_side_per_ping(image: np.ndarray, spacing_m: np.ndarray, settings: TrackerSettings) -> np.ndarray:
-    data = image.astype(np.float64)
-    top = np.iinfo(image.dtype).max if np.issubdtype(image.dtype, np.integer) else np.inf
-    saturated_top = min(top, float(np.max(data)))
-    n = data.shape[1]
-    log_image = np.log1p(np.maximum(data, 0.0))
+    """The per-ping tracker: each ping's first strong edge, at its rise point (module docs, steps 1-2)."""
+    n = image.shape[1]
     # Ring-down: the leading run of saturated (or top-valued) samples of each ping, plus blanking.
-    ring = np.argmax(data < 0.999 * saturated_top, axis=1)
-    smooth = _box_smooth(log_image, settings.ping_smoothing, 3)
-    picks = np.full(data.shape[0], np.nan)
-    for k in range(data.shape[0]):
+    ring = ring_down_end(image)
+    smooth = smoothed_log(image, settings.ping_smoothing)
+    picks = np.full(image.shape[0], np.nan)
+    for k in range(image.shape[0]):
         dr = spacing_m[k]
         w = max(2, int(round(settings.edge_m / dr)))
         after = max(w, int(round(settings.persist_m / dr)))

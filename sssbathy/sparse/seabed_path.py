@@ -31,6 +31,8 @@ Path
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from sssbathy.intensity import running_mean
@@ -39,7 +41,8 @@ from sssbathy.intensity import running_mean
 MIN_CONTRAST_SIGMAS = 3.0
 
 
-def _smoothed_log(image: np.ndarray, ping_smoothing: int) -> np.ndarray:
+def smoothed_log(image: np.ndarray, ping_smoothing: int) -> np.ndarray:
+    """Log-compressed intensities, box-smoothed over ``ping_smoothing`` pings and three samples."""
     log_image = np.log1p(np.maximum(image.astype(np.float64), 0.0))
     return running_mean(running_mean(log_image, ping_smoothing, axis=0), 3, axis=1)
 
@@ -89,7 +92,7 @@ def boundary_scores(image: np.ndarray, spacing_m: float, *, blanking_m: float, p
     class lies at least ``MIN_CONTRAST_SIGMAS`` spreads of the dark class above it: pure noise,
     split in two, gives 1.9-2.5 (1st and 50th percentile of Poisson counts).
     """
-    x = _smoothed_log(image, ping_smoothing)
+    x = smoothed_log(image, ping_smoothing)
     pings, n = x.shape
     start = ring_down_end(image) + int(round(blanking_m / spacing_m))
     valid = np.arange(n)[None, :] >= start[:, None]
