@@ -10,7 +10,7 @@ import numpy as np
 from sssbathy.options import option
 from sssbathy.products import Soundings
 from sssbathy.sparse.base import SparseOptions, SparseSourceBase, nadir_soundings
-from sssbathy.sparse.bottom_track import track_bottom
+from sssbathy.sparse.nadir import NadirOptions, NadirSource
 from sssbathy.swath import Swath
 
 log = logging.getLogger(__name__)
@@ -56,7 +56,8 @@ class AltimeterSource(SparseSourceBase):
         soundings = super().soundings(swath)
         if soundings.count > 0 or self.options.without_altimeter == "none":
             return soundings
-        track = track_bottom(swath, beam_edge_depression_deg=self.options.beam_edge_depression_deg)
+        # sparse.nadir with its defaults, so the two stages track the bottom the same way.
+        tracked = NadirSource(NadirOptions(beam_edge_depression_deg=self.options.beam_edge_depression_deg), self.context).measure(swath)
         log.info("%s: %s: no altimeter sounding; nadir depth from the bottom track in %d of %d pings",
-                 self.name, swath.source, int(np.isfinite(track.altitude_m).sum()), swath.n_pings)
-        return nadir_soundings(swath, track.altitude_m, track.sigma_m, "sparse.nadir")
+                 self.name, swath.source, tracked.count, swath.n_pings)
+        return tracked
