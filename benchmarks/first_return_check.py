@@ -69,12 +69,17 @@ def main() -> None:
     for name, per_line in tracks.items():
         error = np.concatenate([track.first_return_m - truth for track, (_, truth, _) in zip(per_line, lines)])
         print(f"| {name} | {np.nanmedian(error):+.3f} | {np.mean(error > 0.5):.1%} | {np.mean(error < -0.5):.1%} | {np.mean(np.isnan(error)):.1%} |")
-    print("\n| survey | tracker | early > 1 m | late > 1 m |")
-    print("| --- | --- | --- | --- |")
+    print("\n| survey | tracker | first return: median error (m) | early > 1 m | late > 1 m "
+          "| altitude: median abs. error (m) | off by more than 1 m |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
     for survey, part in per_survey.items():
         for name in list(TRACKERS)[:2]:
-            error = np.concatenate([track.first_return_m - truth for track, (_, truth, _) in zip(tracks[name][part], lines[part])])
-            print(f"| {survey} | {name} | {np.mean(error < -1):.1%} | {np.mean(error > 1):.1%} |")
+            pairs = list(zip(tracks[name][part], lines[part]))
+            error = np.concatenate([track.first_return_m - truth for track, (_, truth, _) in pairs])
+            off = np.concatenate([track.altitude_m - altitude for track, (_, _, altitude) in pairs])
+            off = np.abs(off[np.isfinite(off)])
+            print(f"| {survey} | {name} | {np.nanmedian(error):+.3f} | {np.mean(error < -1):.1%} | {np.mean(error > 1):.1%} "
+                  f"| {np.median(off):.3f} | {np.mean(off > 1):.1%} |")
     print("\n| altitude | median abs. error | 95 % abs. error | bias | off by more than 1 m |")
     print("| --- | --- | --- | --- | --- |")
     altitudes = {name: [track.altitude_m for track in tracks[name]] for name in list(TRACKERS)[:2]}
