@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sssbathy.sparse.seabed_path import follow_first_return, ring_down_end, smoothed_log
+from sssbathy.sparse.seabed_path import follow_first_return, range_smoothing_samples, ring_down_end, smoothed_log
 from sssbathy.swath import Swath
 
 
@@ -47,6 +47,9 @@ class TrackerSettings:
     rise_fraction: float = 0.5
     median_pings: int = 15
     max_gap_pings: int = 50
+    # Box smoothing across range: None (default) for three samples, or a length in metres (at
+    # least three samples). A diagnostic knob (benchmarks/tracker_resolution.py), not a stage option.
+    range_smoothing_m: float | None = None
     # "path" (default): one path through all pings (sssbathy.sparse.seabed_path), which holds on
     # weak nadir echoes; "ping": the first strong edge of each ping on its own (steps 1-2 of the
     # module docs), a few cm more precise on a clean echo but grossly off on a weak one
@@ -109,7 +112,7 @@ def _pick_side_path(image: np.ndarray, spacing_m: np.ndarray, s: TrackerSettings
         picks[run] = follow_first_return(
             image[run], float(spacing_m[run[0]]), blanking_m=s.blanking_m, persist_m=s.persist_m,
             ping_smoothing=s.ping_smoothing, noise_sigmas=s.noise_sigmas,
-            max_step_m=s.max_step_m, step_penalty=s.step_penalty)
+            max_step_m=s.max_step_m, step_penalty=s.step_penalty, range_smoothing_m=s.range_smoothing_m)
     return picks
 
 
@@ -118,7 +121,8 @@ def _pick_side_per_ping(image: np.ndarray, spacing_m: np.ndarray, settings: Trac
     n = image.shape[1]
     # Ring-down: the leading run of saturated (or top-valued) samples of each ping, plus blanking.
     ring = ring_down_end(image)
-    smooth = smoothed_log(image, settings.ping_smoothing)
+    spacing = float(np.median(spacing_m)) if spacing_m.size else 1.0
+    smooth = smoothed_log(image, settings.ping_smoothing, range_smoothing_samples(spacing, settings.range_smoothing_m))
     picks = np.full(image.shape[0], np.nan)
     for k in range(image.shape[0]):
         dr = spacing_m[k]

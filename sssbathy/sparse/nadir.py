@@ -80,12 +80,13 @@ def compare_with_recorded(tracked: np.ndarray, recorded: np.ndarray) -> dict[str
     }
 
 
-def nadir_report(xtf: Path, figure: Path) -> dict[str, object]:
+def nadir_report(xtf: Path, figure: Path, settings: TrackerSettings | None = None) -> dict[str, object]:
     """Bottom-track a real XTF line and compare with its recorded altitude (docs/sparse.md figure).
 
     Reports the geometric default (first echo straight below, 90 deg) and a two-fold
     cross-calibrated beam edge: the edge angle estimated on one half of the pings is applied to
     the other half, so no ping is judged with a value fitted to its own recorded altitude.
+    ``settings``: the tracker's (default: ``TrackerSettings()``).
     """
     from sssbathy.plots import plot_altitude_series
     from sssbathy.sparse.calibration import edge_from_ratio
@@ -93,7 +94,7 @@ def nadir_report(xtf: Path, figure: Path) -> dict[str, object]:
 
     swath = read_any(xtf)
     recorded = swath.altitude_m
-    geometric = track_bottom(swath)
+    geometric = track_bottom(swath, settings)
     report: dict[str, object] = {"file": xtf.name, "pings": swath.n_pings,
                                  "geometric (90 deg)": compare_with_recorded(geometric.altitude_m, recorded)}
     halves = [np.arange(swath.n_pings) < swath.n_pings // 2, np.arange(swath.n_pings) >= swath.n_pings // 2]

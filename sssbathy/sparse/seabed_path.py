@@ -41,10 +41,24 @@ from sssbathy.intensity import running_mean
 MIN_CONTRAST_SIGMAS = 3.0
 
 
-def smoothed_log(image: np.ndarray, ping_smoothing: int) -> np.ndarray:
-    """Log-compressed intensities, box-smoothed over ``ping_smoothing`` pings and three samples."""
+def range_smoothing_samples(spacing_m: float, range_smoothing_m: float | None) -> int:
+    """Box width across range (samples): three, or the odd count covering ``range_smoothing_m``
+    (at least three) when it is given.
+
+    Three samples is the default whatever the sample spacing: on the same simulated line recorded
+    with 1,024 and with 6,000 samples it gives the same weak-echo error, and a fixed 0.15 m, tried
+    instead, made clean echoes at fine spacing 7 cm earlier and the real Iver2 line worse
+    (docs/sparse.md, "Sample count"; ``benchmarks/tracker_resolution.py``).
+    """
+    if range_smoothing_m is None:
+        return 3
+    return max(3, int(round(range_smoothing_m / max(spacing_m, 1e-9))) | 1)
+
+
+def smoothed_log(image: np.ndarray, ping_smoothing: int, range_samples: int = 3) -> np.ndarray:
+    """Log-compressed intensities, box-smoothed over ``ping_smoothing`` pings and ``range_samples`` samples."""
     log_image = np.log1p(np.maximum(image.astype(np.float64), 0.0))
-    return running_mean(running_mean(log_image, ping_smoothing, axis=0), 3, axis=1)
+    return running_mean(running_mean(log_image, ping_smoothing, axis=0), range_samples, axis=1)
 
 
 def ring_down_end(image: np.ndarray) -> np.ndarray:
@@ -84,7 +98,7 @@ def two_class_levels(values: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray,
 
 
 def boundary_scores(image: np.ndarray, spacing_m: float, *, blanking_m: float, ping_smoothing: int,
-                    noise_sigmas: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                    noise_sigmas: float, range_smoothing_m: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Score of a water/seabed boundary at every bin of every ping (module docs), ``z``, and
     whether each ping has a seabed class at all.
 
@@ -92,7 +106,7 @@ def boundary_scores(image: np.ndarray, spacing_m: float, *, blanking_m: float, p
     class lies at least ``MIN_CONTRAST_SIGMAS`` spreads of the dark class above it: pure noise,
     split in two, gives 1.9-2.5 (1st and 50th percentile of Poisson counts).
     """
-    x = smoothed_log(image, ping_smoothing)
+    x = smoothed_log(image, ping_smoothing, range_smoothing_samples(spacing_m, range_smoothing_m))
     pings, n = x.shape
     start = ring_down_end(image) + int(round(blanking_m / spacing_m))
     valid = np.arange(n)[None, :] >= start[:, None]
@@ -147,14 +161,15 @@ def best_path(score: np.ndarray, max_step: int, step_penalty: float) -> np.ndarr
 
 
 def follow_first_return(image: np.ndarray, spacing_m: float, *, blanking_m: float, persist_m: float,
-                        ping_smoothing: int, noise_sigmas: float, max_step_m: float, step_penalty: float) -> np.ndarray:
+                        ping_smoothing: int, noise_sigmas: float, max_step_m: float, step_penalty: float,
+                        range_smoothing_m: float | None = None) -> np.ndarray:
     """Slant range (m) of the first seabed return along one side at a constant sample spacing; NaN where none."""
     pings, n = image.shape
     picks = np.full(pings, np.nan)
     if pings == 0 or n < 4:
         return picks
     score, z, has_seabed = boundary_scores(image, spacing_m, blanking_m=blanking_m, ping_smoothing=ping_smoothing,
-                               noise_sigmas=noise_sigmas)
+                                           noise_sigmas=noise_sigmas, range_smoothing_m=range_smoothing_m)
     path = best_path(score, max(1, int(round(max_step_m / spacing_m))), step_penalty)
     persist = max(2, int(round(persist_m / spacing_m)))
     bright = np.concatenate([np.zeros((pings, 1)), np.cumsum(z > 0, axis=1)], axis=1)
