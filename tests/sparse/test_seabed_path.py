@@ -12,7 +12,7 @@ from sssbathy.formats.npz import load_swath
 from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import load_truth, simulate_survey
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
-from sssbathy.sparse.seabed_path import best_path, follow_first_return
+from sssbathy.sparse.seabed_path import best_path, follow_first_return, range_smoothing_samples
 
 
 def _brute_force(score: np.ndarray, max_step: int, penalty: float) -> tuple[float, tuple[int, ...]]:
@@ -125,3 +125,23 @@ def test_two_class_levels_recover_the_water_and_the_seabed() -> None:
     np.testing.assert_allclose(dark, 2.0, atol=0.05)
     np.testing.assert_allclose(spread, 0.2, atol=0.05)
     np.testing.assert_allclose(bright, 5.0, atol=0.1)
+
+
+def test_range_smoothing_is_three_samples_unless_a_length_is_given() -> None:
+    assert range_smoothing_samples(0.0083, None) == 3
+    assert range_smoothing_samples(0.078, None) == 3
+    # 0.15 m: 18 samples of 8.3 mm, made odd so that the box stays centred; never under three.
+    assert range_smoothing_samples(0.0083, 0.15) == 19
+    assert range_smoothing_samples(0.078, 0.15) == 3
+
+
+def test_a_longer_range_smoothing_reaches_the_tracker() -> None:
+    # A clean step at bin 60 of 4 mm bins: smoothing over 0.2 m (51 bins) moves the first
+    # crossing of the dark-noise threshold about half the box earlier; three samples do not.
+    rng = np.random.default_rng(4)
+    image = np.where(np.arange(200)[None, :] >= 60, 100.0, 5.0) * rng.gamma(50.0, 1 / 50.0, size=(30, 200))
+    common = dict(blanking_m=0.0, persist_m=0.1, ping_smoothing=1, noise_sigmas=1.0, max_step_m=0.02, step_penalty=0.5)
+    sharp = follow_first_return(image, 0.004, **common)
+    smooth = follow_first_return(image, 0.004, range_smoothing_m=0.2, **common)
+    assert np.nanmedian(sharp) == pytest.approx(60.5 * 0.004, abs=2 * 0.004)
+    assert np.nanmedian(sharp) - np.nanmedian(smooth) == pytest.approx(0.1, abs=0.03)
