@@ -13,7 +13,7 @@ sparse_depth:
   options:
     sigma_m: 0.1
 estimator:
-  type: estimators.flat        # the network comes later; same slot, one --set away
+  type: estimators.flat        # the network is examples/fcn.yaml: same slot, or --set estimator.type=estimators.fcn
   options:
     slope_prior_deg: 2.0
 fuser:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import difflib
 import json
+import logging
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,6 +29,8 @@ from sssbathy.pipeline.source import Location, PipelineSource
 from sssbathy.readers.paths import expand
 from sssbathy.registry import StageRegistry, default_registry
 from sssbathy.stages.base import ROLE_PREFIX, Stage
+
+log = logging.getLogger(__name__)
 
 PIPELINE_VERSION = 1
 SINGLE_SLOTS = ("reader", "sparse_depth", "estimator", "fuser")
@@ -223,6 +226,9 @@ def _stage(
     if not isinstance(raw_options, dict):
         problems.add((*location, "options"), "must be a mapping of option names to values")
         return None
+    previous = problems.source.replaced_types.get(location)
+    if previous is not None:
+        raw_options = _options_kept_for(raw_options, cls, previous, location, problems.source)
     resolved = _resolve_paths(cls.Options, raw_options, base_dir)
     try:
         options = cls.Options.model_validate(resolved)
@@ -240,6 +246,30 @@ def _stage(
         return None
     _check_paths(options, (*location, "options"), problems, base_dir)
     return StageSpec(slot=slot, cls=cls, options=options)
+
+
+def _options_kept_for(raw_options: dict[str, Any], cls: type[Stage], previous: str, location: Location,
+                      source: PipelineSource) -> dict[str, Any]:
+    """The options to validate for a stage whose type ``--set`` changed from ``previous``.
+
+    The file's options were written for ``previous``: those the new type does not have are dropped,
+    with a warning, so that one ``--set estimator.type=...`` swaps the stage (an ablation). Options
+    given on the command line, and options the new type shares by name, are kept and validated.
+    """
+    known = cls.Options.model_fields
+    from_command_line = (*location, "options") in source.overridden
+    kept: dict[str, Any] = {}
+    dropped: list[str] = []
+    for key, value in raw_options.items():
+        if key in known or from_command_line or (*location, "options", key) in source.overridden:
+            kept[key] = value
+        else:
+            dropped.append(str(key))
+    if dropped:
+        log.warning("%s %s: --set changed the type from %s to %s; ignoring the file's options that %s does not have: %s",
+                    source.line_of((*location, "options")), ".".join(map(str, location)), previous, cls.name,
+                    cls.name, ", ".join(dropped))
+    return kept
 
 
 def _resolve_paths(model: type[StageOptions], raw: dict[str, Any], base_dir: Path) -> dict[str, Any]:

@@ -20,6 +20,8 @@ class PipelineSource:
         self.data = data
         self.lines = lines
         self.overridden: set[Location] = set()
+        # Stage location -> the type the file gave it, for stages whose type ``--set`` changed.
+        self.replaced_types: dict[Location, str] = {}
 
     @classmethod
     def from_file(cls, path: Path) -> PipelineSource:
@@ -92,6 +94,8 @@ class PipelineSource:
             else:
                 target[last] = value
         else:
+            if last == "type" and isinstance(target.get("type"), str) and target["type"] != value:
+                self.replaced_types.setdefault(tuple(parts[:-1]), target["type"])
             target[last] = value
         self.overridden.add(tuple(parts))
 

@@ -112,6 +112,24 @@ def test_set_overrides_and_reports_as_set(pipeline_file: Path, flat_survey: Path
         load_pipeline(pipeline_file, ["estimator.options.slope_prior_deg"])
 
 
+def test_set_type_swaps_the_stage_and_drops_the_old_types_options(tmp_path: Path, flat_survey: Path,
+                                                                   caplog: pytest.LogCaptureFixture) -> None:
+    # The ablation use: one --set estimator.type=... on a file whose options are for another estimator.
+    path = tmp_path / "p.yaml"
+    path.write_text(PIPELINE.replace("estimator: {type: estimators.flat}",
+                                     "estimator:\n  type: estimators.flat\n  options: {slope_prior_deg: 3}"))
+    spec = load_pipeline(path, ["estimator.type=estimators.sparse_interp"])
+    assert spec.estimator.cls.name == "estimators.sparse_interp"
+    assert "slope_prior_deg" in caplog.text and "estimators.flat" in caplog.text
+    # Options given on the command line are never dropped: a wrong one is still an error.
+    assert _problems(tmp_path, path.read_text(), ["estimator.type=estimators.sparse_interp",
+                                                   "estimator.options.slope_prior_deg=3"]) == [
+        "--set estimator.options.slope_prior_deg: unknown option for 'estimators.sparse_interp'"]
+    # Without a type change the file's unknown option is reported as before.
+    assert _problems(tmp_path, path.read_text(), ["estimator.type=estimators.flat", "estimator.options.slope_prior_degs=1"]) == [
+        "--set estimator.options.slope_prior_degs: unknown option for 'estimators.flat' (did you mean 'slope_prior_deg'?)"]
+
+
 def test_set_into_writer_list(pipeline_file: Path, flat_survey: Path) -> None:
     spec = load_pipeline(pipeline_file, ["writers.1.options.max_points=1000"])
     assert spec.writers[1].options.max_points == 1000
