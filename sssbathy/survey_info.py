@@ -11,7 +11,8 @@ from pyproj import Transformer
 from sssbathy.errors import DataFileError
 from sssbathy.formats.npz import load_swath
 from sssbathy.geojson import iso_utc
-from sssbathy.readers.xtf import XtfOptions, XtfReader
+from sssbathy.formats.xtf import read_sonar
+from sssbathy.readers.xtf import XtfOptions, XtfReader, channel_khz, sidescan_pairs
 from sssbathy.stages.base import RunContext
 from sssbathy.swath import Swath
 
@@ -62,5 +63,11 @@ def describe(swath: Swath) -> dict[str, Any]:
 
 
 def describe_file(path: Path, nav_crs: str | None = None) -> dict[str, Any]:
-    """Summary of the survey file at ``path``."""
-    return describe(read_any(path, nav_crs=nav_crs))
+    """Summary of the survey file at ``path`` (for XTF, with every sidescan channel pair it holds)."""
+    summary = describe(read_any(path, nav_crs=nav_crs))
+    if path.suffix.lower() == ".xtf":
+        pairs = sidescan_pairs(read_sonar(path))
+        summary["sidescan pairs"] = ", ".join(
+            (f"{channel_khz(port):.0f} kHz" if np.isfinite(channel_khz(port)) else "unknown frequency")
+            + f" (channels {port.index}/{starboard.index})" for port, starboard in pairs)
+    return summary

@@ -44,6 +44,12 @@ class XtfOptions(StageOptions):
         "far-first",
         description="sample order of the port channel in the file; XTF stores port far range first",
     )
+    frequency: Literal["first", "low", "high"] | float = option(
+        "first",
+        description="which port/starboard pair of a multi-frequency sidescan to read (e.g. an EdgeTech "
+        "4200's 300 and 600 kHz): 'first' (lowest channel numbers), 'low', 'high', or the nearest to "
+        "this many kHz",
+    )
 
 
 class XtfReader(Reader):
@@ -51,7 +57,8 @@ class XtfReader(Reader):
 
     Pings whose navigation is all zero are dropped with a warning. An altitude of 0 is taken as
     missing. Samples are kept in their stored integer type; the port channel is flipped to
-    nadir-first.
+    nadir-first. A file with sidescan channels at several frequencies gives one port/starboard
+    pair, chosen by the ``frequency`` option; the choice is logged with the frequencies there are.
     """
 
     name = "readers.xtf"
@@ -68,12 +75,12 @@ class XtfReader(Reader):
     def to_swath(self, sonar: XtfSonar) -> Swath:
         """Convert parsed XTF pings into a :class:`Swath` (navigation in the file's CRS)."""
         path = sonar.path
-        port = _first_channel(sonar, PORT)
-        starboard = _first_channel(sonar, STARBOARD)
-        if port is None or starboard is None:
+        pairs = sidescan_pairs(sonar)
+        if not pairs:
             raise DataFileError(
                 f"{path}: no port/starboard sidescan channels ({describe_channels(sonar.header, sonar.packet_counts)})"
             )
+        port, starboard = self._choose_pair(path, pairs)
         n_pings = len(sonar.time_s)
         if len(port.samples) != n_pings or len(starboard.samples) != n_pings:
             raise DataFileError(
@@ -137,6 +144,26 @@ class XtfReader(Reader):
                 log.info("%s: interpolated %d pings that repeated the previous navigation fix", path, changed)
         return swath
 
+    def _choose_pair(self, path: Path, pairs: list[tuple[XtfChannel, XtfChannel]]) -> tuple[XtfChannel, XtfChannel]:
+        """The port/starboard pair the ``frequency`` option asks for."""
+        choice = self.options.frequency
+        if len(pairs) == 1:
+            return pairs[0]
+        khz = [channel_khz(port) for port, _ in pairs]
+        if choice == "first":
+            chosen = 0
+        elif choice in ("low", "high"):
+            if any(not np.isfinite(f) for f in khz):
+                raise DataFileError(f"{path}: sidescan channels without a recorded frequency; "
+                                    f"set the readers.xtf option frequency to 'first'")
+            chosen = int(np.argmin(khz) if choice == "low" else np.argmax(khz))
+        else:
+            chosen = int(np.nanargmin(np.abs(np.asarray(khz) - float(choice))))
+        listed = ", ".join(f"{f:.0f} kHz (channels {p.index}/{s.index})" for f, (p, s) in zip(khz, pairs))
+        log.info("%s: sidescan pairs at %s; reading %.0f kHz (readers.xtf option frequency: %s)",
+                 path, listed, khz[chosen], choice)
+        return pairs[chosen]
+
     def _nav_crs(self, sonar: XtfSonar) -> CRS:
         units = sonar.header.NavUnits
         if self.options.nav_crs:
@@ -155,9 +182,29 @@ class XtfReader(Reader):
         return sound_velocity if mode == "half" else sound_velocity / 2.0
 
 
-def _first_channel(sonar: XtfSonar, kind: int) -> XtfChannel | None:
-    matches = [c for i, c in sorted(sonar.channels.items()) if c.kind == kind]
-    return matches[0] if matches else None
+def channel_khz(channel: XtfChannel) -> float:
+    """A channel's recorded frequency (median over its pings, kHz); NaN when none is recorded."""
+    recorded = [f for f in channel.frequency if f > 0]
+    return float(np.median(recorded)) if recorded else float("nan")
+
+
+def sidescan_pairs(sonar: XtfSonar) -> list[tuple[XtfChannel, XtfChannel]]:
+    """Port/starboard channel pairs of the file, in channel order.
+
+    The k-th port channel is paired with the starboard channel of the same frequency (the k-th
+    starboard channel when the file records no frequencies): dual-frequency sonars write, for
+    example, low-frequency port and starboard as channels 0 and 1 and high-frequency as 2 and 3.
+    """
+    ports = [c for _, c in sorted(sonar.channels.items()) if c.kind == PORT]
+    starboards = [c for _, c in sorted(sonar.channels.items()) if c.kind == STARBOARD]
+    pairs = []
+    for k, port in enumerate(ports):
+        same = [s for s in starboards if np.isclose(channel_khz(s), channel_khz(port), rtol=1e-3)]
+        match = same[0] if same else (starboards[k] if k < len(starboards) else None)
+        if match is not None:
+            starboards.remove(match)
+            pairs.append((port, match))
+    return pairs
 
 
 def _stack(samples: list[np.ndarray], reverse: bool) -> tuple[np.ndarray, np.ndarray]:

@@ -114,3 +114,38 @@ def test_held_navigation_is_interpolated(scotsman_xtf: Path, pyxtf_pings) -> Non
     np.testing.assert_array_equal(smooth.x[fixes], raw.x[fixes])  # fixes themselves untouched
     inside = (smooth.x >= np.minimum.accumulate(raw.x) - 1) & (smooth.x <= raw.x.max())
     assert inside.all()
+
+
+def _dual_frequency_file(scotsman_xtf: Path, tmp_path: Path) -> tuple[Path, np.ndarray, np.ndarray]:
+    """The Iver2 line rewritten with a second, different channel pair: 850 kHz (channels 0/1, the
+    recorded samples) then 410 kHz (channels 2/3, made-up samples), high frequency first so that
+    choosing by frequency and choosing by channel number differ."""
+    from sssbathy.formats.xtf_write import write_xtf
+
+    swath = _reader().read(scotsman_xtf)
+    swath.frequency_hz = 850e3
+    low_port = (swath.port // 2 + 7).astype(np.uint16)
+    low_starboard = (swath.starboard // 3 + 5).astype(np.uint16)
+    path = tmp_path / "dual.xtf"
+    write_xtf(swath, path, more_pairs=[(low_port, low_starboard, 410e3)])
+    return path, low_port, low_starboard
+
+
+def test_multi_frequency_pair_chosen_by_option(scotsman_xtf: Path, tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
+    path, low_port, low_starboard = _dual_frequency_file(scotsman_xtf, tmp_path)
+    original = _reader().read(scotsman_xtf)
+    with caplog.at_level("INFO", logger="sssbathy.readers.xtf"):
+        first = _reader().read(path)
+    assert "850 kHz (channels 0/1), 410 kHz (channels 2/3)" in caplog.text
+    np.testing.assert_array_equal(first.port, original.port)
+    assert first.frequency_hz == 850e3
+    for choice in ("low", 400, 410.0):
+        low = _reader(frequency=choice).read(path)
+        np.testing.assert_array_equal(low.port, low_port)
+        np.testing.assert_array_equal(low.starboard, low_starboard)
+        assert low.frequency_hz == 410e3
+    high = _reader(frequency="high").read(path)
+    np.testing.assert_array_equal(high.starboard, original.starboard)
+    # Navigation and range do not depend on the pair.
+    np.testing.assert_allclose(high.x, low.x)
+    np.testing.assert_allclose(high.slant_range_m, low.slant_range_m)
