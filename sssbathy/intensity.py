@@ -16,6 +16,8 @@ compresses saturated highlights.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 CLIP = 3.0
@@ -47,7 +49,10 @@ def normalize(image: np.ndarray) -> np.ndarray:
     """Per-range-bin log-ratio normalisation of one side of a line (see the module docs)."""
     data = image.astype(np.float32)
     masked = np.where(data > 0, data, np.nan)
-    with np.errstate(all="ignore"):
+    # A bin with no non-zero sample in any ping (the unrecorded near range of an XTF TimeDelay,
+    # padding) has no median; it gets 1 below, and nanmedian's warning about it means nothing here.
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
         median = np.nanmedian(masked, axis=0)
     median = np.where(np.isfinite(median) & (median > 0), median, 1.0)
     with np.errstate(divide="ignore"):

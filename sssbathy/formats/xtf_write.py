@@ -22,8 +22,11 @@ from sssbathy.swath import Swath
 
 
 def write_xtf(swath: Swath, path: Path, sonar_name: str = "sssbathy-sim",
-              more_pairs: Sequence[tuple[np.ndarray, np.ndarray, float]] = ()) -> None:
+              more_pairs: Sequence[tuple[np.ndarray, np.ndarray, float]] = (), time_delay_s: float = 0.0) -> None:
     """Write ``swath`` (uint16 samples) as an XTF file at ``path`` (atomically).
+
+    ``time_delay_s``: record every ping as starting this long after the transmit (XTF TimeDelay):
+    the swath's samples then span from the range of that delay to its slant range.
 
     ``more_pairs``: further (port, starboard, frequency_hz) channel pairs of a multi-frequency
     sidescan, nadir-first images of the swath's shape, written after its own pair as channels 2
@@ -83,7 +86,8 @@ def write_xtf(swath: Swath, path: Path, sonar_name: str = "sssbathy-sim",
                 chan = XTFPingChanHeader()
                 chan.ChannelNumber = channel
                 chan.SlantRange = swath.slant_range_m[k]
-                chan.TimeDuration = swath.slant_range_m[k] / (swath.sound_speed_mps[k] / 2.0)
+                chan.TimeDelay = time_delay_s
+                chan.TimeDuration = swath.slant_range_m[k] / (swath.sound_speed_mps[k] / 2.0) - time_delay_s
                 chan.SecondsPerPing = 2 * swath.slant_range_m[k] / swath.sound_speed_mps[k]
                 chan.Frequency = int(round(frequency_hz / 1000.0))
                 chan.NumSamples = n

@@ -99,16 +99,19 @@ class XtfReader(Reader):
             raise DataFileError(f"{path}: no ping has valid navigation ({n_pings} pings read)")
 
         half_speed = self._half_sound_speed(f["SoundVelocity"])
-        if np.any(np.asarray(port.time_delay) > 0) or np.any(np.asarray(starboard.time_delay) > 0):
-            raise DataFileError(f"{path}: pings with a non-zero TimeDelay (range offset) are not supported")
-        slant = np.asarray(starboard.slant_range)
-        from_time = np.asarray(starboard.time_duration) * half_speed
-        slant = np.where(slant > 0, slant, from_time)
+        delayed = np.any(np.asarray(port.time_delay) > 0) or np.any(np.asarray(starboard.time_delay) > 0)
+        if delayed:
+            slant, port_samples, starboard_samples = self._undelay(path, port, starboard, half_speed, keep)
+        else:
+            port_samples, starboard_samples = port.samples, starboard.samples
+            slant = np.asarray(starboard.slant_range)
+            from_time = np.asarray(starboard.time_duration) * half_speed
+            slant = np.where(slant > 0, slant, from_time)
         if np.any(slant[keep] <= 0):
             raise DataFileError(f"{path}: pings with neither SlantRange nor TimeDuration recorded")
 
-        port_img, port_range = _stack(port.samples, reverse=self.options.port_order == "far-first")
-        stbd_img, stbd_range = _stack(starboard.samples, reverse=False)
+        port_img, port_range = _stack(port_samples, reverse=self.options.port_order == "far-first")
+        stbd_img, stbd_range = _stack(starboard_samples, reverse=False)
         if port_img.shape != stbd_img.shape:
             width = max(port_img.shape[1], stbd_img.shape[1])
             port_img = _pad(port_img, width)
@@ -143,6 +146,37 @@ class XtfReader(Reader):
             if changed:
                 log.info("%s: interpolated %d pings that repeated the previous navigation fix", path, changed)
         return swath
+
+    def _undelay(self, path: Path, port: XtfChannel, starboard: XtfChannel, half_speed: np.ndarray,
+                 keep: np.ndarray) -> tuple[np.ndarray, list[np.ndarray], list[np.ndarray]]:
+        """Pings recorded after a ``TimeDelay`` as if recorded from the transmit: each channel's samples
+        get ``round(delay / sample interval)`` zeros in front (the unrecorded near range, like a dark
+        water column), and the slant range is that of the last sample.
+
+        The sample interval is ``TimeDuration / samples`` (TimeDuration is the recorded time after the
+        delay); a delayed file without TimeDuration is refused, since SlantRange alone does not say
+        whether it counts the delay.
+        """
+        padded: dict[int, list[np.ndarray]] = {}
+        slant = np.zeros(len(starboard.samples))
+        near_first = {PORT: self.options.port_order == "nadir-first", STARBOARD: True}
+        for channel in (port, starboard):
+            duration = np.asarray(channel.time_duration)
+            if np.any(duration[keep] <= 0):
+                raise DataFileError(f"{path}: channel {channel.index} has a TimeDelay but no TimeDuration; "
+                                    "the range of its samples is unknown")
+            rows = []
+            for k, samples in enumerate(channel.samples):
+                interval = duration[k] / max(samples.size, 1)
+                pad = int(round(channel.time_delay[k] / interval)) if interval > 0 else 0
+                zeros = np.zeros(pad, dtype=samples.dtype)
+                rows.append(np.concatenate([zeros, samples] if near_first[channel.kind] else [samples, zeros]))
+                if channel is starboard:
+                    slant[k] = (pad + samples.size) * interval * half_speed[k]
+            padded[channel.kind] = rows
+        log.info("%s: TimeDelay of %.1f-%.1f ms; the unrecorded near range is padded with zero samples", path,
+                 1e3 * min(port.time_delay + starboard.time_delay), 1e3 * max(port.time_delay + starboard.time_delay))
+        return slant, padded[PORT], padded[STARBOARD]
 
     def _choose_pair(self, path: Path, pairs: list[tuple[XtfChannel, XtfChannel]]) -> tuple[XtfChannel, XtfChannel]:
         """The port/starboard pair the ``frequency`` option asks for."""

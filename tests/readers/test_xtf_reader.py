@@ -149,3 +149,25 @@ def test_multi_frequency_pair_chosen_by_option(scotsman_xtf: Path, tmp_path: Pat
     # Navigation and range do not depend on the pair.
     np.testing.assert_allclose(high.x, low.x)
     np.testing.assert_allclose(high.slant_range_m, low.slant_range_m)
+
+
+def test_time_delay_pads_the_unrecorded_near_range(scotsman_xtf: Path, tmp_path: Path) -> None:
+    """A recording that starts 200 samples after the transmit (XTF TimeDelay) reads back as the
+    full-range recording with those samples zero, at the same slant range and sample spacing."""
+    import dataclasses
+
+    from sssbathy.formats.xtf_write import write_xtf
+
+    full = _reader().read(scotsman_xtf)
+    skip = 200
+    interval = full.sample_spacing_m[0] / (full.sound_speed_mps[0] / 2.0)
+    late = dataclasses.replace(full, port=full.port[:, skip:].copy(), starboard=full.starboard[:, skip:].copy())
+    path = tmp_path / "delayed.xtf"
+    write_xtf(late, path, time_delay_s=skip * interval)
+    back = _reader().read(path)
+    assert back.port.shape == full.port.shape
+    assert not back.port[:, :skip].any() and not back.starboard[:, :skip].any()
+    np.testing.assert_array_equal(back.port[:, skip:], full.port[:, skip:])
+    np.testing.assert_array_equal(back.starboard[:, skip:], full.starboard[:, skip:])
+    np.testing.assert_allclose(back.slant_range_m, full.slant_range_m, rtol=1e-5)
+    np.testing.assert_allclose(back.sample_spacing_m, full.sample_spacing_m, rtol=1e-5)
