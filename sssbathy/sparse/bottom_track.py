@@ -29,7 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sssbathy.sparse.seabed_path import follow_first_return, range_smoothing_samples, ring_down_end, smoothed_log
+from sssbathy.sparse.seabed_path import (first_recorded, follow_first_return, range_smoothing_samples, ring_down_end,
+                                         smoothed_log)
 from sssbathy.swath import Swath
 
 
@@ -121,6 +122,7 @@ def _pick_side_per_ping(image: np.ndarray, spacing_m: np.ndarray, settings: Trac
     n = image.shape[1]
     # Ring-down: the leading run of saturated (or top-valued) samples of each ping, plus blanking.
     ring = ring_down_end(image)
+    recorded = first_recorded(image)
     spacing = float(np.median(spacing_m)) if spacing_m.size else 1.0
     smooth = smoothed_log(image, settings.ping_smoothing, range_smoothing_samples(spacing, settings.range_smoothing_m))
     picks = np.full(image.shape[0], np.nan)
@@ -128,7 +130,7 @@ def _pick_side_per_ping(image: np.ndarray, spacing_m: np.ndarray, settings: Trac
         dr = spacing_m[k]
         w = max(2, int(round(settings.edge_m / dr)))
         after = max(w, int(round(settings.persist_m / dr)))
-        start = ring[k] + int(round(settings.blanking_m / dr)) + w
+        start = max(ring[k] + int(round(settings.blanking_m / dr)), recorded[k]) + w
         row = smooth[k]
         if start + after + w >= n:
             continue

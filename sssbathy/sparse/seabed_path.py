@@ -69,6 +69,16 @@ def ring_down_end(image: np.ndarray) -> np.ndarray:
     return np.argmax(data < 0.999 * saturated_top, axis=1)
 
 
+def first_recorded(image: np.ndarray) -> np.ndarray:
+    """Index of the first non-zero sample per ping (0 when the ping starts with a non-zero one).
+
+    A leading run of zeros is range the sonar did not record (the near range of an XTF TimeDelay,
+    which readers.xtf pads with zeros): it is no water column, and the step from it to the first
+    recorded sample is no seabed edge.
+    """
+    return np.argmax(image > 0, axis=1)
+
+
 def two_class_levels(values: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per ping, split the valid samples into a dark and a bright class (Otsu's criterion).
 
@@ -108,7 +118,7 @@ def boundary_scores(image: np.ndarray, spacing_m: float, *, blanking_m: float, p
     """
     x = smoothed_log(image, ping_smoothing, range_smoothing_samples(spacing_m, range_smoothing_m))
     pings, n = x.shape
-    start = ring_down_end(image) + int(round(blanking_m / spacing_m))
+    start = np.maximum(ring_down_end(image) + int(round(blanking_m / spacing_m)), first_recorded(image))
     valid = np.arange(n)[None, :] >= start[:, None]
     dark, spread, bright = two_class_levels(x, valid)
     contrast = np.maximum(np.nan_to_num(bright - dark), 1e-3)

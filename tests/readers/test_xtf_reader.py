@@ -152,14 +152,15 @@ def test_multi_frequency_pair_chosen_by_option(scotsman_xtf: Path, tmp_path: Pat
 
 
 def test_time_delay_pads_the_unrecorded_near_range(scotsman_xtf: Path, tmp_path: Path) -> None:
-    """A recording that starts 200 samples after the transmit (XTF TimeDelay) reads back as the
-    full-range recording with those samples zero, at the same slant range and sample spacing."""
+    """A recording that starts 60 samples (1.8 m) after the transmit (XTF TimeDelay) reads back as
+    the full-range recording with those samples zero, at the same slant range and sample spacing,
+    and the bottom trackers find the same first return in it (the first echo is at 3-13 m)."""
     import dataclasses
 
     from sssbathy.formats.xtf_write import write_xtf
 
     full = _reader().read(scotsman_xtf)
-    skip = 200
+    skip = 60
     interval = full.sample_spacing_m[0] / (full.sound_speed_mps[0] / 2.0)
     late = dataclasses.replace(full, port=full.port[:, skip:].copy(), starboard=full.starboard[:, skip:].copy())
     path = tmp_path / "delayed.xtf"
@@ -171,3 +172,10 @@ def test_time_delay_pads_the_unrecorded_near_range(scotsman_xtf: Path, tmp_path:
     np.testing.assert_array_equal(back.starboard[:, skip:], full.starboard[:, skip:])
     np.testing.assert_allclose(back.slant_range_m, full.slant_range_m, rtol=1e-5)
     np.testing.assert_allclose(back.sample_spacing_m, full.sample_spacing_m, rtol=1e-5)
+    from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
+
+    for method, p95 in (("ping", 0.01), ("path", 0.2)):
+        difference = np.abs(track_bottom(back, TrackerSettings(method=method)).first_return_m
+                            - track_bottom(full, TrackerSettings(method=method)).first_return_m)
+        # The step from the zeros to the first recorded sample is no seabed edge.
+        assert np.nanmedian(difference) < 0.02 and np.nanpercentile(difference, 95) < p95, method
