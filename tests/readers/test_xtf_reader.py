@@ -179,3 +179,14 @@ def test_time_delay_pads_the_unrecorded_near_range(scotsman_xtf: Path, tmp_path:
                             - track_bottom(full, TrackerSettings(method=method)).first_return_m)
         # The step from the zeros to the first recorded sample is no seabed edge.
         assert np.nanmedian(difference) < 0.02 and np.nanpercentile(difference, 95) < p95, method
+
+
+def test_time_delay_without_time_duration_is_refused(scotsman_xtf: Path, tmp_path: Path) -> None:
+    from sssbathy.formats.xtf_write import write_xtf
+
+    full = _reader().read(scotsman_xtf)
+    path = tmp_path / "no_duration.xtf"
+    # A delay as long as the whole range leaves a TimeDuration of 0: the samples' range is unknown.
+    write_xtf(full, path, time_delay_s=float(full.slant_range_m[0] / (full.sound_speed_mps[0] / 2.0)))
+    with pytest.raises(DataFileError, match=r"no_duration.xtf: channel \d has a TimeDelay but no TimeDuration"):
+        _reader().read(path)
