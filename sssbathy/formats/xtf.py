@@ -39,6 +39,7 @@ PING_FIELDS = (
     "SensorDepth",
     "SensorPrimaryAltitude",
     "SoundVelocity",
+    "Layback",
 )
 
 

@@ -12,6 +12,8 @@ import difflib
 import json
 import logging
 import os
+import types
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -233,7 +235,7 @@ def _stage(
     try:
         options = cls.Options.model_validate(resolved)
     except ValidationError as error:
-        for item in error.errors():
+        for item in _merge_union_errors(error.errors(), cls.Options):
             loc = (*location, "options", *item["loc"])
             if item["type"] == "extra_forbidden":
                 option_name = str(item["loc"][0])
@@ -246,6 +248,32 @@ def _stage(
         return None
     _check_paths(options, (*location, "options"), problems, base_dir)
     return StageSpec(slot=slot, cls=cls, options=options)
+
+
+def _merge_union_errors(errors: list[Any], model: type[StageOptions]) -> list[dict[str, Any]]:
+    """One error per option whose value fitted none of the members of a union type.
+
+    pydantic reports such a value once per member, each located at ``(option, member tag)``, e.g.
+    ``layback.literal['none','recorded']`` and ``layback.constrained-float``; the user wants one
+    line: ``layback: Input should be 'none' or 'recorded', or greater than or equal to 0``.
+    """
+    merged: list[dict[str, Any]] = []
+    by_option: dict[Any, dict[str, Any]] = {}
+    for item in errors:
+        loc = tuple(item["loc"])
+        field = model.model_fields.get(str(loc[0])) if loc else None
+        is_union = field is not None and typing.get_origin(field.annotation) in (typing.Union, types.UnionType)
+        if len(loc) == 2 and isinstance(loc[1], str) and is_union:
+            first = by_option.get(loc[0])
+            if first is None:
+                first = by_option[loc[0]] = {**item, "loc": (loc[0],)}
+                merged.append(first)
+            else:
+                more = str(item["msg"]).removeprefix("Input should be ")
+                first["msg"] = f"{first['msg']}, or {more}"
+            continue
+        merged.append(dict(item))
+    return merged
 
 
 def _options_kept_for(raw_options: dict[str, Any], cls: type[Stage], previous: str, location: Location,

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
+from pydantic import Field
 from pyproj import CRS
 
 from sssbathy.errors import DataFileError
@@ -43,6 +44,13 @@ class XtfOptions(StageOptions):
     port_order: Literal["far-first", "nadir-first"] = option(
         "far-first",
         description="sample order of the port channel in the file; XTF stores port far range first",
+    )
+    layback: Literal["none", "recorded"] | Annotated[float, Field(ge=0)] = option(
+        "none",
+        description="towed sonar: how far behind the recorded position it runs along the track: 'none' "
+        "(the positions are the sonar's, as most acquisition software writes them), 'recorded' (each "
+        "ping's XTF Layback field), or a number of metres",
+        unit="m",
     )
     frequency: Literal["first", "low", "high"] | float = option(
         "first",
@@ -145,7 +153,21 @@ class XtfReader(Reader):
             swath.x, swath.y, changed = interpolate_held_positions(swath.time_s, swath.x, swath.y)
             if changed:
                 log.info("%s: interpolated %d pings that repeated the previous navigation fix", path, changed)
+        layback = self._layback(f["Layback"][keep])
+        if np.any(layback > 0):
+            swath.x, swath.y = behind_along_track(swath.x, swath.y, layback, crs)
+            log.info("%s: sonar placed %.1f-%.1f m behind the recorded positions along the track (layback)",
+                     path, float(layback.min()), float(layback.max()))
         return swath
+
+    def _layback(self, recorded: np.ndarray) -> np.ndarray:
+        """Per-ping layback (m) that the ``layback`` option asks for."""
+        choice = self.options.layback
+        if choice == "none":
+            return np.zeros_like(recorded)
+        if choice == "recorded":
+            return np.where(np.isfinite(recorded) & (recorded > 0), recorded, 0.0)
+        return np.full_like(recorded, float(choice))
 
     def _undelay(self, path: Path, port: XtfChannel, starboard: XtfChannel, half_speed: np.ndarray,
                  keep: np.ndarray) -> tuple[np.ndarray, list[np.ndarray], list[np.ndarray]]:
@@ -214,6 +236,43 @@ class XtfReader(Reader):
         if mode == "auto":
             return np.where(sound_velocity < 1000.0, sound_velocity, sound_velocity / 2.0)
         return sound_velocity if mode == "half" else sound_velocity / 2.0
+
+
+def behind_along_track(x: np.ndarray, y: np.ndarray, layback_m: np.ndarray, crs: CRS) -> tuple[np.ndarray, np.ndarray]:
+    """Positions ``layback_m`` behind ``(x, y)`` along the path the positions themselves trace.
+
+    A towed sonar follows the vessel's track, so at each ping it is where the vessel was when it had
+    come ``layback_m`` less far, also through turns (a shift against the heading would cut corners).
+    Before the first recorded position the path is continued straight back along its first
+    metre. Distances are geodesic for a geographic ``crs``, planar otherwise.
+    """
+    n = x.size
+    if n < 2:
+        return x.copy(), y.copy()
+    if crs.is_geographic:
+        geod = crs.get_geod()
+        _, _, step = geod.inv(x[:-1], y[:-1], x[1:], y[1:])
+    else:
+        step = np.hypot(np.diff(x), np.diff(y))
+    along = np.r_[0.0, np.cumsum(step)]
+    target = along - layback_m
+    new_x = np.interp(target, along, x)
+    new_y = np.interp(target, along, y)
+    before = target < 0
+    if np.any(before):
+        # The first stretch of at least a metre gives the direction to continue back in.
+        k = min(int(np.searchsorted(along, 1.0)), n - 1)
+        length = max(along[k], 1e-9)
+        if crs.is_geographic:
+            azimuth = geod.inv(x[0], y[0], x[k], y[k])[0]
+            back_x, back_y, _ = geod.fwd(np.full(before.sum(), x[0]), np.full(before.sum(), y[0]),
+                                         np.full(before.sum(), azimuth + 180.0), -target[before])
+            new_x[before], new_y[before] = back_x, back_y
+        else:
+            ux, uy = (x[k] - x[0]) / length, (y[k] - y[0]) / length
+            new_x[before] = x[0] + ux * target[before]
+            new_y[before] = y[0] + uy * target[before]
+    return new_x, new_y
 
 
 def channel_khz(channel: XtfChannel) -> float:

@@ -164,3 +164,10 @@ def test_output_below_a_file(tmp_path: Path, flat_survey: Path) -> None:
         f"{tmp_path / 'p.yaml'}:13 writers.0.options.depth_path: cannot create {tmp_path / 'blocker' / 'sub'}: "
         f"{tmp_path / 'blocker'} is not a folder"
     ]
+
+
+def test_a_value_fitting_no_member_of_a_union_option_is_one_problem(tmp_path: Path, flat_survey: Path) -> None:
+    # The estimators' own options have no union; readers.xtf's layback is 'none', 'recorded' or metres >= 0.
+    text = PIPELINE.replace("type: readers.npz", "type: readers.xtf")
+    assert _problems(tmp_path, text, ["reader.options.layback=-3"]) == [
+        "--set reader.options.layback: Input should be 'none' or 'recorded', or greater than or equal to 0 (got -3)"]

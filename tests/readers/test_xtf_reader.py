@@ -190,3 +190,28 @@ def test_time_delay_without_time_duration_is_refused(scotsman_xtf: Path, tmp_pat
     write_xtf(full, path, time_delay_s=float(full.slant_range_m[0] / (full.sound_speed_mps[0] / 2.0)))
     with pytest.raises(DataFileError, match=r"no_duration.xtf: channel \d has a TimeDelay but no TimeDuration"):
         _reader().read(path)
+
+
+def test_layback_places_the_sonar_behind_along_the_track(scotsman_xtf: Path) -> None:
+    """With a 10 m layback each ping sits where the recorded track was 10 m earlier: on the path
+    itself (also where the Iver2 line curves) and 10 m back along it."""
+    from sssbathy.formats.xtf import read_sonar
+
+    recorded = _reader().read(scotsman_xtf).to_crs(CRS.from_epsg(32619))
+    towed = _reader(layback=10.0).read(scotsman_xtf).to_crs(CRS.from_epsg(32619))
+    along = np.r_[0.0, np.cumsum(np.hypot(np.diff(recorded.x), np.diff(recorded.y)))]
+    later = along >= 10.0
+    # Where the recorded track passed 10 m before each ping (linear between recorded positions).
+    expected_x = np.interp(along[later] - 10.0, along, recorded.x)
+    expected_y = np.interp(along[later] - 10.0, along, recorded.y)
+    offset = np.hypot(towed.x[later] - expected_x, towed.y[later] - expected_y)
+    assert offset.max() < 0.05  # geodesic against UTM distances: millimetres apart
+    # Before the track had run 10 m the sonar is behind the first recorded position, by what is left of the 10 m.
+    early = ~later
+    behind_first = np.hypot(towed.x[early] - recorded.x[0], towed.y[early] - recorded.y[0])
+    np.testing.assert_allclose(behind_first, 10.0 - along[early], atol=0.05)
+    # "recorded" takes each ping's Layback field (0 in this file: nothing moves; set to 10 m here).
+    sonar = read_sonar(scotsman_xtf)
+    np.testing.assert_array_equal(_reader(layback="recorded").to_swath(sonar).x, _reader().to_swath(sonar).x)
+    sonar.fields["Layback"][:] = 10.0
+    np.testing.assert_allclose(_reader(layback="recorded").to_swath(sonar).x, _reader(layback=10.0).read(scotsman_xtf).x)
