@@ -80,6 +80,14 @@ class XtfReader(Reader):
         sonar = read_sonar(path)
         return self.to_swath(sonar)
 
+    def _note(self, level: int, path: Path, message: str, *args: object) -> None:
+        """Log what reading ``path`` found, once per file: the runner reads every line twice (its
+        soundings first, then the whole line), and the second time says nothing new (debug level)."""
+        seen: set[tuple[Path, str]] = self.__dict__.setdefault("_noted", set())
+        key = (Path(path), message)
+        log.log(level if key not in seen else logging.DEBUG, "%s: " + message, path, *args)
+        seen.add(key)
+
     def to_swath(self, sonar: XtfSonar) -> Swath:
         """Convert parsed XTF pings into a :class:`Swath` (navigation in the file's CRS)."""
         path = sonar.path
@@ -102,7 +110,7 @@ class XtfReader(Reader):
             keep &= (np.abs(f["SensorYcoordinate"]) <= 90) & (np.abs(f["SensorXcoordinate"]) <= 180)
         dropped = int(n_pings - keep.sum())
         if dropped:
-            log.warning("%s: dropped %d of %d pings with zero or invalid navigation or time", path, dropped, n_pings)
+            self._note(logging.WARNING, path, "dropped %d of %d pings with zero or invalid navigation or time", dropped, n_pings)
         if not keep.any():
             raise DataFileError(f"{path}: no ping has valid navigation ({n_pings} pings read)")
 
@@ -152,12 +160,12 @@ class XtfReader(Reader):
         if self.options.interpolate_held_nav:
             swath.x, swath.y, changed = interpolate_held_positions(swath.time_s, swath.x, swath.y)
             if changed:
-                log.info("%s: interpolated %d pings that repeated the previous navigation fix", path, changed)
+                self._note(logging.INFO, path, "interpolated %d pings that repeated the previous navigation fix", changed)
         layback = self._layback(f["Layback"][keep])
         if np.any(layback > 0):
             swath.x, swath.y = behind_along_track(swath.x, swath.y, layback, crs)
-            log.info("%s: sonar placed %.1f-%.1f m behind the recorded positions along the track (layback)",
-                     path, float(layback.min()), float(layback.max()))
+            self._note(logging.INFO, path, "sonar placed %.1f-%.1f m behind the recorded positions along the track (layback)",
+                       float(layback.min()), float(layback.max()))
         return swath
 
     def _layback(self, recorded: np.ndarray) -> np.ndarray:
@@ -196,8 +204,8 @@ class XtfReader(Reader):
                 if channel is starboard:
                     slant[k] = (pad + samples.size) * interval * half_speed[k]
             padded[channel.kind] = rows
-        log.info("%s: TimeDelay of %.1f-%.1f ms; the unrecorded near range is padded with zero samples", path,
-                 1e3 * min(port.time_delay + starboard.time_delay), 1e3 * max(port.time_delay + starboard.time_delay))
+        self._note(logging.INFO, path, "TimeDelay of %.1f-%.1f ms; the unrecorded near range is padded with zero samples",
+                   1e3 * min(port.time_delay + starboard.time_delay), 1e3 * max(port.time_delay + starboard.time_delay))
         return slant, padded[PORT], padded[STARBOARD]
 
     def _choose_pair(self, path: Path, pairs: list[tuple[XtfChannel, XtfChannel]]) -> tuple[XtfChannel, XtfChannel]:
@@ -216,8 +224,8 @@ class XtfReader(Reader):
         else:
             chosen = int(np.nanargmin(np.abs(np.asarray(khz) - float(choice))))
         listed = ", ".join(f"{f:.0f} kHz (channels {p.index}/{s.index})" for f, (p, s) in zip(khz, pairs))
-        log.info("%s: sidescan pairs at %s; reading %.0f kHz (readers.xtf option frequency: %s)",
-                 path, listed, khz[chosen], choice)
+        self._note(logging.INFO, path, "sidescan pairs at %s; reading %.0f kHz (readers.xtf option frequency: %s)",
+                   listed, khz[chosen], choice)
         return pairs[chosen]
 
     def _nav_crs(self, sonar: XtfSonar) -> CRS:
