@@ -25,7 +25,7 @@ from ablation import row_metrics, runs  # noqa: E402  (a sibling script, not a p
 
 ROWS = ("fcn 50%", "fcn 30%")
 SURVEYS = ("D1", "D2", "D3")
-MODES = ("main", "sidescan-only", "both")  # "both" is the default
+MODES = ("main", "sidescan-only", "both")  # "both" is the default; "validated" with --modes
 
 
 def main() -> None:
@@ -34,11 +34,13 @@ def main() -> None:
     parser.add_argument("--weights", default="builtin")
     parser.add_argument("--surveys", default=",".join(SURVEYS),
                         help="survey folders in --work, separated by commas (e.g. the replicates' D1_911)")
+    parser.add_argument("--modes", default=",".join(MODES), help="values of without_own_nadir to run, separated by commas")
     args = parser.parse_args()
+    modes = args.modes.split(",")
     started = time.perf_counter()
     specs = dict(runs(args.weights))
-    print("| survey | row | " + " | ".join(f"`{m}`" for m in MODES) + " |")
-    print("| --- | --- |" + " --- |" * len(MODES))
+    print("| survey | row | " + " | ".join(f"`{m}`" for m in modes) + " |")
+    print("| --- | --- |" + " --- |" * len(modes))
     for key in args.surveys.split(","):
         survey = args.work / key
         if not (survey / "lines").is_dir():
@@ -47,7 +49,7 @@ def main() -> None:
         out.mkdir(exist_ok=True)
         for row in ROWS:
             cells = []
-            for mode in MODES:
+            for mode in modes:
                 spec = copy.deepcopy(specs[row])
                 spec["estimator"]["options"]["without_own_nadir"] = mode
                 folder = out / mode
