@@ -66,8 +66,13 @@ def describe_file(path: Path, nav_crs: str | None = None) -> dict[str, Any]:
     """Summary of the survey file at ``path`` (for XTF, with every sidescan channel pair it holds)."""
     summary = describe(read_any(path, nav_crs=nav_crs))
     if path.suffix.lower() == ".xtf":
-        pairs = sidescan_pairs(read_sonar(path))
+        sonar = read_sonar(path)
+        pairs = sidescan_pairs(sonar)
         summary["sidescan pairs"] = ", ".join(
             (f"{channel_khz(port):.0f} kHz" if np.isfinite(channel_khz(port)) else "unknown frequency")
             + f" (channels {port.index}/{starboard.index})" for port, starboard in pairs)
+        # What decides the readers.xtf options time delay and layback: read as recorded.
+        delays = np.concatenate([np.asarray(c.time_delay) for pair in pairs for c in pair]) * 1e3
+        summary["time delay"] = _span(delays, "ms", 1)
+        summary["recorded layback"] = _span(sonar.fields["Layback"], "m", 1)
     return summary

@@ -98,6 +98,7 @@ def test_info_xtf(runner: CliRunner, scotsman_xtf: Path) -> None:
     assert doc["latitude"].startswith("48.44") and doc["longitude"].startswith("-68.82")
     assert doc["time span"].startswith("2013-09-10T21:13:08.130")
     assert doc["sidescan pairs"] == "600 kHz (channels 0/1)"
+    assert doc["time delay"] == "0.0 - 0.0 ms" and doc["recorded layback"] == "0.0 - 0.0 m"
 
 
 def test_info_errors(runner: CliRunner, tmp_path: Path, r2sonic_xtf: Path) -> None:
