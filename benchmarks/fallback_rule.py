@@ -25,7 +25,7 @@ from ablation import row_metrics, runs  # noqa: E402  (a sibling script, not a p
 
 ROWS = ("fcn 50%", "fcn 30%")
 SURVEYS = ("D1", "D2", "D3")
-MODES = ("main", "sidescan-only", "both")  # "both" is the default; "validated" with --modes
+MODES = ("main", "sidescan-only", "both")  # "both" is the default; --modes runs a subset
 
 
 def main() -> None:

@@ -124,14 +124,18 @@ def fit(sides: list[Side], node_pings: int, cell_m: float, prior_m: float, smoot
         rows.append((k, p[keep], q[keep], np.searchsorted(shared_cells, cell[keep])))
     i_all, j_all, v_all, rhs = [], [], [], []
     row = 0
+
+    def correction_terms(side: Side, r: np.ndarray, p: np.ndarray, g: np.ndarray, w: np.ndarray | float) -> None:
+        """Rows ``r`` gain ``w`` x the correction at pings ``p``, ground ranges ``g`` (two nodes, offset and tilt)."""
+        j0, w0, j1, w1 = hat(side, p, node_pings)
+        for j, h in ((j0, w0), (j1, w1)):
+            i_all.extend([r, r]); j_all.extend([2 * j, 2 * j + 1]); v_all.extend([w * h, w * h * g])
     for k, p, q, cell in rows:
         side = sides[k]
         w = 1.0 / side.sigma[p, q]
         g = side.g[p, q]
         r = row + np.arange(p.size)
-        j0, w0, j1, w1 = hat(side, p, node_pings)
-        for j, h in ((j0, w0), (j1, w1)):
-            i_all += [r, r]; j_all += [2 * j, 2 * j + 1]; v_all += [w * h, w * h * g]
+        correction_terms(side, r, p, g, w)
         i_all.append(r); j_all.append(n_par + cell); v_all.append(-w)
         rhs.append(-w * side.depth[p, q])
         row += p.size
@@ -140,9 +144,7 @@ def fit(sides: list[Side], node_pings: int, cell_m: float, prior_m: float, smoot
         r = row + np.arange(p.size)
         g = side.g[p, q]
         w = 1.0 / SOUNDING_SIGMA_M
-        j0, w0, j1, w1 = hat(side, p, node_pings)
-        for j, h in ((j0, w0), (j1, w1)):
-            i_all += [r, r]; j_all += [2 * j, 2 * j + 1]; v_all += [w * h, w * h * g]
+        correction_terms(side, r, p, g, w)
         rhs.append(-w * (side.depth[p, q] - side.sounding_depth[p, q]))
         row += p.size
     r = row + np.arange(n_par)

@@ -23,11 +23,14 @@ def read_any(path: Path, nav_crs: str | None = None) -> Swath:
         raise DataFileError(f"{path}: file not found")
     suffix = path.suffix.lower()
     if suffix == ".xtf":
-        reader = XtfReader(XtfOptions(paths=[str(path)], nav_crs=nav_crs), RunContext(crs=None, resolution_m=1.0))
-        return reader.read(path)
+        return _xtf_reader(path, nav_crs).read(path)
     if suffix == ".npz":
         return load_swath(path)
     raise DataFileError(f"{path}: unknown survey file type {suffix!r} (expected .xtf or .npz)")
+
+
+def _xtf_reader(path: Path, nav_crs: str | None) -> XtfReader:
+    return XtfReader(XtfOptions(paths=[str(path)], nav_crs=nav_crs), RunContext(crs=None, resolution_m=1.0))
 
 
 def _span(values: np.ndarray, unit: str, digits: int = 2) -> str:
@@ -64,15 +67,17 @@ def describe(swath: Swath) -> dict[str, Any]:
 
 def describe_file(path: Path, nav_crs: str | None = None) -> dict[str, Any]:
     """Summary of the survey file at ``path`` (for XTF, with every sidescan channel pair it holds)."""
-    summary = describe(read_any(path, nav_crs=nav_crs))
-    if path.suffix.lower() == ".xtf":
-        sonar = read_sonar(path)
-        pairs = sidescan_pairs(sonar)
-        summary["sidescan pairs"] = ", ".join(
-            (f"{channel_khz(port):.0f} kHz" if np.isfinite(channel_khz(port)) else "unknown frequency")
-            + f" (channels {port.index}/{starboard.index})" for port, starboard in pairs)
-        # What decides the readers.xtf options time delay and layback: read as recorded.
-        delays = np.concatenate([np.asarray(c.time_delay) for pair in pairs for c in pair]) * 1e3
-        summary["time delay"] = _span(delays, "ms", 1)
-        summary["recorded layback"] = _span(sonar.fields["Layback"], "m", 1)
+    if not (path.is_file() and path.suffix.lower() == ".xtf"):
+        return describe(read_any(path, nav_crs=nav_crs))
+    # Parsed once, for the swath and for what only the file's channels tell.
+    sonar = read_sonar(path)
+    summary = describe(_xtf_reader(path, nav_crs).to_swath(sonar))
+    pairs = sidescan_pairs(sonar)
+    summary["sidescan pairs"] = ", ".join(
+        (f"{channel_khz(port):.0f} kHz" if np.isfinite(channel_khz(port)) else "unknown frequency")
+        + f" (channels {port.index}/{starboard.index})" for port, starboard in pairs)
+    # What decides the readers.xtf options time delay and layback: read as recorded.
+    delays = np.concatenate([np.asarray(c.time_delay) for pair in pairs for c in pair]) * 1e3
+    summary["time delay"] = _span(delays, "ms", 1)
+    summary["recorded layback"] = _span(sonar.fields["Layback"], "m", 1)
     return summary

@@ -14,7 +14,7 @@ from sssbathy.errors import DataFileError
 from sssbathy.formats.xtf import PORT, STARBOARD, XtfChannel, XtfSonar, describe_channels, read_sonar
 from sssbathy.options import InputGlobs, StageOptions, option
 from sssbathy.readers.paths import expand
-from sssbathy.stages.base import Reader
+from sssbathy.stages.base import Reader, RunContext
 from sssbathy.swath import Swath, interpolate_held_positions
 
 log = logging.getLogger(__name__)
@@ -73,6 +73,10 @@ class XtfReader(Reader):
     Options = XtfOptions
     options: XtfOptions
 
+    def __init__(self, options: XtfOptions, context: RunContext) -> None:
+        super().__init__(options, context)
+        self._noted: set[tuple[Path, str]] = set()  # (file, message) already logged, see _note
+
     def paths(self) -> list[Path]:
         return expand(self.options.paths, self.context.base_dir)[0]
 
@@ -83,10 +87,9 @@ class XtfReader(Reader):
     def _note(self, level: int, path: Path, message: str, *args: object) -> None:
         """Log what reading ``path`` found, once per file: the runner reads every line twice (its
         soundings first, then the whole line), and the second time says nothing new (debug level)."""
-        seen: set[tuple[Path, str]] = self.__dict__.setdefault("_noted", set())
         key = (Path(path), message)
-        log.log(level if key not in seen else logging.DEBUG, "%s: " + message, path, *args)
-        seen.add(key)
+        log.log(level if key not in self._noted else logging.DEBUG, "%s: " + message, path, *args)
+        self._noted.add(key)
 
     def to_swath(self, sonar: XtfSonar) -> Swath:
         """Convert parsed XTF pings into a :class:`Swath` (navigation in the file's CRS)."""

@@ -31,8 +31,6 @@ Path
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 
 from sssbathy.intensity import running_mean
