@@ -46,8 +46,12 @@ class SimSettings(BaseModel):
     crossing_spacing_m: float = _f(40.0, "distance between crossing lines", "m", gt=0)
     margin_m: float = _f(10.0, "distance from the surveyed area's edge where lines end", "m", ge=0)
     turn_radius_m: float = _f(0.0, "record a half-circle turn of this radius after each line (0: no turns)", "m", ge=0)
-    platform: Literal["hull", "auv"] = _f("hull", "hull-mounted sonar at a fixed draft, or an AUV at a fixed altitude")
+    platform: Literal["hull", "towed", "auv"] = _f(
+        "hull", "hull-mounted sonar at a fixed draft, a towed sonar at a set depth, or an AUV at a fixed altitude")
     draft_m: float = _f(0.5, "sonar depth below the surface of a hull-mounted sonar", "m", ge=0)
+    tow_depth_m: float = _f(
+        10.0, "depth a towed sonar is flown at (it is raised to stay tow_min_altitude_m above the smoothed seabed)", "m", gt=0)
+    tow_min_altitude_m: float = _f(2.0, "least altitude of a towed sonar above the smoothed seabed", "m", gt=0)
     auv_altitude_m: float = _f(6.0, "altitude an AUV holds above the seabed", "m", gt=0)
     speed_mps: float = _f(1.5, "vehicle speed", "m/s", gt=0)
     speed_variation: float = _f(0.05, "relative RMS of slow speed changes", "-", ge=0)
@@ -76,6 +80,14 @@ class SimSettings(BaseModel):
     tvg_error: float = _f(0.1, "amplitude of the residual time-varying-gain error", "-", ge=0)
     looks: float = _f(4.0, "speckle looks (1: fully developed speckle)", "-", gt=0)
     noise_level: float = _f(0.02, "electronic noise relative to the median seabed return", "-", ge=0)
+    # the sea surface (sssbathy.sim.surface)
+    surface_echo: float = _f(
+        0.0, "level of the sea-surface echo at slant range twice the sonar depth, relative to the median seabed "
+        "return (0: no surface echo)", "-", ge=0)
+    sea_state: float = _f(2.0, "Douglas sea state 0-6: the surface echo's band length, waves and fluctuation", "-", ge=0, le=6)
+    surface_looks: float = _f(1.0, "speckle looks of the surface echo (1: fully developed speckle)", "-", gt=0)
+    multipath: float = _f(0.0, "level of the surface-bounced seabed echo relative to the direct one (0: none)", "-", ge=0)
+    near_blanking_m: float = _f(0.0, "slant range before which samples are recorded as zero (receiver blanking)", "m", ge=0)
     randomize: bool = _f(False, "draw the sonar and seabed parameters per survey (domain randomisation)")
 
 
@@ -109,7 +121,15 @@ RANDOM_RANGES: dict[str, tuple[float, float, str]] = {
     "range_m": (30.0, 75.0, "uniform"),
     "auv_altitude_m": (3.0, 10.0, "uniform"),
     "draft_m": (0.3, 2.0, "uniform"),
+    # Drawn after the ones above, so that those draws stay what they were before these existed.
+    "tow_depth_m": (1.0, 30.0, "log"),
+    "surface_echo": (0.05, 1.0, "log"),
+    "sea_state": (0.0, 6.0, "uniform"),
+    "multipath": (0.0, 0.3, "uniform"),
+    "near_blanking_m": (0.0, 1.5, "uniform"),
 }
+# The platform is drawn last, from these (hull-mounted, towed and AUV surveys alike).
+RANDOM_PLATFORMS = ("hull", "towed", "auv")
 
 
 def resolve_settings(preset: str | None, overrides: dict[str, Any], seed: int) -> tuple[SimSettings, dict[str, Any]]:
@@ -138,5 +158,7 @@ def resolve_settings(preset: str | None, overrides: dict[str, Any], seed: int) -
                 continue  # what the user set explicitly is kept
             value = float(np.exp(rng.uniform(np.log(lo), np.log(hi)))) if kind == "log" else float(rng.uniform(lo, hi))
             drawn[name] = value
+        if "platform" not in overrides:
+            drawn["platform"] = RANDOM_PLATFORMS[int(rng.integers(len(RANDOM_PLATFORMS)))]
         settings = settings.model_copy(update=drawn)
     return settings, drawn

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import time
@@ -22,6 +23,7 @@ from sssbathy.formats.xtf_write import write_xtf
 from sssbathy.progress import progress
 from sssbathy.sim.settings import SimSettings
 from sssbathy.sim.sonar import SonarSpec, TerrainSampler, form_line
+from sssbathy.sim.surface import SurfaceSpec
 from sssbathy.sim.survey import MotionSpec, Track, lawnmower_waypoints, line_track
 from sssbathy.sim.terrain import Terrain, TerrainSpec, generate_terrain
 from sssbathy.swath import Swath
@@ -53,6 +55,8 @@ def sonar_spec(s: SimSettings) -> SonarSpec:
         range_m=s.range_m, samples=s.samples, frequency_hz=s.frequency_hz, beam_tilt_deg=s.beam_tilt_deg,
         beam_width_deg=s.beam_width_deg, scatter_exponent=s.scatter_exponent, specular_strength=s.specular_strength,
         specular_width_deg=s.specular_width_deg, tvg_error=s.tvg_error, looks=s.looks, noise_level=s.noise_level,
+        surface=SurfaceSpec(level=s.surface_echo, sea_state=s.sea_state, looks=s.surface_looks, multipath=s.multipath,
+                            blanking_m=s.near_blanking_m),
     )
 
 
@@ -73,6 +77,8 @@ def simulate_survey(settings: SimSettings, out_dir: Path, seed: int, extra_manif
     """Simulate a survey with ``settings`` and write it under ``out_dir`` (see docs/simulator.md)."""
     started = time.perf_counter()
     rng = np.random.default_rng(seed)
+    # The sea surface draws from its own stream: a survey without it is what it was before it existed.
+    surface_rng = np.random.default_rng([seed, 17])
     crs = utm_crs_for(settings.origin_lon, settings.origin_lat)
     x0, y0 = Transformer.from_crs(4326, crs, always_xy=True).transform(settings.origin_lon, settings.origin_lat)
     x0, y0 = float(np.floor(x0)), float(np.floor(y0))
@@ -116,7 +122,8 @@ def simulate_survey(settings: SimSettings, out_dir: Path, seed: int, extra_manif
     for i, (start, end) in enumerate(progress(segments, desc="simulating lines", total=len(segments), unit="line")):
         track = line_track(start, end, ping_rate, motion, rng, t0, settings.turn_radius_m)
         t0 = float(track.time_s[-1]) + 60.0
-        swath, truth = simulate_line(sampler, track, settings, sonar, rng, crs, out_dir / "lines" / f"line_{i:03d}.xtf")
+        swath, truth = simulate_line(sampler, track, settings, sonar, rng, crs, out_dir / "lines" / f"line_{i:03d}.xtf",
+                                     surface_rng, ping_rate)
         xtf_path = out_dir / "lines" / f"line_{i:03d}.xtf"
         npz_path = out_dir / "lines" / f"line_{i:03d}.npz"
         truth_path = out_dir / "truth" / f"line_{i:03d}.npz"
@@ -139,7 +146,7 @@ def simulate_survey(settings: SimSettings, out_dir: Path, seed: int, extra_manif
         "seed": seed,
         "crs": crs.to_string(),
         "settings": settings.model_dump(),
-        "sonar": sonar.__dict__,
+        "sonar": dataclasses.asdict(sonar),
         "ping_rate_hz": ping_rate,
         "lines": [p.name for p in xtfs],
         "terrain": terrain_path.name,
@@ -152,20 +159,27 @@ def simulate_survey(settings: SimSettings, out_dir: Path, seed: int, extra_manif
     return SimulatedSurvey(out_dir, crs, xtfs, npzs, truths, terrain_path, manifest_path, settings, seconds)
 
 
+def sonar_depth(nadir_depth: np.ndarray, settings: SimSettings) -> np.ndarray:
+    """Depth of the sonar below the surface at each ping, for the settings' platform."""
+    # AUVs and towed sonars follow the seabed smoothly (a few seconds of lag).
+    kernel = np.ones(31) / 31
+    smoothed = np.convolve(np.pad(nadir_depth, 15, mode="edge"), kernel, mode="valid")
+    if settings.platform == "auv":
+        return np.maximum(smoothed - settings.auv_altitude_m, 0.5)
+    if settings.platform == "towed":
+        return np.maximum(np.minimum(settings.tow_depth_m, smoothed - settings.tow_min_altitude_m), 0.3)
+    return np.full(nadir_depth.size, settings.draft_m)
+
+
 def simulate_line(sampler: TerrainSampler, track: Track, settings: SimSettings, sonar: SonarSpec,
-                  rng: np.random.Generator, crs: CRS, source: Path) -> tuple[Swath, dict[str, np.ndarray]]:
+                  rng: np.random.Generator, crs: CRS, source: Path, surface_rng: np.random.Generator | None = None,
+                  ping_rate_hz: float = 10.0) -> tuple[Swath, dict[str, np.ndarray]]:
     """One line: the recorded swath (navigation with its errors) and the per-pixel truth."""
     nadir_depth, _, _ = sampler.sample(track.x, track.y)
     nadir_depth = np.where(np.isfinite(nadir_depth), nadir_depth, np.nanmedian(nadir_depth))
-    if settings.platform == "auv":
-        # The AUV follows the seabed smoothly (a few seconds of lag), holding its altitude.
-        kernel = np.ones(31) / 31
-        padded = np.pad(nadir_depth, 15, mode="edge")
-        sensor_depth = np.convolve(padded, kernel, mode="valid") - settings.auv_altitude_m
-        sensor_depth = np.maximum(sensor_depth, 0.5)
-    else:
-        sensor_depth = np.full(track.x.size, settings.draft_m)
-    formed = form_line(sampler, track, sensor_depth, sonar, rng)
+    sensor_depth = sonar_depth(nadir_depth, settings)
+    formed = form_line(sampler, track, sensor_depth, sonar, rng, surface_rng=surface_rng,
+                       hull_mounted=settings.platform == "hull", ping_rate_hz=ping_rate_hz)
     altitude = nadir_depth - sensor_depth + rng.normal(0.0, settings.altimeter_noise_m, track.x.size)
     altitude[rng.random(track.x.size) < settings.altimeter_dropout] = np.nan
     n = track.x.size

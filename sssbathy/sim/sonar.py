@@ -35,6 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sssbathy.sim.surface import SurfaceSpec, blank_near_range, multipath_range, surface_echo
 from sssbathy.sim.survey import Track
 from sssbathy.sim.terrain import Terrain
 
@@ -59,6 +60,7 @@ class SonarSpec:
     looks: float = 4.0
     noise_level: float = 0.02
     gain: float = 6000.0
+    surface: SurfaceSpec = SurfaceSpec()
 
 
 def absorption_db_per_m(frequency_hz: float, temperature_c: float = 10.0, salinity: float = 35.0,
@@ -118,8 +120,14 @@ class FormedLine:
 
 
 def form_line(sampler: TerrainSampler, track: Track, sensor_depth_m: np.ndarray, sonar: SonarSpec,
-              rng: np.random.Generator, chunk: int = 96) -> FormedLine:
-    """Simulate both channels of a line flown along ``track`` (true motion) at ``sensor_depth_m``."""
+              rng: np.random.Generator, chunk: int = 96, surface_rng: np.random.Generator | None = None,
+              hull_mounted: bool = False, ping_rate_hz: float = 10.0) -> FormedLine:
+    """Simulate both channels of a line flown along ``track`` (true motion) at ``sensor_depth_m``.
+
+    The sea surface's part (``sonar.surface``, :mod:`sssbathy.sim.surface`) draws from
+    ``surface_rng`` only, so that turning it on leaves every other draw of a survey as it was;
+    ``hull_mounted`` and ``ping_rate_hz`` set how the waves move the surface echo.
+    """
     n_pings, n = track.x.size, sonar.samples
     dr = sonar.range_m / n
     da = dr / 2.0
@@ -150,7 +158,11 @@ def form_line(sampler: TerrainSampler, track: Track, sensor_depth_m: np.ndarray,
         if reference is None:
             seabed = image[codes[side_name] == SEABED]
             reference = float(np.median(seabed)) if seabed.size else sonar.gain
+        if sonar.surface.level > 0:
+            image += surface_echo(n_pings, n, dr, sensor_depth_m, sonar.surface, reference, hull_mounted, ping_rate_hz,
+                                  surface_rng if surface_rng is not None else np.random.default_rng(0))
         image += np.abs(rng.normal(0.0, sonar.noise_level * reference, image.shape))
+        blank_near_range(image, dr, sonar.surface.blanking_m)
         quantised[side_name] = np.clip(np.rint(image), 0, SAMPLE_MAX).astype(np.uint16)
     return FormedLine(quantised["port"], quantised["starboard"], truth["depth"], truth["x"], truth["y"], codes)
 
@@ -214,6 +226,16 @@ def _form_chunk(sampler, track, sensor_depth, sonar, sl, side, ground, da, dr, a
         use = lit & np.isfinite(bins) & (bins < n) & (weight > 0)
         key = (rows[use] * n + bins[use]).astype(np.int64)
         image[sl] += np.bincount(key, weights=(energy * weight)[use], minlength=size).reshape(-1, n)
+    if sonar.surface.multipath > 0:
+        # The once surface-bounced seabed echo, at its apparent range; scaled by (r / r_m)^3 so
+        # that after the gain (which grows as r^3) it is `multipath` times the direct echo.
+        r_m = multipath_range(r, along, a, depth, ds)
+        bins_m = np.floor(np.nan_to_num(r_m, nan=np.inf) / dr)
+        use = lit & np.isfinite(bins_m) & (bins_m < n)
+        key = (rows[use] * n + bins_m[use]).astype(np.int64)
+        weights = (energy * sonar.surface.multipath * (r / np.maximum(r_m, 1e-3)) ** 3
+                   * 10 ** (-2 * alpha * (r_m - r) / 10.0))[use]
+        image[sl] += np.bincount(key, weights=weights, minlength=size).reshape(-1, n)
 
     bins = np.floor(np.nan_to_num(r, nan=np.inf) / dr)
     in_range = np.isfinite(bins) & (bins < n)

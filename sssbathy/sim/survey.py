@@ -52,7 +52,7 @@ class MotionSpec:
     heading_noise_deg: float = 0.2
 
 
-def _smooth_series(n: int, correlation: int, rng: np.random.Generator) -> np.ndarray:
+def smooth_series(n: int, correlation: int, rng: np.random.Generator) -> np.ndarray:
     """Unit-RMS noise with roughly ``correlation`` samples of memory."""
     if n == 0:
         return np.zeros(0)
@@ -111,7 +111,7 @@ def line_track(start: np.ndarray, end: np.ndarray, ping_rate_hz: float, spec: Mo
     total = length + turn_length
     step = spec.speed_mps / ping_rate_hz
     n_guess = int(total / step * 1.3) + 10
-    speed_factor = 1.0 + spec.speed_variation * _smooth_series(n_guess, int(20 * ping_rate_hz), rng)
+    speed_factor = 1.0 + spec.speed_variation * smooth_series(n_guess, int(20 * ping_rate_hz), rng)
     s = np.concatenate([[0.0], np.cumsum(step * speed_factor[1:])])
     s = s[s <= total]
     n = s.size
@@ -130,14 +130,14 @@ def line_track(start: np.ndarray, end: np.ndarray, ping_rate_hz: float, spec: Mo
         py[~straight] = centre[1] + turn_radius_m * np.sin(direction + phi)
         base_heading[~straight] = direction + phi
 
-    wander = np.radians(spec.heading_wander_deg) * _smooth_series(n, int(15 * ping_rate_hz), rng)
+    wander = np.radians(spec.heading_wander_deg) * smooth_series(n, int(15 * ping_rate_hz), rng)
     # Heading wander bends the track: integrate the sideways motion it causes.
     sideways = np.concatenate([[0.0], np.cumsum(np.sin(wander[1:]) * np.diff(s))])
     px = px + np.cos(base_heading) * sideways
     py = py - np.sin(base_heading) * sideways
     heading = np.degrees(base_heading + wander) % 360.0
-    pitch = spec.pitch_rms_deg * _smooth_series(n, int(3 * ping_rate_hz), rng)
-    roll = spec.roll_rms_deg * _smooth_series(n, int(2 * ping_rate_hz), rng)
+    pitch = spec.pitch_rms_deg * smooth_series(n, int(3 * ping_rate_hz), rng)
+    roll = spec.roll_rms_deg * smooth_series(n, int(2 * ping_rate_hz), rng)
 
     offset = rng.normal(0.0, spec.nav_offset_m, 2)
     # Random-walk drift whose RMS grows as nav_walk x sqrt(t / 1 s).

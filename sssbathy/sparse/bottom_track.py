@@ -13,7 +13,10 @@ Per ping and side (nadir-first samples), with ``method="ping"``:
 With ``method="path"`` (the default) steps 1-2 are replaced by one path through all pings of a
 side (:mod:`sssbathy.sparse.seabed_path`). Then, for both methods:
 
-3. the port and starboard picks are combined (their mean where they agree, otherwise the
+3. where the recorded sensor depth puts the sea-surface echo in front of the seabed and the
+   tracker took it, the surface band is divided out and the side re-tracked
+   (:mod:`sssbathy.sparse.surface_echo`; ``surface_echo=False`` turns this off);
+4. the port and starboard picks are combined (their mean where they agree, otherwise the
    nearer, since the first return is the nearest seabed), then along track a running median
    rejects gross outliers (beyond 3 robust sigmas, 3 bins and 3 % of the range), short gaps are interpolated and a short
    running median smooths the result.
@@ -25,12 +28,13 @@ the local scatter of the picks around the along-track median.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from sssbathy.sparse.seabed_path import (first_recorded, follow_first_return, range_smoothing_samples, ring_down_end,
                                          smoothed_log)
+from sssbathy.sparse.surface_echo import SurfaceFinding, reject_surface_echo
 from sssbathy.swath import Swath
 
 
@@ -60,6 +64,10 @@ class TrackerSettings:
     noise_sigmas: float = 1.0
     max_step_m: float = 0.25
     step_penalty: float = 0.5
+    # Check the picks against the sea-surface echo where the sensor depth is known
+    # (sssbathy.sparse.surface_echo); sonar_depth_m stands in for a file that records no depth.
+    surface_echo: bool = True
+    sonar_depth_m: float | None = None
 
     def __post_init__(self) -> None:
         if self.method not in TRACKER_METHODS:
@@ -78,6 +86,7 @@ class BottomTrack:
     first_return_m: np.ndarray
     port_pick_m: np.ndarray
     starboard_pick_m: np.ndarray
+    surface: dict[str, SurfaceFinding] = field(default_factory=dict)
 
 
 def _running(values: np.ndarray, width: int, func) -> np.ndarray:
@@ -184,8 +193,16 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
     """
     s = settings or TrackerSettings()
     spacing = swath.sample_spacing_m
-    port_raw = pick_side(swath.port, spacing, s)
-    starboard_raw = pick_side(swath.starboard, spacing, s)
+    surface_m = surface_range_m(swath, s)
+    raw, surface = {}, {}
+    for side in ("port", "starboard"):
+        image = getattr(swath, side)
+        raw[side] = pick_side(image, spacing, s)
+        if s.surface_echo:
+            raw[side], surface[side] = reject_surface_echo(
+                image, raw[side], surface_m, spacing, lambda explained: pick_side(explained, spacing, s),
+                s.ping_smoothing, s.persist_m)
+    port_raw, starboard_raw = raw["port"], raw["starboard"]
     port, port_mad = _clean(port_raw, spacing, s)
     starboard, starboard_mad = _clean(starboard_raw, spacing, s)
     # Where both sides have a pick use their mean (the first return is the same nadir seabed seen
@@ -200,4 +217,16 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
     disagreement = np.abs(port - starboard) / 2.0
     sigma = np.sqrt(spacing**2 + np.nan_to_num(disagreement) ** 2 + np.nan_to_num(mad) ** 2)
     sigma = np.where(np.isfinite(altitude), sigma, np.nan)
-    return BottomTrack(altitude, sigma, first_return, port_raw, starboard_raw)
+    return BottomTrack(altitude, sigma, first_return, port_raw, starboard_raw, surface)
+
+
+def surface_range_m(swath: Swath, settings: TrackerSettings) -> np.ndarray:
+    """Slant range of the nearest sea-surface point per ping: the sonar's depth (NaN where unknown).
+
+    The recorded sensor depth, or ``settings.sonar_depth_m`` where it is given; a depth of 0 is
+    what files without a depth sensor record, so it counts as unknown.
+    """
+    if settings.sonar_depth_m is not None:
+        return np.full(swath.n_pings, float(settings.sonar_depth_m))
+    depth = np.asarray(swath.sensor_depth_m, dtype=np.float64)
+    return np.where(np.isfinite(depth) & (depth > 0), depth, np.nan)

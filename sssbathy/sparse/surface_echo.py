@@ -1,0 +1,209 @@
+"""The sea-surface echo in front of the seabed: found from the recorded sensor depth, explained, re-tracked.
+
+A sidescan at depth ``d`` hears the sea surface from slant range ``d`` on (the nearest surface
+point is straight above, whatever the attitude): a band of moderate echo and reverberation that
+fades with range. Where the sonar is shallower than its altitude this band comes *before* the
+seabed, and a first-return tracker takes its start for the seabed. Where the sonar is deeper
+than its altitude the band lies on top of the seabed echo, after the first return, and does not
+matter.
+
+Both trackers are therefore run twice at most, per side:
+
+1. as usual; the pings whose first return lies within ``tolerance`` of the recorded sensor
+   depth are *at the surface*. Fewer than ``MIN_AT_SURFACE`` of them: nothing is changed (the
+   surface echo, if any, comes after the seabed or is too weak to be picked).
+2. The surface band is measured where it was picked: per block of ``BLOCK_PINGS`` pings, the
+   median over the at-surface pings of the intensity at ``u`` samples after each ping's surface
+   range, less that ping's water level. The surface echo only fades once it has started, so the
+   profile is made non-increasing after its peak (a running minimum): where the seabed's rise
+   lifts the median again, the running minimum holds the band's level at the seabed onset. This
+   needs no model of the surface and no cut: the seabed, brighter than the band, survives it.
+3. Every sample is divided by ``(water + band) / water``: the band becomes water-column level,
+   a seabed echo brighter than the band stays above it. The tracker runs again on that image.
+4. A ping whose first pick lies at or beyond the surface range takes the new pick where that lies
+   further out and the original image rises there (the seabed brighter than the band before it). Elsewhere the first
+   pick stands: where the seabed and the surface coincide, the band explains everything and the
+   re-track finds nothing further, so the first pick (the seabed, at the surface range) is kept.
+
+Ping-to-ping continuity comes from the path tracker's dynamic programme (it runs on the whole
+line), and the port/starboard combination keeps the sides' agreement; both see the same surface
+at the same range, so the surface cannot be told apart by that alone, only by where the file
+says it must be and by the seabed's rise above it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from sssbathy.intensity import running_mean
+from sssbathy.sparse.seabed_path import first_recorded, ring_down_end
+
+BLOCK_PINGS = 64
+MIN_AT_SURFACE = 10
+
+
+@dataclass(frozen=True)
+class SurfaceFinding:
+    """What the surface-echo check found on one side of a line (logged by ``sparse.nadir``)."""
+
+    expected_m: tuple[float, float] | None
+    at_surface: int
+    pings: int
+    repicked: int
+
+    @property
+    def rejected(self) -> bool:
+        """Whether picks at the surface echo were replaced by a seabed further out."""
+        return self.repicked > 0
+
+    def describe(self) -> str:
+        """One line for the log."""
+        if self.expected_m is None:
+            return "no sensor depth recorded: surface echo not checked"
+        lo, hi = self.expected_m
+        where = f"surface echo expected at {lo:.2f}-{hi:.2f} m"
+        if self.at_surface < MIN_AT_SURFACE:
+            return f"{where}; not where the seabed was picked ({self.at_surface} of {self.pings} pings)"
+        if not self.rejected:
+            return (f"{where}; first return there in {self.at_surface} of {self.pings} pings, kept: "
+                    "no seabed rise beyond it (seabed at the surface range, or no brighter echo)")
+        return (f"{where}; first return there in {self.at_surface} of {self.pings} pings, rejected as the surface "
+                f"in {self.repicked}: seabed re-tracked beyond it")
+
+
+def tolerance_m(spacing_m: float) -> float:
+    """How near the recorded surface range a first return counts as the surface: 3 bins, at least 0.15 m.
+
+    The surface moves with the waves relative to the sonar and the recorded depth has its own
+    error, so the echo starts within a few decimetres of the recorded depth.
+    """
+    return max(3.0 * spacing_m, 0.15)
+
+
+def surface_profile(smooth: np.ndarray, water: np.ndarray, start: np.ndarray, rows: np.ndarray, onset_bins: int) -> np.ndarray:
+    """Band level (linear, above water) at ``u = -onset_bins ...`` samples from the surface range, non-increasing after its peak."""
+    n = smooth.shape[1]
+    length = n - int(start[rows].min()) + onset_bins
+    u = np.arange(length) - onset_bins
+    index = start[rows, None] + u[None, :]
+    inside = (index >= 0) & (index < n)
+    values = np.where(inside, smooth[rows[:, None], np.clip(index, 0, n - 1)] - water[rows, None], np.nan)
+    with np.errstate(all="ignore"):
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            profile = np.nanmedian(values, axis=0)
+    profile = np.nan_to_num(profile, nan=0.0)
+    # The echo starts within the onset window (waves, depth error); after its peak it only fades.
+    peak = int(np.argmax(profile[: 2 * onset_bins + 1]))
+    fading = profile.copy()
+    fading[peak:] = np.minimum.accumulate(profile[peak:])
+    return np.maximum(_extrapolate_fading(profile, fading, peak, float(np.median(start[rows])) + 0.5 - onset_bins), 0.0)
+
+
+def _extrapolate_fading(profile: np.ndarray, fading: np.ndarray, peak: int, first_range_bins: float) -> np.ndarray:
+    """Beyond where the seabed lifts the profile (twice the fading level), continue the band's fade as
+    the power of range fitted to it between its peak and there, instead of holding its last level
+    (which would dim the seabed behind it as much as the band). ``first_range_bins``: the range, in
+    bins, of profile index 0."""
+    rise = np.flatnonzero((profile[peak + 1 :] > 2.0 * fading[peak + 1 :]) & (fading[peak + 1 :] > 0))
+    if rise.size == 0:
+        return fading
+    seabed = peak + 1 + int(rise[0])
+    band = np.arange(peak + 1, seabed)
+    band = band[fading[band] > 0]
+    if band.size < 5:
+        return fading
+    r = first_range_bins + np.arange(profile.size, dtype=np.float64)
+    slope, intercept = np.polyfit(np.log(r[band]), np.log(fading[band]), 1)
+    if not slope < 0:
+        return fading
+    out = fading.copy()
+    tail = np.arange(seabed, profile.size)
+    out[tail] = np.minimum(fading[tail], np.exp(intercept) * r[tail] ** slope)
+    return out
+
+
+def explain_surface(image: np.ndarray, at_surface: np.ndarray, surface_bins: np.ndarray, onset_bins: int,
+                    ping_smoothing: int) -> np.ndarray:
+    """The image with the surface band divided out (module docs, steps 2-3); float64."""
+    pings, n = image.shape
+    data = image.astype(np.float64)
+    smooth = running_mean(running_mean(data, ping_smoothing, axis=0), 3, axis=1)
+    first = np.maximum(ring_down_end(image), first_recorded(image))
+    # Water level: the median before the surface echo (where the first pick said water is).
+    water = np.full(pings, np.nan)
+    for k in np.flatnonzero(at_surface):
+        lo, hi = int(first[k]), int(surface_bins[k]) - onset_bins
+        if hi - lo >= 3:
+            water[k] = np.median(smooth[k, lo:hi])
+    fallback = np.nanmedian(water) if np.isfinite(water).any() else 0.0
+    # Only a noise-free image has a water level of 0; a tiny floor keeps the division defined there.
+    floor = max(1e-9 * float(np.max(smooth)) if smooth.size else 0.0, 1e-12)
+    water = np.maximum(np.where(np.isfinite(water), water, fallback), floor)
+    out = data.copy()
+    everywhere = np.flatnonzero(at_surface)
+    line_profile = None
+    for block in range(0, pings, BLOCK_PINGS):
+        rows = np.arange(block, min(block + BLOCK_PINGS, pings))
+        # Measured on the at-surface pings of this block and its neighbours; where they are too
+        # few, on the whole line's (the surface is there in every ping, picked or not).
+        near = everywhere[(everywhere >= block - BLOCK_PINGS) & (everywhere < block + 2 * BLOCK_PINGS)]
+        if near.size >= 3:
+            profile = surface_profile(smooth, water, surface_bins, near, onset_bins)
+        else:
+            if line_profile is None:
+                line_profile = surface_profile(smooth, water, surface_bins, everywhere[:: max(1, everywhere.size // 512)], onset_bins)
+            profile = line_profile
+        u = np.arange(profile.size) - onset_bins
+        for k in rows:
+            index = surface_bins[k] + u
+            keep = (index >= 0) & (index < n)
+            out[k, index[keep]] *= water[k] / (water[k] + profile[keep])
+    return out
+
+
+def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.ndarray,
+                        pick: Callable[[np.ndarray], np.ndarray], ping_smoothing: int, persist_m: float) -> tuple[np.ndarray, SurfaceFinding]:
+    """Picks of one side with those at the surface echo replaced by the seabed beyond it (module docs).
+
+    ``surface_m``: the recorded sensor depth per ping (None or non-positive where unknown);
+    ``pick``: the tracker, image -> slant range per ping.
+    """
+    pings = picks.size
+    known = np.isfinite(surface_m) & (surface_m > 0) if surface_m is not None else np.zeros(pings, bool)
+    if not known.any():
+        return picks, SurfaceFinding(None, 0, pings, 0)
+    expected = (float(np.min(surface_m[known])), float(np.max(surface_m[known])))
+    spacing = float(np.median(spacing_m))
+    tolerance = tolerance_m(spacing)
+    at_surface = known & np.isfinite(picks) & (np.abs(picks - np.where(known, surface_m, np.nan)) <= tolerance)
+    count = int(at_surface.sum())
+    if count < MIN_AT_SURFACE:
+        return picks, SurfaceFinding(expected, count, pings, 0)
+    surface_bins = np.where(known, np.round(np.nan_to_num(surface_m) / spacing_m - 0.5), 0).astype(np.int64)
+    onset = max(1, int(np.ceil(tolerance / spacing)))
+    explained = explain_surface(image, at_surface, surface_bins, onset, ping_smoothing)
+    again = pick(explained)
+    # The seabed rises above the band where it starts: compare the original image after and before the new pick.
+    smooth = np.log1p(running_mean(image.astype(np.float64), ping_smoothing, axis=0))
+    persist = max(2, int(round(persist_m / spacing)))
+    rows = np.arange(pings)
+    new_bin = np.clip(np.nan_to_num(again / spacing_m - 0.5, nan=0).astype(np.int64), 0, image.shape[1] - 1)
+    c = np.concatenate([np.zeros((pings, 1)), np.cumsum(smooth, axis=1)], axis=1)
+    n = image.shape[1]
+    after_end = np.minimum(new_bin + persist, n)
+    before_start = np.maximum(new_bin - persist, 0)
+    after = (c[rows, after_end] - c[rows, new_bin]) / np.maximum(after_end - new_bin, 1)
+    before = (c[rows, new_bin] - c[rows, before_start]) / np.maximum(new_bin - before_start, 1)
+    # Any first pick from the surface range on may be the band (the echo starts within the waves of
+    # the recorded depth, and a pick can land inside the band): the re-track, which no longer sees
+    # a seabed there, decides.
+    in_band = known & np.isfinite(picks) & (picks >= np.where(known, surface_m, np.inf) - tolerance)
+    take = in_band & np.isfinite(again) & (again > picks + tolerance) & (after > before)
+    out = np.where(take, again, picks)
+    return out, SurfaceFinding(expected, count, pings, int(take.sum()))
