@@ -21,9 +21,12 @@ Both trackers are therefore run twice at most, per side:
 3. Every sample is divided by ``(water + band) / water``: the band becomes water-column level,
    a seabed echo brighter than the band stays above it. The tracker runs again on that image.
 4. A ping whose first pick lies at or beyond the surface range takes the new pick where that lies
-   further out and the original image rises there (the seabed brighter than the band before it). Elsewhere the first
+   further out and the original image rises there to at least ``MIN_SEABED_RISE`` times the level
+   before it (the seabed brighter than the band before it). Elsewhere the first
    pick stands: where the seabed and the surface coincide, the band explains everything and the
    re-track finds nothing further, so the first pick (the seabed, at the surface range) is kept.
+   Where the re-track found the seabed in at least ``MIN_REPICKED_SHARE`` of those pings, the
+   others' surface picks are dropped and bridged along track from their neighbours.
 
 Ping-to-ping continuity comes from the path tracker's dynamic programme (it runs on the whole
 line), and the port/starboard combination keeps the sides' agreement; both see the same surface
@@ -43,6 +46,9 @@ from sssbathy.sparse.seabed_path import first_recorded, ring_down_end
 
 BLOCK_PINGS = 64
 MIN_AT_SURFACE = 10
+MIN_REPICKED_SHARE = 0.2
+# The seabed's onset beyond the band: the next persist_m at least this many times as bright as the persist_m before it.
+MIN_SEABED_RISE = 2.0
 
 
 @dataclass(frozen=True)
@@ -53,6 +59,7 @@ class SurfaceFinding:
     at_surface: int
     pings: int
     repicked: int
+    dropped: int = 0
 
     @property
     def rejected(self) -> bool:
@@ -70,8 +77,8 @@ class SurfaceFinding:
         if not self.rejected:
             return (f"{where}; first return there in {self.at_surface} of {self.pings} pings, kept: "
                     "no seabed rise beyond it (seabed at the surface range, or no brighter echo)")
-        return (f"{where}; first return there in {self.at_surface} of {self.pings} pings, rejected as the surface "
-                f"in {self.repicked}: seabed re-tracked beyond it")
+        return (f"{where}; first return there in {self.at_surface} of {self.pings} pings, rejected as the surface: "
+                f"seabed re-tracked beyond it in {self.repicked}, {self.dropped} left to the along-track interpolation")
 
 
 def tolerance_m(spacing_m: float) -> float:
@@ -204,6 +211,12 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     # the recorded depth, and a pick can land inside the band): the re-track, which no longer sees
     # a seabed there, decides.
     in_band = known & np.isfinite(picks) & (picks >= np.where(known, surface_m, np.inf) - tolerance)
-    take = in_band & np.isfinite(again) & (again > picks + tolerance) & (after > before)
+    take = in_band & np.isfinite(again) & (again > picks + tolerance) & (after - before > np.log(MIN_SEABED_RISE))
     out = np.where(take, again, picks)
-    return out, SurfaceFinding(expected, count, pings, int(take.sum()))
+    # Where the re-track found the seabed beyond the band in much of the line, the band is the band
+    # in the other pings too: their surface picks are dropped, and the along-track cleaning bridges
+    # them from their neighbours. Where it found it hardly anywhere, the first picks stand.
+    rejected = in_band & ~take
+    if take.sum() >= MIN_REPICKED_SHARE * in_band.sum():
+        out = np.where(rejected, np.nan, out)
+    return out, SurfaceFinding(expected, count, pings, int(take.sum()), int(rejected.sum()) if take.any() else 0)

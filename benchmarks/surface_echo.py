@@ -1,0 +1,116 @@
+"""sparse.nadir with a sea-surface echo: sonar depth 0.3-20 m, altitude 2-30 m, several echo strengths.
+
+    python benchmarks/surface_echo.py [--seed 5] [--out docs/results/surface_echo.md] [--quick]
+
+Each case is one simulated 60 m line (a towed sonar at the given depth over a seabed at the given
+altitude, +-0.5 m of relief, the simulator's surface echo at sea state 2 with a surface-bounced
+seabed copy of 0.15 and receiver blanking to 0.5 m), bottom-tracked with each tracker's default
+settings. The beam covers nadir (tilt 30 deg, width 60 deg, as in benchmarks/nadir_noise.py), so
+the geometric default (first echo straight down) applies. Errors are against the simulator's
+true altitude under the sonar and against the recorded altimeter (2 cm noise, 2 % dropouts).
+
+The sweep: every sonar depth x altitude at echo strength 0.5 (relative to the median seabed
+return, at slant range twice the sonar depth), then strengths 0 (no surface echo), 0.2 and 1.0 on
+the shallow towed cases (sonar 1-3 m, altitude 2-6 m). Prints a markdown table (also written to
+``--out``) and the acceptance summary of the shallow cases.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from sssbathy.formats.npz import load_swath
+from sssbathy.sim.settings import resolve_settings
+from sssbathy.sim.simulate import load_truth, simulate_survey
+from sssbathy.sparse.bottom_track import TRACKER_METHODS, TrackerSettings, track_bottom
+
+DEPTHS = (0.3, 1.0, 2.0, 3.0, 5.0, 10.0, 20.0)
+ALTITUDES = (2.0, 4.0, 6.0, 10.0, 20.0, 30.0)
+SHALLOW_DEPTHS = (1.0, 2.0, 3.0)
+SHALLOW_ALTITUDES = (2.0, 4.0, 6.0)
+STRENGTHS = (0.0, 0.2, 1.0)
+MAIN_STRENGTH = 0.5
+
+
+def case_settings(depth: float, altitude: float, strength: float, seed: int):
+    """Simulation settings of one case (module docs)."""
+    water = depth + altitude
+    overrides = dict(
+        lines=1, crossing_lines=0, platform="towed", tow_depth_m=depth, tow_min_altitude_m=0.5,
+        min_depth_m=water - 0.5, max_depth_m=water + 0.5, boulders_per_ha=30.0, range_m=max(30.0, 1.5 * water + 10.0),
+        samples=1024, beam_tilt_deg=30.0, beam_width_deg=60.0, surface_echo=strength, sea_state=2.0,
+        multipath=0.15, near_blanking_m=0.5, altimeter_dropout=0.02, altimeter_noise_m=0.02,
+    )
+    settings, _ = resolve_settings("tiny", overrides, seed)
+    return settings
+
+
+def score(errors: np.ndarray) -> tuple[float, float, float]:
+    """Tracked share, median absolute error and share off by more than 0.5 m (of all pings: untracked count as off)."""
+    ok = np.isfinite(errors)
+    if not ok.any():
+        return 0.0, float("nan"), 1.0
+    off = ~ok | (np.abs(np.nan_to_num(errors, nan=np.inf)) > 0.5)
+    return float(ok.mean()), float(np.median(np.abs(errors[ok]))), float(off.mean())
+
+
+def run_case(depth: float, altitude: float, strength: float, seed: int, root: Path) -> dict[str, dict[str, tuple]]:
+    """Per tracker: scores against the truth and against the altimeter."""
+    settings = case_settings(depth, altitude, strength, seed)
+    survey = simulate_survey(settings, root / f"d{depth}_a{altitude}_s{strength}", seed)
+    swath, truth = load_swath(survey.lines_npz[0]), load_truth(survey.truth[0])
+    true_altitude = truth["nadir_depth_m"] - swath.sensor_depth_m
+    out = {}
+    for method in TRACKER_METHODS:
+        tracked = track_bottom(swath, TrackerSettings(method=method)).altitude_m
+        out[method] = {"truth": score(tracked - true_altitude), "altimeter": score(tracked - swath.altitude_m),
+                       "altitude": float(np.median(true_altitude))}
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seed", type=int, default=5)
+    parser.add_argument("--out", type=Path, default=None, help="also write the table here (markdown)")
+    parser.add_argument("--quick", action="store_true", help="only the shallow cases at the main strength")
+    args = parser.parse_args()
+    cases = [(d, a, MAIN_STRENGTH) for d in DEPTHS for a in ALTITUDES]
+    cases += [(d, a, s) for s in STRENGTHS for d in SHALLOW_DEPTHS for a in SHALLOW_ALTITUDES]
+    if args.quick:
+        cases = [(d, a, MAIN_STRENGTH) for d in SHALLOW_DEPTHS for a in SHALLOW_ALTITUDES]
+    started = time.perf_counter()
+    lines = ["| sonar depth (m) | altitude (m) | echo | tracker | tracked % | median abs. error (m) | off > 0.5 m % "
+             "| vs altimeter: median (m) | off > 0.5 m % |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    shallow: dict[tuple[str, bool], list[tuple[float, float]]] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for depth, altitude, strength in cases:
+            result = run_case(depth, altitude, strength, args.seed, Path(tmp))
+            for method, r in result.items():
+                tracked, median, off = r["truth"]
+                _, median_alt, off_alt = r["altimeter"]
+                lines.append(f"| {depth:g} | {r['altitude']:.1f} | {strength:g} | {method} | {100 * tracked:.1f} | {median:.3f} | "
+                             f"{100 * off:.1f} | {median_alt:.3f} | {100 * off_alt:.1f} |")
+                if depth in SHALLOW_DEPTHS and altitude in SHALLOW_ALTITUDES and strength > 0:
+                    shallow.setdefault((method, depth > altitude), []).append((median, off))
+            print(lines[-2], lines[-1], sep="\n", flush=True)
+    minutes = (time.perf_counter() - started) / 60
+    summary = [f"", f"{len(cases)} cases in {minutes:.1f} min (seed {args.seed}).", "",
+               "Shallow towed cases (sonar 1-3 m, altitude 2-6 m, with a surface echo), worst case over them:", ""]
+    for (method, after), values in sorted(shallow.items()):
+        where = "surface echo after the seabed (sonar depth > altitude)" if after else "surface echo before the seabed"
+        medians, offs = zip(*values)
+        summary.append(f"- {method}, {where}: {len(values)} cases, worst median {np.nanmax(medians):.3f} m, "
+                       f"worst off > 0.5 m {100 * max(offs):.1f} %")
+    print("\n".join(summary))
+    if args.out:
+        args.out.write_text("# sparse.nadir with a sea-surface echo\n\n`python benchmarks/surface_echo.py"
+                            + (" --quick" if args.quick else "") + f" --seed {args.seed}`\n\n" + "\n".join(lines + summary) + "\n")
+
+
+if __name__ == "__main__":
+    main()
