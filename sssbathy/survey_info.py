@@ -62,7 +62,28 @@ def describe(swath: Swath) -> dict[str, Any]:
         "altitude": _span(swath.altitude_m, "m"),
         "water depth": _span(swath.sensor_depth_m + swath.altitude_m, "m"),
         "heading": _span(swath.heading_deg, "deg", 1),
+        **first_return_summary(swath),
     }
+
+
+def first_return_summary(swath: Swath) -> dict[str, str]:
+    """Where the sea-surface echo must be (the recorded sensor depth) beside the first return the
+    default bottom tracker finds, and whether the first lies in front of the second: the case where
+    the surface echo can be taken for the seabed (docs/sparse.md, "The sea-surface echo")."""
+    from sssbathy.sparse.bottom_track import track_bottom
+
+    track = track_bottom(swath)
+    depth = np.where(swath.sensor_depth_m > 0, swath.sensor_depth_m, np.nan)
+    first = track.first_return_m
+    summary = {"surface echo from": _span(depth, "m") + (" (slant range = recorded sensor depth)" if np.isfinite(depth).any() else
+                                                         " (no sensor depth recorded)"),
+               "first return (sparse.nadir)": _span(first, "m")}
+    both = np.isfinite(depth) & np.isfinite(first)
+    if both.any():
+        before = float(np.mean(depth[both] < first[both]))
+        findings = "; ".join(f"{side}: {finding.describe()}" for side, finding in track.surface.items())
+        summary["surface echo in front of the seabed"] = f"{100 * before:.0f} % of pings" + (f" ({findings})" if before > 0 else "")
+    return summary
 
 
 def describe_file(path: Path, nav_crs: str | None = None) -> dict[str, Any]:

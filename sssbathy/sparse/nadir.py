@@ -38,6 +38,12 @@ class NadirOptions(SparseOptions):
                                  "class (water column, shadows) above its median", gt=0)
     max_step_m: float = option(0.25, description="tracker 'path': the most the first return may move from one ping to the next",
                                unit="m", gt=0)
+    surface_echo: bool = option(
+        True, description="where the recorded sensor depth (or sonar_depth_m) puts the sea-surface echo in front of the "
+        "seabed and the tracker took it, divide the surface band out and track again (docs/sparse.md)")
+    sonar_depth_m: float | None = option(
+        None, description="sonar depth below the surface, for files that record none (hull-mounted sonars often record 0): "
+        "where the surface echo starts", unit="m", gt=0)
     median_pings: int = option(15, description="along-track running-median window for outlier rejection", unit="pings", ge=3)
     max_gap_pings: int = option(50, description="interpolate gaps in the track up to this long", unit="pings", ge=0)
 
@@ -57,8 +63,11 @@ class NadirSource(SparseSourceBase):
         o = self.options
         settings = TrackerSettings(method=o.tracker, blanking_m=o.blanking_m, edge_m=o.edge_m, persist_m=o.persist_m,
                                    edge_fraction=o.edge_fraction, noise_sigmas=o.noise_sigmas,
-                                   max_step_m=o.max_step_m, median_pings=o.median_pings, max_gap_pings=o.max_gap_pings)
+                                   max_step_m=o.max_step_m, median_pings=o.median_pings, max_gap_pings=o.max_gap_pings,
+                                   surface_echo=o.surface_echo, sonar_depth_m=o.sonar_depth_m)
         track = track_bottom(swath, settings, o.beam_edge_depression_deg)
+        for side, finding in track.surface.items():
+            (log.warning if finding.rejected else log.info)("%s: %s: %s: %s", self.name, swath.source, side, finding.describe())
         agreement = compare_with_recorded(track.altitude_m, swath.altitude_m)
         if agreement:
             log.info("%s: %s: bottom track vs recorded altitude over %d pings: median |diff| %.3f m, bias %.3f m, correlation %.4f",

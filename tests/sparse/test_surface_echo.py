@@ -1,0 +1,104 @@
+"""Bottom tracking with a sea-surface echo before and after the seabed, and on the real Iver2 line."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sssbathy.formats.npz import load_swath
+from sssbathy.sim.settings import resolve_settings
+from sssbathy.sim.simulate import load_truth, simulate_survey
+from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
+from sssbathy.sparse.surface_echo import MIN_AT_SURFACE, SurfaceFinding
+from sssbathy.survey_info import read_any
+
+
+def _towed_line(tmp: Path, sonar_depth: float, altitude: float, surface_echo: float = 0.5):
+    """One 60 m line of a towed sonar over a flat-ish seabed, as in benchmarks/surface_echo.py."""
+    water = sonar_depth + altitude
+    settings, _ = resolve_settings("tiny", dict(
+        lines=1, crossing_lines=0, platform="towed", tow_depth_m=sonar_depth, tow_min_altitude_m=0.5,
+        min_depth_m=water - 0.5, max_depth_m=water + 0.5, boulders_per_ha=30.0, range_m=30.0, samples=1024,
+        beam_tilt_deg=30.0, beam_width_deg=60.0, surface_echo=surface_echo, sea_state=2.0, multipath=0.15,
+        near_blanking_m=0.5), 5)
+    survey = simulate_survey(settings, tmp, 5)
+    swath, truth = load_swath(survey.lines_npz[0]), load_truth(survey.truth[0])
+    return swath, truth["nadir_depth_m"] - swath.sensor_depth_m
+
+
+def _errors(swath, true_altitude, **settings) -> tuple[float, float]:
+    error = track_bottom(swath, TrackerSettings(**settings)).altitude_m - true_altitude
+    off = ~np.isfinite(error) | (np.abs(np.nan_to_num(error, nan=np.inf)) > 0.5)
+    return float(np.nanmedian(np.abs(error))), float(off.mean())
+
+
+@pytest.fixture(scope="module")
+def before(tmp_path_factory):
+    """Sonar 2 m deep, 4 m above the seabed: the surface echo starts 2 m before the seabed."""
+    return _towed_line(tmp_path_factory.mktemp("before"), 2.0, 4.0)
+
+
+def test_surface_echo_before_the_seabed_is_rejected(before) -> None:
+    swath, true_altitude = before
+    # Without the check the path tracker takes the surface (2 m early) in most pings ...
+    median, off = _errors(swath, true_altitude, surface_echo=False)
+    assert median > 0.8 and off > 0.5
+    # ... with it, the seabed (measured: 0.030 m, 0.1 %).
+    median, off = _errors(swath, true_altitude)
+    assert median < 0.08 and off < 0.02
+    track = track_bottom(swath)
+    assert all(finding.rejected for finding in track.surface.values())
+    assert all(finding.expected_m == pytest.approx((2.0, 2.0)) for finding in track.surface.values())
+
+
+def test_per_ping_tracker_rejects_it_too(before) -> None:
+    swath, true_altitude = before
+    median, _ = _errors(swath, true_altitude, method="ping", surface_echo=False)
+    assert median > 1.5
+    median, off = _errors(swath, true_altitude, method="ping")
+    assert median < 0.1 and off < 0.25  # measured 0.058 m, 15.8 % (docs/sparse.md: the per-ping tracker's limit)
+
+
+def test_surface_echo_after_the_seabed_changes_nothing(tmp_path: Path) -> None:
+    swath, true_altitude = _towed_line(tmp_path, 3.0, 2.0)
+    with_check = track_bottom(swath)
+    without = track_bottom(swath, TrackerSettings(surface_echo=False))
+    np.testing.assert_array_equal(with_check.altitude_m, without.altitude_m)
+    median, off = _errors(swath, true_altitude)
+    assert median < 0.05 and off < 0.01  # measured 0.009 m, 0.1 %
+    assert not any(finding.rejected for finding in with_check.surface.values())
+
+
+def test_no_sensor_depth_means_no_check(before) -> None:
+    swath, _ = before
+    unknown = swath.sensor_depth_m.copy()
+    swath.sensor_depth_m[:] = 0.0  # what a file without a depth sensor records
+    try:
+        track = track_bottom(swath)
+        assert all(finding.expected_m is None for finding in track.surface.values())
+        assert "not checked" in track.surface["port"].describe()
+        # The depth given by hand stands in for the recorded one.
+        track = track_bottom(swath, TrackerSettings(sonar_depth_m=2.0))
+        assert all(finding.rejected for finding in track.surface.values())
+    finally:
+        swath.sensor_depth_m[:] = unknown
+
+
+def test_real_iver2_line_is_unchanged() -> None:
+    # The AUV is 14-23 m deep and 3-11 m above the seabed: its surface echo comes after the seabed.
+    from tests.conftest import EXAMPLE_XTF, SHARED_XTF
+
+    path = SHARED_XTF / "scotsman-iver2.xtf"
+    swath = read_any(path if path.is_file() else EXAMPLE_XTF)
+    with_check = track_bottom(swath)
+    np.testing.assert_array_equal(with_check.altitude_m, track_bottom(swath, TrackerSettings(surface_echo=False)).altitude_m)
+    for finding in with_check.surface.values():
+        assert finding.expected_m[0] > 14.0 and finding.at_surface < MIN_AT_SURFACE
+        assert "not where the seabed was picked" in finding.describe()
+
+
+def test_finding_lines_name_what_happened() -> None:
+    assert "rejected as the surface" in SurfaceFinding((2.0, 2.1), 300, 500, 250, 50).describe()
+    assert "kept" in SurfaceFinding((2.0, 2.1), 300, 500, 0).describe()
