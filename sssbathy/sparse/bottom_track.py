@@ -34,7 +34,7 @@ import numpy as np
 
 from sssbathy.sparse.seabed_path import (first_recorded, follow_first_return, range_smoothing_samples, ring_down_end,
                                          smoothed_log)
-from sssbathy.sparse.surface_echo import SurfaceFinding, reject_surface_echo
+from sssbathy.sparse.surface_echo import SurfaceFinding, reject_surface_echo_on_sides
 from sssbathy.swath import Swath
 
 
@@ -194,14 +194,12 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
     s = settings or TrackerSettings()
     spacing = swath.sample_spacing_m
     surface_m = surface_range_m(swath, s)
-    raw, surface = {}, {}
-    for side in ("port", "starboard"):
-        image = getattr(swath, side)
-        raw[side] = pick_side(image, spacing, s)
-        if s.surface_echo:
-            raw[side], surface[side] = reject_surface_echo(
-                image, raw[side], surface_m, spacing, lambda explained: pick_side(explained, spacing, s),
-                s.ping_smoothing, s.persist_m)
+    images = {side: getattr(swath, side) for side in ("port", "starboard")}
+    raw = {side: pick_side(image, spacing, s) for side, image in images.items()}
+    surface: dict[str, SurfaceFinding] = {}
+    if s.surface_echo:
+        raw, surface = reject_surface_echo_on_sides(images, raw, surface_m, spacing,
+                                                    lambda explained: pick_side(explained, spacing, s), s.ping_smoothing, s.persist_m)
     port_raw, starboard_raw = raw["port"], raw["starboard"]
     port, port_mad = _clean(port_raw, spacing, s)
     starboard, starboard_mad = _clean(starboard_raw, spacing, s)

@@ -27,6 +27,9 @@ Both trackers are therefore run twice at most, per side:
    re-track finds nothing further, so the first pick (the seabed, at the surface range) is kept.
    Where the re-track found the seabed in at least ``MIN_REPICKED_SHARE`` of those pings, the
    others' surface picks are dropped and bridged along track from their neighbours.
+5. All of it only where, over the line, what follows the new picks is at least
+   ``MIN_SEABED_RISE`` times as bright as what follows the first ones (the seabed against the
+   band): where the seabed lies at the surface range, both readings see seabed, and nothing changes.
 
 Ping-to-ping continuity comes from the path tracker's dynamic programme (it runs on the whole
 line), and the port/starboard combination keeps the sides' agreement; both see the same surface
@@ -175,23 +178,26 @@ def explain_surface(image: np.ndarray, at_surface: np.ndarray, surface_bins: np.
 
 
 def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.ndarray,
-                        pick: Callable[[np.ndarray], np.ndarray], ping_smoothing: int, persist_m: float) -> tuple[np.ndarray, SurfaceFinding]:
-    """Picks of one side with those at the surface echo replaced by the seabed beyond it (module docs).
+                        pick: Callable[[np.ndarray], np.ndarray], ping_smoothing: int,
+                        persist_m: float) -> tuple[np.ndarray, SurfaceFinding, tuple[np.ndarray, np.ndarray]]:
+    """Picks of one side with those at the surface echo replaced by the seabed beyond it (module docs, steps 1-4),
+    and the evidence for step 5: the log level after each new pick and after its first pick.
 
     ``surface_m``: the recorded sensor depth per ping (None or non-positive where unknown);
     ``pick``: the tracker, image -> slant range per ping.
     """
     pings = picks.size
     known = np.isfinite(surface_m) & (surface_m > 0) if surface_m is not None else np.zeros(pings, bool)
+    nothing = (np.zeros(0), np.zeros(0))
     if not known.any():
-        return picks, SurfaceFinding(None, 0, pings, 0)
+        return picks, SurfaceFinding(None, 0, pings, 0), nothing
     expected = (float(np.min(surface_m[known])), float(np.max(surface_m[known])))
     spacing = float(np.median(spacing_m))
     tolerance = tolerance_m(spacing)
     at_surface = known & np.isfinite(picks) & (np.abs(picks - np.where(known, surface_m, np.nan)) <= tolerance)
     count = int(at_surface.sum())
     if count < MIN_AT_SURFACE:
-        return picks, SurfaceFinding(expected, count, pings, 0)
+        return picks, SurfaceFinding(expected, count, pings, 0), nothing
     surface_bins = np.where(known, np.round(np.nan_to_num(surface_m) / spacing_m - 0.5), 0).astype(np.int64)
     onset = max(1, int(np.ceil(tolerance / spacing)))
     explained = explain_surface(image, at_surface, surface_bins, onset, ping_smoothing)
@@ -212,6 +218,10 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     # a seabed there, decides.
     in_band = known & np.isfinite(picks) & (picks >= np.where(known, surface_m, np.inf) - tolerance)
     take = in_band & np.isfinite(again) & (again > picks + tolerance) & (after - before > np.log(MIN_SEABED_RISE))
+    # Evidence for the line's test of the two readings (reject_surface_echo_on_sides).
+    first_bin = np.clip(np.nan_to_num(picks / spacing_m - 0.5, nan=0).astype(np.int64), 0, n - 1)
+    first_end = np.minimum(first_bin + persist, n)
+    after_first = (c[rows, first_end] - c[rows, first_bin]) / np.maximum(first_end - first_bin, 1)
     out = np.where(take, again, picks)
     # Where the re-track found the seabed beyond the band in much of the line, the band is the band
     # in the other pings too: their surface picks are dropped, and the along-track cleaning bridges
@@ -219,4 +229,29 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     rejected = in_band & ~take
     if take.sum() >= MIN_REPICKED_SHARE * in_band.sum():
         out = np.where(rejected, np.nan, out)
-    return out, SurfaceFinding(expected, count, pings, int(take.sum()), int(rejected.sum()) if take.any() else 0)
+    finding = SurfaceFinding(expected, count, pings, int(take.sum()), int(rejected.sum()) if take.any() else 0)
+    return out, finding, (after[take], after_first[take])
+
+
+def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surface_m: np.ndarray | None,
+                                 spacing_m: np.ndarray, pick: Callable[[np.ndarray], np.ndarray], ping_smoothing: int,
+                                 persist_m: float) -> tuple[dict[str, np.ndarray], dict[str, SurfaceFinding]]:
+    """Both sides' picks with the surface echo rejected, decided for the line (module docs, step 5).
+
+    Both sides hear the same surface at the same range, so the test uses the evidence of both: the
+    new picks are kept only where, over the line, what follows them is at least ``MIN_SEABED_RISE``
+    times as bright as what follows the first picks. Where the seabed lies at the surface range both
+    readings see seabed, and every first pick stands.
+    """
+    results = {side: reject_surface_echo(images[side], picks[side], surface_m, spacing_m, pick, ping_smoothing, persist_m)
+               for side in images}
+    after = np.concatenate([r[2][0] for r in results.values()])
+    after_first = np.concatenate([r[2][1] for r in results.values()])
+    confirmed = after.size > 0 and np.median(after) - np.median(after_first) > np.log(MIN_SEABED_RISE)
+    out, findings = {}, {}
+    for side, (new, finding, _) in results.items():
+        if confirmed or finding.expected_m is None or finding.at_surface < MIN_AT_SURFACE:
+            out[side], findings[side] = new, finding
+        else:
+            out[side], findings[side] = picks[side], SurfaceFinding(finding.expected_m, finding.at_surface, finding.pings, 0)
+    return out, findings
