@@ -36,6 +36,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sssbathy.sim.survey import smooth_series
+
 # Significant wave height (m) at Douglas sea states 0-6 (middle of each band); the RMS surface
 # elevation is a quarter of it.
 SEA_STATE_HS_M = (0.0, 0.05, 0.3, 0.875, 1.875, 3.25, 5.0)
@@ -97,8 +99,6 @@ def surface_echo(n_pings: int, n_bins: int, dr: float, sonar_depth_m: np.ndarray
     """
     if spec.level <= 0 or n_pings == 0:
         return np.zeros((n_pings, n_bins))
-    from sssbathy.sim.survey import smooth_series
-
     wave = spec.wave_rms_m(hull_mounted) * smooth_series(n_pings, max(1, int(round(6.0 * ping_rate_hz))), rng)
     distance = np.maximum(np.asarray(sonar_depth_m, dtype=np.float64) + wave, 0.05)
     edges = np.arange(n_bins + 1) * dr

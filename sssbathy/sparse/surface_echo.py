@@ -39,6 +39,7 @@ says it must be and by the seabed's rise above it.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import Callable
 
@@ -101,12 +102,9 @@ def surface_profile(smooth: np.ndarray, water: np.ndarray, start: np.ndarray, ro
     index = start[rows, None] + u[None, :]
     inside = (index >= 0) & (index < n)
     values = np.where(inside, smooth[rows[:, None], np.clip(index, 0, n - 1)] - water[rows, None], np.nan)
-    with np.errstate(all="ignore"):
-        import warnings
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            profile = np.nanmedian(values, axis=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # an offset no at-surface ping reaches: all-NaN column
+        profile = np.nanmedian(values, axis=0)
     profile = np.nan_to_num(profile, nan=0.0)
     # The echo starts within the onset window (waves, depth error); after its peak it only fades.
     peak = int(np.argmax(profile[: 2 * onset_bins + 1]))
