@@ -70,10 +70,11 @@ def first_return_summary(swath: Swath) -> dict[str, str]:
     """Where the sea-surface echo must be (the recorded sensor depth) beside the first return the
     default bottom tracker finds, and whether the first lies in front of the second: the case where
     the surface echo can be taken for the seabed (docs/sparse.md, "The sea-surface echo")."""
-    from sssbathy.sparse.bottom_track import track_bottom
+    from sssbathy.sparse.bottom_track import TrackerSettings, surface_range_m, track_bottom
 
-    track = track_bottom(swath)
-    depth = np.where(swath.sensor_depth_m > 0, swath.sensor_depth_m, np.nan)
+    settings = TrackerSettings()
+    track = track_bottom(swath, settings)
+    depth = surface_range_m(swath, settings)
     first = track.first_return_m
     summary = {"surface echo from": _span(depth, "m") + (" (slant range = recorded sensor depth)" if np.isfinite(depth).any() else
                                                          " (no sensor depth recorded)"),

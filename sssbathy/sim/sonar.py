@@ -151,6 +151,7 @@ def form_line(sampler: TerrainSampler, track: Track, sensor_depth_m: np.ndarray,
 
     reference = None
     quantised = {}
+    surface_rng = surface_rng if surface_rng is not None else np.random.default_rng(0)
     for side_name in ("port", "starboard"):
         image = images[side_name] * tvg[None, :] / dr
         image *= rng.gamma(sonar.looks, 1.0 / sonar.looks, image.shape)
@@ -160,7 +161,7 @@ def form_line(sampler: TerrainSampler, track: Track, sensor_depth_m: np.ndarray,
             reference = float(np.median(seabed)) if seabed.size else sonar.gain
         if sonar.surface.level > 0:
             image += surface_echo(n_pings, n, dr, sensor_depth_m, sonar.surface, reference, hull_mounted, ping_rate_hz,
-                                  surface_rng if surface_rng is not None else np.random.default_rng(0))
+                                  surface_rng)
         image += np.abs(rng.normal(0.0, sonar.noise_level * reference, image.shape))
         blank_near_range(image, dr, sonar.surface.blanking_m)
         quantised[side_name] = np.clip(np.rint(image), 0, SAMPLE_MAX).astype(np.uint16)

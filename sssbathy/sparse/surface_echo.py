@@ -39,6 +39,7 @@ says it must be and by the seabed's rise above it.
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from dataclasses import dataclass
 from typing import Callable
@@ -136,12 +137,15 @@ def _extrapolate_fading(profile: np.ndarray, fading: np.ndarray, peak: int, firs
     return out
 
 
-def explain_surface(image: np.ndarray, at_surface: np.ndarray, surface_bins: np.ndarray, onset_bins: int,
-                    ping_smoothing: int) -> np.ndarray:
-    """The image with the surface band divided out (module docs, steps 2-3); float64."""
+def explain_surface(image: np.ndarray, ping_smoothed: np.ndarray, at_surface: np.ndarray, surface_bins: np.ndarray,
+                    onset_bins: int) -> np.ndarray:
+    """The image with the surface band divided out (module docs, steps 2-3); float64.
+
+    ``ping_smoothed``: the image as float64, running-mean smoothed over the tracker's pings.
+    """
     pings, n = image.shape
     data = image.astype(np.float64)
-    smooth = running_mean(running_mean(data, ping_smoothing, axis=0), 3, axis=1)
+    smooth = running_mean(ping_smoothed, 3, axis=1)
     first = np.maximum(ring_down_end(image), first_recorded(image))
     # Water level: the median before the surface echo (where the first pick said water is).
     water = np.full(pings, np.nan)
@@ -196,38 +200,32 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     count = int(at_surface.sum())
     if count < MIN_AT_SURFACE:
         return picks, SurfaceFinding(expected, count, pings, 0), nothing
-    surface_bins = np.where(known, np.round(np.nan_to_num(surface_m) / spacing_m - 0.5), 0).astype(np.int64)
+    surface_bins = _bins(np.where(known, surface_m, 0.0), spacing_m)
     onset = max(1, int(np.ceil(tolerance / spacing)))
-    explained = explain_surface(image, at_surface, surface_bins, onset, ping_smoothing)
-    again = pick(explained)
+    ping_smoothed = running_mean(image.astype(np.float64), ping_smoothing, axis=0)
+    again = pick(explain_surface(image, ping_smoothed, at_surface, surface_bins, onset))
     # The seabed rises above the band where it starts: compare the original image after and before the new pick.
-    smooth = np.log1p(running_mean(image.astype(np.float64), ping_smoothing, axis=0))
+    level = _WindowMeans(np.log1p(ping_smoothed))
     persist = max(2, int(round(persist_m / spacing)))
-    rows = np.arange(pings)
-    new_bin = np.clip(np.nan_to_num(again / spacing_m - 0.5, nan=0).astype(np.int64), 0, image.shape[1] - 1)
-    c = np.concatenate([np.zeros((pings, 1)), np.cumsum(smooth, axis=1)], axis=1)
-    n = image.shape[1]
-    after_end = np.minimum(new_bin + persist, n)
-    before_start = np.maximum(new_bin - persist, 0)
-    after = (c[rows, after_end] - c[rows, new_bin]) / np.maximum(after_end - new_bin, 1)
-    before = (c[rows, new_bin] - c[rows, before_start]) / np.maximum(new_bin - before_start, 1)
+    new_bin = _bins(again, spacing_m)  # picks lie inside the ping
+    after = level.after(new_bin, persist)
+    before = level.before(new_bin, persist)
     # Any first pick from the surface range on may be the band (the echo starts within the waves of
     # the recorded depth, and a pick can land inside the band): the re-track, which no longer sees
     # a seabed there, decides.
     in_band = known & np.isfinite(picks) & (picks >= np.where(known, surface_m, np.inf) - tolerance)
     take = in_band & np.isfinite(again) & (again > picks + tolerance) & (after - before > np.log(MIN_SEABED_RISE))
     # Evidence for the line's test of the two readings (reject_surface_echo_on_sides).
-    first_bin = np.clip(np.nan_to_num(picks / spacing_m - 0.5, nan=0).astype(np.int64), 0, n - 1)
-    first_end = np.minimum(first_bin + persist, n)
-    after_first = (c[rows, first_end] - c[rows, first_bin]) / np.maximum(first_end - first_bin, 1)
+    after_first = level.after(_bins(picks, spacing_m), persist)
     out = np.where(take, again, picks)
     # Where the re-track found the seabed beyond the band in much of the line, the band is the band
     # in the other pings too: their surface picks are dropped, and the along-track cleaning bridges
     # them from their neighbours. Where it found it hardly anywhere, the first picks stand.
     rejected = in_band & ~take
-    if take.sum() >= MIN_REPICKED_SHARE * in_band.sum():
+    drop = take.any() and take.sum() >= MIN_REPICKED_SHARE * in_band.sum()
+    if drop:
         out = np.where(rejected, np.nan, out)
-    finding = SurfaceFinding(expected, count, pings, int(take.sum()), int(rejected.sum()) if take.any() else 0)
+    finding = SurfaceFinding(expected, count, pings, int(take.sum()), int(rejected.sum()) if drop else 0)
     return out, finding, (after[take], after_first[take])
 
 
@@ -248,8 +246,34 @@ def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str,
     confirmed = after.size > 0 and np.median(after) - np.median(after_first) > np.log(MIN_SEABED_RISE)
     out, findings = {}, {}
     for side, (new, finding, _) in results.items():
-        if confirmed or finding.expected_m is None or finding.at_surface < MIN_AT_SURFACE:
-            out[side], findings[side] = new, finding
-        else:
-            out[side], findings[side] = picks[side], SurfaceFinding(finding.expected_m, finding.at_surface, finding.pings, 0)
+        # Unconfirmed, a side keeps its first picks (where nothing was checked, they are what it returned).
+        out[side] = new if confirmed else picks[side]
+        findings[side] = finding if confirmed else dataclasses.replace(finding, repicked=0, dropped=0)
     return out, findings
+
+
+def _bins(range_m: np.ndarray, spacing_m: np.ndarray) -> np.ndarray:
+    """Index of the range bin whose centre is nearest each slant range (a pick gives its own bin); 0 where NaN."""
+    return np.round(np.nan_to_num(range_m / spacing_m - 0.5, nan=0.0)).astype(np.int64)
+
+
+class _WindowMeans:
+    """Means of each ping's values over windows of samples, from one cumulative sum."""
+
+    def __init__(self, values: np.ndarray) -> None:
+        self.n = values.shape[1]
+        self.rows = np.arange(values.shape[0])
+        self.cumulative = np.concatenate([np.zeros((values.shape[0], 1)), np.cumsum(values, axis=1)], axis=1)
+
+    def mean(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+        """Mean over samples ``[start, end)`` of each ping."""
+        c = self.cumulative
+        return (c[self.rows, end] - c[self.rows, start]) / np.maximum(end - start, 1)
+
+    def after(self, index: np.ndarray, width: int) -> np.ndarray:
+        """Mean over the ``width`` samples from ``index`` on (fewer at the end of the ping)."""
+        return self.mean(index, np.minimum(index + width, self.n))
+
+    def before(self, index: np.ndarray, width: int) -> np.ndarray:
+        """Mean over the ``width`` samples before ``index`` (fewer at the start of the ping)."""
+        return self.mean(np.maximum(index - width, 0), index)
