@@ -119,6 +119,9 @@ class FusedGrid:
     ``depth_m`` is the fused depth below the surface (NaN where no estimate), ``confidence`` the
     mean weight 1/sigma^2 of the estimates in the cell (1/m^2), ``count`` the number of estimates.
     Row 0 is the northern edge; ``transform`` maps (col, row) to (easting, northing).
+    ``notes`` are metadata for the outputs (e.g. the survey check's figures). ``depth_shift_m``,
+    when the survey check moved the map (:mod:`sssbathy.survey_check`), is per cell how far the
+    depth moved from what the estimator's points fused to (NaN: the estimator's cell was dropped).
     """
 
     depth_m: np.ndarray
@@ -127,11 +130,20 @@ class FusedGrid:
     transform: Affine
     crs: CRS
     resolution_m: float
+    notes: dict[str, str] = field(default_factory=dict)
+    depth_shift_m: np.ndarray | None = None
 
     @property
     def shape(self) -> tuple[int, int]:
         """(rows, cols)."""
         return (int(self.depth_m.shape[0]), int(self.depth_m.shape[1]))
+
+    def cells(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Row, column and an inside-the-grid mask of map points ``x, y`` (rows/cols clipped to the grid)."""
+        col = np.floor((np.asarray(x) - self.transform.c) / self.resolution_m).astype(np.int64)
+        row = np.floor((self.transform.f - np.asarray(y)) / self.resolution_m).astype(np.int64)
+        inside = (row >= 0) & (row < self.shape[0]) & (col >= 0) & (col < self.shape[1])
+        return np.clip(row, 0, self.shape[0] - 1), np.clip(col, 0, self.shape[1] - 1), inside
 
 
 @dataclass
@@ -142,3 +154,5 @@ class RunSummary:
     lines: list[dict[str, Any]] = field(default_factory=list)
     outputs: list[Path] = field(default_factory=list)
     skipped_lines: list[Path] = field(default_factory=list)
+    survey_check: Any = None
+    """The :class:`~sssbathy.survey_check.CheckResult` of the run, or None when no check ran."""

@@ -26,5 +26,7 @@ def command(pipeline: Path, overrides: tuple[str, ...]) -> None:
     if summary.grid is not None:
         g = summary.grid
         click.echo(f"grid {g.shape[1]} x {g.shape[0]} cells of {g.resolution_m} m in {g.crs.to_string()}")
+    if summary.survey_check is not None:
+        click.echo(summary.survey_check.describe())
     for path in summary.outputs:
         click.echo(f"wrote {path}")

@@ -67,6 +67,7 @@ class FcnEstimator(Estimator):
     """
 
     name = "estimators.fcn"
+    learned = True
     Options = FcnOptions
     options: FcnOptions
 

@@ -31,13 +31,14 @@ from sssbathy.pipeline.source import Location, PipelineSource
 from sssbathy.readers.paths import expand
 from sssbathy.registry import StageRegistry, default_registry
 from sssbathy.stages.base import ROLE_PREFIX, Stage
+from sssbathy.survey_check import MODES as SURVEY_CHECK_MODES
 
 log = logging.getLogger(__name__)
 
 PIPELINE_VERSION = 1
 SINGLE_SLOTS = ("reader", "sparse_depth", "estimator", "fuser")
 DEFAULT_TYPES = {"sparse_depth": "sparse.altimeter", "estimator": "estimators.flat", "fuser": "fusers.weighted"}
-TOP_KEYS = ("version", "crs", *SINGLE_SLOTS, "grid", "writers")
+TOP_KEYS = ("version", "crs", *SINGLE_SLOTS, "grid", "survey_check", "writers")
 GRID_KEYS = ("resolution_m", "aoi")
 DEFAULT_RESOLUTION_M = 0.5
 
@@ -65,6 +66,7 @@ class Pipeline:
     resolution_m: float
     aoi: BaseGeometry | None
     aoi_crs: CRS | None
+    survey_check: str = "blend"
     settings: dict[str, Any] = field(default_factory=dict)
     inputs: list[Path] = field(default_factory=list)
 
@@ -167,6 +169,12 @@ def validate(source: PipelineSource, registry: StageRegistry) -> Pipeline:
             except ConfigError as error:
                 problems.add(("grid", "aoi"), str(error))
 
+    survey_check = data.get("survey_check", "blend")
+    if survey_check is False:  # YAML reads a bare `off` as false
+        survey_check = "off"
+    if survey_check not in SURVEY_CHECK_MODES:
+        problems.add(("survey_check",), f"must be one of {', '.join(SURVEY_CHECK_MODES)}, got {survey_check!r}")
+
     inputs: list[Path] = []
     reader = specs.get("reader")
     if reader is not None:
@@ -191,6 +199,7 @@ def validate(source: PipelineSource, registry: StageRegistry) -> Pipeline:
         resolution_m=resolution,
         aoi=aoi,
         aoi_crs=aoi_crs,
+        survey_check=survey_check,
         settings=settings,
         inputs=inputs,
     )

@@ -18,6 +18,7 @@ from shapely.ops import transform as shapely_transform
 
 from sssbathy.crs import auto_crs
 from sssbathy.errors import DataError
+from sssbathy.estimators.sparse_interp import SparseInterpEstimator
 from sssbathy.footprint import line_footprint
 from sssbathy.geometry import place
 from sssbathy.pipeline.config import Pipeline
@@ -25,6 +26,7 @@ from sssbathy.association import associate, concat_soundings
 from sssbathy.products import LineProduct, RunSummary, Soundings, SparseDepth
 from sssbathy.progress import progress
 from sssbathy.stages.base import Estimator, Fuser, Reader, RunContext, SparseSource, Writer
+from sssbathy.survey_check import SurveyCheck
 from sssbathy.swath import Swath
 
 log = logging.getLogger(__name__)
@@ -72,15 +74,20 @@ def run_pipeline(pipeline: Pipeline) -> RunSummary:
         log.info("%d soundings from %d lines", survey_soundings.count, len(all_soundings))
         # Built once the output CRS is known (it may be "auto", resolved from the first line).
         fuser: Fuser = pipeline.fuser.cls(pipeline.fuser.options, context)  # type: ignore[assignment]
-        own = iter(all_soundings)
+        check = _survey_check(pipeline, estimator, context)
+        kept = [path for path in paths if path not in skipped]
 
         # Pass 2: estimate, place, fuse and write line by line.
         for index, path in enumerate(progress(paths, desc="lines", total=len(paths), unit="line")):
             if path in skipped:
                 continue
             swath = reader.read(path).to_crs(context.crs)
-            product = process_line(index, swath, next(own), survey_soundings, estimator)
+            line = kept.index(path)
+            product = process_line(index, swath, all_soundings[line], survey_soundings, estimator)
             fuser.add(product.points)
+            if check is not None:
+                others = all_soundings[:line] + all_soundings[line + 1:]
+                check.add_line(swath, SparseDepth(product.soundings, product.sparse_image), estimator, others)
             for writer in writers:
                 writer.write_line(product)
             summary.lines.append(
@@ -99,6 +106,8 @@ def run_pipeline(pipeline: Pipeline) -> RunSummary:
                 product.soundings.count, product.sparse_image.count, product.points.count,
             )
         summary.grid = fuser.result()
+        if check is not None:
+            summary.grid, summary.survey_check = check.finish(summary.grid)
         for writer in writers:
             summary.outputs.extend(writer.finish(summary.grid, summary))
     except BaseException:
@@ -116,6 +125,21 @@ def process_line(index: int, swath: Swath, soundings: Soundings, survey_sounding
     points = place(swath, estimate)
     footprint = line_footprint(swath, estimate)
     return LineProduct(index, swath, soundings, image, estimate, points, footprint)
+
+
+def _survey_check(pipeline: Pipeline, estimator: Estimator, context: RunContext) -> SurveyCheck | None:
+    """The survey check of a learned estimator's map (None for the baselines or ``survey_check: off``).
+
+    The reference map is fused by a second fuser of the pipeline's own type and options, so the
+    blend mixes two maps made the same way.
+    """
+    if pipeline.survey_check == "off" or not type(estimator).learned:
+        return None
+    reference = SparseInterpEstimator(SparseInterpEstimator.Options(), context)
+    reference_fuser = None
+    if pipeline.survey_check == "blend":
+        reference_fuser = pipeline.fuser.cls(pipeline.fuser.options, context)  # type: ignore[assignment]
+    return SurveyCheck(pipeline.survey_check, reference, reference_fuser)  # type: ignore[arg-type]
 
 
 def _aoi_in(pipeline: Pipeline, crs: CRS) -> BaseGeometry | None:

@@ -106,6 +106,9 @@ class Estimator(Stage, ABC):
     """Estimates per-pixel seabed depth and uncertainty from a waterfall and its soundings."""
 
     role = "estimator"
+    learned: ClassVar[bool] = False
+    """True for estimators whose depths come from training data (their maps get the survey check,
+    :mod:`sssbathy.survey_check`); the baselines' depths come from the survey's own soundings."""
 
     @abstractmethod
     def estimate(self, swath: Swath, sparse: SparseDepth) -> DepthEstimate:

@@ -100,5 +100,6 @@ def write_raster(path: Path, data: np.ndarray, grid: FusedGrid, kind: str, setti
                 SSSBATHY_PRODUCT=kind,
                 SSSBATHY_RESOLUTION_M=str(grid.resolution_m),
                 SSSBATHY_SETTINGS=json.dumps(settings, default=str, sort_keys=True),
+                **grid.notes,
             )
             dst.update_tags(1, UNIT=unit, POSITIVE="down" if kind == "depth" else "")

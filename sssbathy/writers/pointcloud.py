@@ -62,6 +62,8 @@ class PointCloudWriter(Writer):
         if path.suffix.lower() not in SUFFIXES:
             raise DataError(f"writers.pointcloud: {path}: unsupported point cloud suffix (use one of {', '.join(SUFFIXES)})")
         data = np.concatenate(self._parts) if self._parts else np.zeros((0, 5))
+        if grid is not None and grid.depth_shift_m is not None:
+            data = follow_grid(data, grid)
         if len(data) == 0:
             log.warning("writers.pointcloud: no points placed; %s not written", path)
             return []
@@ -76,6 +78,23 @@ class PointCloudWriter(Writer):
                 raise DataError(f"writers.pointcloud: {path}: open3d could not write the point cloud")
         log.info("wrote %d points to %s", len(data), path)
         return [path]
+
+
+def follow_grid(data: np.ndarray, grid: FusedGrid) -> np.ndarray:
+    """Rows ``x, y, depth, sigma, line`` moved with their cell where the survey check moved the map.
+
+    Every point of a cell moves by that cell's shift, so the points still fuse to the grid; points
+    whose cell the blend dropped (the estimator had no weight left) are dropped too.
+    """
+    row, col, inside = grid.cells(data[:, 0], data[:, 1])
+    shift = np.where(inside, grid.depth_shift_m[row, col], np.nan)  # type: ignore[index]
+    keep = np.isfinite(shift)
+    moved = data[keep].copy()
+    moved[:, 2] += shift[keep]
+    if not keep.all():
+        log.info("writers.pointcloud: %d points in cells the survey check gave to the interpolation left out",
+                 int((~keep).sum()))
+    return moved
 
 
 def confidence_colours(sigma: np.ndarray) -> np.ndarray:
