@@ -102,6 +102,7 @@ def pipeline_for(survey: Path, name: str, spec: dict, out: Path) -> Path:
         "estimator": spec["estimator"],
         "fuser": spec.get("fuser", {"type": "fusers.weighted"}),
         "grid": {"resolution_m": spec.get("resolution", 0.5)},
+        "survey_check": spec.get("survey_check", "blend"),
         "writers": [{"type": "writers.geotiff", "options": {"depth_path": str(out / f"{stem}.tif"),
                                                            "confidence_path": str(out / f"{stem}.conf.tif")}}],
     }
