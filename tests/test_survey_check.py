@@ -127,7 +127,7 @@ def test_a_deliberately_wrong_network_is_pulled_back_to_the_interpolation(survey
     _, interp_mae, _ = _run(survey, "interp", [])
     checked, checked_mae, depth = _run(survey, "wrong_checked", wrong)
     result = checked.survey_check
-    # At the hidden soundings the network is far off (its map alone is 1 m deep: benchmarks/survey_check.py) ...
+    # At the hidden soundings the network is far off (every depth it gives is about 1 m too deep) ...
     assert result.pixels >= 100 and result.estimator_mae_m > 2 * result.reference_mae_m
     assert result.ratio > 1.25 and result.applied_weight == 0.0
     assert checked_mae == pytest.approx(interp_mae, rel=0.05)  # ... and the checked map is the interpolation's

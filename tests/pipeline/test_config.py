@@ -171,3 +171,14 @@ def test_a_value_fitting_no_member_of_a_union_option_is_one_problem(tmp_path: Pa
     text = PIPELINE.replace("type: readers.npz", "type: readers.xtf")
     assert _problems(tmp_path, text, ["reader.options.layback=-3"]) == [
         "--set reader.options.layback: Input should be 'none' or 'recorded', or greater than or equal to 0 (got -3)"]
+
+
+def test_survey_check_modes(tmp_path: Path, flat_survey: Path) -> None:
+    path = tmp_path / "p.yaml"
+    path.write_text(PIPELINE)
+    assert load_pipeline(path).survey_check == "blend"
+    path.write_text(PIPELINE + "survey_check: off\n")  # YAML reads a bare off as false
+    assert load_pipeline(path).survey_check == "off"
+    assert load_pipeline(path, ["survey_check=report"]).survey_check == "report"
+    problems = _problems(tmp_path, PIPELINE + "survey_check: always\n")
+    assert len(problems) == 1 and "survey_check: must be one of blend, report, off, got 'always'" in problems[0]
