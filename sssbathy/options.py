@@ -47,13 +47,18 @@ class StageOptions(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
 
 
-def option(default: Any = ..., *, description: str, unit: str = "-", **constraints: Any) -> Any:
+def option(default: Any = ..., *, description: str, unit: str = "-", suffixes: tuple[str, ...] = (),
+           **constraints: Any) -> Any:
     """Declare an option field with its description and unit (``"-"`` when dimensionless).
 
     ``constraints`` are pydantic's (``gt``, ``ge``, ``le``, ...). Pass ``...`` as ``default``
-    for a required option.
+    for a required option. ``suffixes``: for a path option, the file suffixes (lower case, with
+    the dot) the stage can handle; another suffix fails validation, before any data is read.
     """
-    return Field(default, description=description, json_schema_extra={"unit": unit}, **constraints)
+    extra: dict[str, Any] = {"unit": unit}
+    if suffixes:
+        extra["suffixes"] = list(suffixes)
+    return Field(default, description=description, json_schema_extra=extra, **constraints)
 
 
 def field_unit(info: FieldInfo) -> str:
@@ -62,6 +67,14 @@ def field_unit(info: FieldInfo) -> str:
     if isinstance(extra, dict):
         return str(extra.get("unit", "-"))
     return "-"
+
+
+def field_suffixes(info: FieldInfo) -> tuple[str, ...]:
+    """The file suffixes declared for a path option (empty: any)."""
+    extra = info.json_schema_extra
+    if isinstance(extra, dict) and isinstance(extra.get("suffixes"), list):
+        return tuple(str(v) for v in extra["suffixes"])
+    return ()
 
 
 def path_role(info: FieldInfo) -> str | None:

@@ -9,7 +9,7 @@ from typing import Literal
 import numpy as np
 import torch
 
-from sssbathy.errors import ConfigError
+from sssbathy.errors import ConfigError, SssbathyError
 from sssbathy.estimators.flat import bridge_gaps
 from sssbathy.intensity import downsample_bins, downsample_mean_valid, normalize
 from sssbathy.nn.checkpoint import LoadedModel, load_checkpoint
@@ -75,23 +75,26 @@ class FcnEstimator(Estimator):
         super().__init__(options, context)
         self._loaded: dict[str, list[LoadedModel]] = {}
 
+    @classmethod
+    def check_options(cls, options: FcnOptions, base_dir: Path) -> list[tuple[str, str]]:  # type: ignore[override]
+        """Every weights file named exists, is an sssbathy checkpoint, matches its registered sha256
+        (shipped weights) and agrees with the other members: checked when the pipeline is validated."""
+        problems = []
+        for name in ("weights", "no_sparse_weights"):
+            spec = getattr(options, name)
+            if name == "no_sparse_weights" and spec == "none":
+                continue
+            try:
+                load_members(spec, base_dir)
+            except SssbathyError as error:
+                problems.append((name, str(error)))
+        return problems
+
     def members(self, spec: str | None = None) -> list[LoadedModel]:
         """The networks of ``spec`` (default: the ``weights`` option), loaded on first use and checked against their sha256."""
         spec = spec or self.options.weights
         if spec not in self._loaded:
-            if spec.startswith("builtin"):
-                files = builtin_members(spec)
-            else:
-                files = [(Path(p.strip()), None) for p in spec.split(",") if p.strip()]
-                if not files:
-                    raise ConfigError("estimators.fcn: no weights given")
-            members = [load_checkpoint(path, sha) for path, sha in files]
-            bins = {m.meta["bins"] for m in members}
-            if len(bins) != 1:
-                raise ConfigError(f"estimators.fcn: ensemble members disagree on range bins ({sorted(bins)})")
-            priors = {recorded_prior(m.meta) for m in members}
-            if len(priors) != 1:
-                raise ConfigError(f"estimators.fcn: ensemble members were trained with different priors ({', '.join(sorted(priors))})")
+            members = load_members(spec, self.context.base_dir)
             if self.options.threads:
                 torch.set_num_threads(self.options.threads)
             log.info("estimators.fcn: %d member(s) from %s", len(members), spec)
@@ -157,6 +160,36 @@ class FcnEstimator(Estimator):
             depth = np.where(valid, dz_full + swath.sensor_depth_m[:, None], np.nan)
             out[side] = (depth.astype(np.float32), np.where(valid, sd_full, np.nan).astype(np.float32))
         return DepthEstimate(out["port"][0], out["starboard"][0], out["port"][1], out["starboard"][1])
+
+
+def weight_files(spec: str, base_dir: Path) -> list[tuple[Path, str | None]]:
+    """The files (and registered sha256, for shipped weights) of a ``weights`` option value.
+
+    ``builtin...`` names shipped weights; anything else is checkpoint paths separated by commas,
+    relative ones resolved against ``base_dir`` (the pipeline file's folder, as for every path).
+    """
+    if spec.startswith("builtin"):
+        return [(path, sha) for path, sha in builtin_members(spec)]
+    files: list[tuple[Path, str | None]] = []
+    for part in spec.split(","):
+        if part.strip():
+            path = Path(part.strip()).expanduser()
+            files.append((path if path.is_absolute() else base_dir / path, None))
+    if not files:
+        raise ConfigError("estimators.fcn: no weights given")
+    return files
+
+
+def load_members(spec: str, base_dir: Path) -> list[LoadedModel]:
+    """The checkpoints of a ``weights`` value, loaded and checked to form one ensemble (same bins and prior)."""
+    members = [load_checkpoint(path, sha) for path, sha in weight_files(spec, base_dir)]
+    bins = {m.meta["bins"] for m in members}
+    if len(bins) != 1:
+        raise ConfigError(f"estimators.fcn: ensemble members disagree on range bins ({sorted(bins)})")
+    priors = {recorded_prior(m.meta) for m in members}
+    if len(priors) != 1:
+        raise ConfigError(f"estimators.fcn: ensemble members were trained with different priors ({', '.join(sorted(priors))})")
+    return members
 
 
 def combine_estimates(a: DepthEstimate, b: DepthEstimate) -> DepthEstimate:

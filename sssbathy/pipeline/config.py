@@ -26,7 +26,7 @@ from shapely.geometry.base import BaseGeometry
 
 from sssbathy.crs import AUTO, parse_crs
 from sssbathy.errors import ConfigError
-from sssbathy.options import StageOptions, path_role
+from sssbathy.options import StageOptions, field_suffixes, path_role
 from sssbathy.pipeline.source import Location, PipelineSource
 from sssbathy.readers.paths import expand
 from sssbathy.registry import StageRegistry, default_registry
@@ -256,6 +256,8 @@ def _stage(
                 problems.add(loc, f"{item['msg']} (got {item.get('input')!r})")
         return None
     _check_paths(options, (*location, "options"), problems, base_dir)
+    for option_name, message in cls.check_options(options, base_dir):
+        problems.add((*location, "options", option_name), message)
     return StageSpec(slot=slot, cls=cls, options=options)
 
 
@@ -345,6 +347,11 @@ def _check_paths(options: StageOptions, location: Location, problems: _Problems,
         elif role == "input" and not Path(value).is_file():
             problems.add(where, f"input file not found: {value}")
         elif role == "output":
+            suffixes = field_suffixes(info)
+            if suffixes and Path(value).suffix.lower() not in suffixes:
+                problems.add(where, f"{Path(value).name}: this writer cannot write {Path(value).suffix or 'files without a suffix'}"
+                                    f" (use {' or '.join(suffixes)})")
+                continue
             problem = writable_problem(Path(value))
             if problem:
                 problems.add(where, problem)

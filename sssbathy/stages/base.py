@@ -63,6 +63,15 @@ class Stage:
         self.context = context
 
     @classmethod
+    def check_options(cls, options: StageOptions, base_dir: Path) -> list[tuple[str, str]]:
+        """Checks of validated options that need more than their types, run by ``sssbathy validate``
+        before any data is read (e.g. that a weights file exists and is intact).
+
+        Returns ``(option name, problem)`` pairs; default none. ``base_dir`` is the pipeline's folder.
+        """
+        return []
+
+    @classmethod
     def summary(cls) -> str:
         """First line of the class docstring."""
         doc = inspect.getdoc(cls) or ""

@@ -16,7 +16,7 @@ from sssbathy.stages.base import RunContext, Writer
 
 
 class CoverageOptions(StageOptions):
-    path: OutputPath = option(description="GeoJSON file of line footprints")
+    path: OutputPath = option(description="GeoJSON file of line footprints", suffixes=(".geojson", ".json"))
 
 
 class CoverageWriter(Writer):

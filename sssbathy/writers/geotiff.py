@@ -19,6 +19,7 @@ from sssbathy.stages.base import Writer
 log = logging.getLogger(__name__)
 
 NODATA = -9999.0
+TIFF_SUFFIXES = (".tif", ".tiff")
 
 PROFILE = {
     "driver": "GTiff",
@@ -41,9 +42,9 @@ BANDS = {
 
 
 class GeoTiffOptions(StageOptions):
-    depth_path: OutputPath = option(description="depth raster to write")
-    confidence_path: OutputPath | None = option(None, description="confidence raster to write (none: skip)")
-    count_path: OutputPath | None = option(None, description="estimate-count raster to write (none: skip)")
+    depth_path: OutputPath = option(description="depth raster to write", suffixes=TIFF_SUFFIXES)
+    confidence_path: OutputPath | None = option(None, description="confidence raster to write (none: skip)", suffixes=TIFF_SUFFIXES)
+    count_path: OutputPath | None = option(None, description="estimate-count raster to write (none: skip)", suffixes=TIFF_SUFFIXES)
 
 
 class GeoTiffWriter(Writer):

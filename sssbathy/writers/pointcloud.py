@@ -19,7 +19,7 @@ SUFFIXES = (".ply", ".pcd", ".xyzn", ".xyzrgb", ".pts")
 
 
 class PointCloudOptions(StageOptions):
-    path: OutputPath = option(description="point cloud file; format from the suffix (.ply, .pcd, ...)")
+    path: OutputPath = option(description="point cloud file; format from the suffix (.ply, .pcd, ...)", suffixes=SUFFIXES)
     max_points: int = option(
         2_000_000,
         description="keep at most this many points per line (evenly decimated), to bound memory",

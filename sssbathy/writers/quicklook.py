@@ -15,7 +15,7 @@ log = logging.getLogger(__name__)
 
 
 class QuicklookOptions(StageOptions):
-    path: OutputPath = option(description="PNG file to write")
+    path: OutputPath = option(description="image file to write (PNG, or another format matplotlib writes)", suffixes=(".png", ".jpg", ".jpeg", ".pdf", ".svg"))
     title: str = option("sssbathy", description="title above the panels")
 
 

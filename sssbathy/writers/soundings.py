@@ -17,8 +17,8 @@ COLUMNS = ("easting", "northing", "depth_m", "sigma_m", "source", "line_file", "
 
 
 class SoundingsOptions(StageOptions):
-    csv_path: OutputPath | None = option(None, description="CSV table of the soundings (none: skip)")
-    geojson_path: OutputPath | None = option(None, description="GeoJSON point layer of the soundings (none: skip)")
+    csv_path: OutputPath | None = option(None, description="CSV table of the soundings (none: skip)", suffixes=(".csv",))
+    geojson_path: OutputPath | None = option(None, description="GeoJSON point layer of the soundings (none: skip)", suffixes=(".geojson", ".json"))
 
 
 class SoundingsWriter(Writer):

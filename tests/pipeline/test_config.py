@@ -182,3 +182,21 @@ def test_survey_check_modes(tmp_path: Path, flat_survey: Path) -> None:
     assert load_pipeline(path, ["survey_check=report"]).survey_check == "report"
     problems = _problems(tmp_path, PIPELINE + "survey_check: always\n")
     assert len(problems) == 1 and "survey_check: must be one of blend, report, off, got 'always'" in problems[0]
+
+
+def test_weights_and_output_suffixes_checked_before_any_data_is_read(tmp_path: Path, flat_survey: Path) -> None:
+    (tmp_path / "corrupt.pt").write_bytes(b"not a checkpoint" * 64)
+    text = PIPELINE.replace("estimator: {type: estimators.flat}",
+                            "estimator: {type: estimators.fcn, options: {weights: missing.pt, no_sparse_weights: corrupt.pt}}")
+    text = text.replace("path: out/points.ply", "path: out/points.las").replace("depth_path: out/depth.tif", "depth_path: out/depth.png")
+    problems = _problems(tmp_path, text)
+    assert len(problems) == 4, problems
+    joined = "\n".join(problems)
+    # Relative weights resolve against the pipeline file's folder, like every other path.
+    assert f"estimator.options.weights: {tmp_path / 'missing.pt'}: weights file not found" in joined
+    assert f"estimator.options.no_sparse_weights: {tmp_path / 'corrupt.pt'}: not an sssbathy checkpoint" in joined
+    assert "writers.1.options.path: points.las: this writer cannot write .las (use .ply or .pcd" in joined
+    assert "writers.0.options.depth_path: depth.png: this writer cannot write .png (use .tif or .tiff)" in joined
+    ok = PIPELINE.replace("estimator: {type: estimators.flat}", "estimator: {type: estimators.fcn, options: {weights: builtin}}")
+    (tmp_path / "ok.yaml").write_text(ok)
+    assert load_pipeline(tmp_path / "ok.yaml").estimator.cls.name == "estimators.fcn"
