@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import importlib
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from sssbathy.cli.main import cli
+from sssbathy.cli.main import COMMANDS, cli
 from sssbathy.formats.npz import load_swath
 from tests.pipeline.conftest import PIPELINE
 
@@ -118,3 +121,19 @@ def test_convert_round_trip(runner: CliRunner, tmp_path: Path, scotsman_xtf: Pat
     assert swath.n_pings == 460 and swath.port.dtype == np.uint16
     result = runner.invoke(cli, ["convert", str(scotsman_xtf), str(tmp_path / "line.tif")])
     assert result.exit_code == 2
+
+
+def test_lazy_command_table_matches_the_commands() -> None:
+    for name, (module, help_line) in COMMANDS.items():
+        command = importlib.import_module(module).command
+        assert command.name == name
+        assert command.get_short_help_str(200) == help_line
+
+
+def test_help_and_version_import_no_heavy_library() -> None:
+    code = ("import sys; from click.testing import CliRunner; from sssbathy.cli.main import cli; "
+            "r = CliRunner().invoke(cli, sys.argv[1:]); assert r.exit_code == 0, r.output; "
+            "heavy = [m for m in ('torch', 'scipy', 'matplotlib', 'open3d', 'rasterio') if m in sys.modules]; "
+            "assert not heavy, heavy")
+    for args in (["--help"], ["--version"]):
+        subprocess.run([sys.executable, "-c", code, *args], check=True)
