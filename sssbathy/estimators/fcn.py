@@ -4,23 +4,23 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-import torch
 
 from sssbathy.errors import ConfigError, SssbathyError
 from sssbathy.estimators.flat import bridge_gaps
 from sssbathy.intensity import downsample_bins, downsample_mean_valid, normalize
-from sssbathy.nn.checkpoint import LoadedModel, load_checkpoint
-from sssbathy.nn.infer import predict_side
 from sssbathy.nn.inputs import no_prior, recorded_prior, sparse_prior, to_metres, window_inputs
 from sssbathy.options import StageOptions, option
 from sssbathy.products import DepthEstimate, SparseDepth
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
 from sssbathy.stages.base import Estimator, RunContext
 from sssbathy.swath import Swath
-from sssbathy.weights import builtin_members
+from sssbathy.weights import builtin_members, verify_builtin
+
+if TYPE_CHECKING:
+    from sssbathy.nn.checkpoint import LoadedModel
 
 log = logging.getLogger(__name__)
 
@@ -85,7 +85,8 @@ class FcnEstimator(Estimator):
             if name == "no_sparse_weights" and spec == "none":
                 continue
             try:
-                load_members(spec, base_dir)
+                # Shipped weights: their registered sha256 proves them intact, without importing torch.
+                verify_builtin(spec) if spec.startswith("builtin") else load_members(spec, base_dir)
             except SssbathyError as error:
                 problems.append((name, str(error)))
         return problems
@@ -96,6 +97,8 @@ class FcnEstimator(Estimator):
         if spec not in self._loaded:
             members = load_members(spec, self.context.base_dir)
             if self.options.threads:
+                import torch  # noqa: PLC0415 (torch takes a second to import: only when the network runs)
+
                 torch.set_num_threads(self.options.threads)
             log.info("estimators.fcn: %d member(s) from %s", len(members), spec)
             self._loaded[spec] = members
@@ -146,6 +149,8 @@ class FcnEstimator(Estimator):
                 sp, _ = downsample_mean_valid(getattr(sparse.image, side), getattr(sparse.image, f"{side}_mask"), bins, 1e-9)
             prior, distance = no_prior(intensity.shape) if zero_sparse else sparse_prior(swath, sparse, side, bins, recorded_prior(members[0].meta))
             x = window_inputs(intensity, sp, prior, distance, swath.slant_range_m)
+            from sssbathy.nn.infer import predict_side  # noqa: PLC0415 (imports torch)
+
             mean, std = predict_side([m.model for m in members], x, window=window, overlap=self.options.overlap,
                                      batch=self.options.batch)
             dz = to_metres(mean, swath.slant_range_m)
@@ -182,6 +187,8 @@ def weight_files(spec: str, base_dir: Path) -> list[tuple[Path, str | None]]:
 
 def load_members(spec: str, base_dir: Path) -> list[LoadedModel]:
     """The checkpoints of a ``weights`` value, loaded and checked to form one ensemble (same bins and prior)."""
+    from sssbathy.nn.checkpoint import load_checkpoint  # noqa: PLC0415 (imports torch)
+
     members = [load_checkpoint(path, sha) for path, sha in weight_files(spec, base_dir)]
     bins = {m.meta["bins"] for m in members}
     if len(bins) != 1:

@@ -3,9 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.interpolate import LinearNDInterpolator, NearestNDInterpolator
-from scipy.ndimage import median_filter
-from scipy.spatial import cKDTree
 
 from sssbathy.errors import DataError
 from sssbathy.estimators.flat import bridge_gaps, nadir_depth
@@ -85,6 +82,12 @@ def sparse_surface(swath: Swath, sparse: SparseDepth, side: str, r_s: np.ndarray
     ``r_s`` may be at the line's samples or at coarser range bins. The distance is measured in the
     same plane as the interpolation.
     """
+    # scipy is imported here, not at the top: it takes a third of a second, and listing or
+    # validating stages should not pay it.
+    from scipy.interpolate import LinearNDInterpolator, NearestNDInterpolator  # noqa: PLC0415
+    from scipy.ndimage import median_filter  # noqa: PLC0415
+    from scipy.spatial import cKDTree  # noqa: PLC0415
+
     along = np.r_[0.0, np.cumsum(np.hypot(np.diff(swath.x), np.diff(swath.y)))]
     nadir = bridge_gaps(nadir_depth(swath, sparse) - swath.sensor_depth_m, 10**9)
     has = np.isfinite(nadir)

@@ -6,11 +6,12 @@ with a sha256 that is checked on every load, and to how they were trained.
 
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 from typing import Any
 
-from sssbathy.errors import ConfigError
+from sssbathy.errors import ConfigError, DataFileError
 
 WEIGHTS_DIR = Path(__file__).resolve().parent
 REGISTRY = WEIGHTS_DIR / "registry.json"
@@ -30,3 +31,13 @@ def builtin_members(name: str) -> list[tuple[Path, str]]:
         known = ", ".join(sorted(entries)) or "none"
         raise ConfigError(f"no shipped weights named {name!r} (shipped: {known})")
     return [(WEIGHTS_DIR / m["file"], m["sha256"]) for m in entries[name]["members"]]
+
+
+def verify_builtin(name: str) -> None:
+    """Check that every member file of the shipped weights ``name`` is there and matches its sha256."""
+    for path, expected in builtin_members(name):
+        if not path.is_file():
+            raise DataFileError(f"{path}: shipped weights file missing (reinstall sssbathy)")
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()
+        if digest != expected:
+            raise DataFileError(f"{path}: weights sha256 {digest[:12]}... does not match the registered {expected[:12]}...")
