@@ -10,12 +10,14 @@ from sssbathy.pipeline import load_pipeline, run_pipeline
 
 
 @click.command("run")
-@click.argument("pipeline", type=click.Path(path_type=Path, dir_okay=False))
+@click.argument("pipeline", type=click.Path(path_type=Path, dir_okay=False, allow_dash=True))
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE",
               help="Override a pipeline value, e.g. --set estimator.options.slope_prior_deg=3 (repeatable).")
-def command(pipeline: Path, overrides: tuple[str, ...]) -> None:
+@click.option("--out", "out_dir", type=click.Path(path_type=Path, file_okay=False), default=None,
+              help="Write every output into this folder (under its own file name) instead of where the pipeline says.")
+def command(pipeline: Path, overrides: tuple[str, ...], out_dir: Path | None) -> None:
     """Run PIPELINE (a YAML file) and write its outputs."""
-    spec = load_pipeline(pipeline, list(overrides))
+    spec = load_pipeline(pipeline, list(overrides), out_dir=out_dir)
     summary = run_pipeline(spec)
     lines = len(summary.lines)
     pings = sum(line["pings"] for line in summary.lines)

@@ -12,7 +12,7 @@ from sssbathy.pipeline import load_pipeline
 
 
 @click.command("validate")
-@click.argument("pipeline", type=click.Path(path_type=Path, dir_okay=False))
+@click.argument("pipeline", type=click.Path(path_type=Path, dir_okay=False, allow_dash=True))
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help="Override a pipeline value (repeatable).")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
 def command(pipeline: Path, overrides: tuple[str, ...], as_json: bool) -> None:

@@ -92,22 +92,26 @@ class _Problems:
 
 
 def load_pipeline(
-    path: Path, overrides: list[str] | None = None, registry: StageRegistry | None = None
+    path: Path, overrides: list[str] | None = None, registry: StageRegistry | None = None, out_dir: Path | None = None
 ) -> Pipeline:
-    """Read, override and validate a pipeline file; ConfigError listing every problem found."""
+    """Read, override and validate a pipeline file (``-``: standard input); ConfigError listing every problem found.
+
+    ``out_dir``: every writer's output goes into this folder under its own file name (``run --out``).
+    """
     source = PipelineSource.from_file(path)
     for assignment in overrides or []:
         source.apply_override(assignment)
-    return validate(source, registry or default_registry())
+    return validate(source, registry or default_registry(), out_dir)
 
 
-def validate(source: PipelineSource, registry: StageRegistry) -> Pipeline:
+def validate(source: PipelineSource, registry: StageRegistry, out_dir: Path | None = None) -> Pipeline:
     """Validate parsed pipeline data (see module docs)."""
     problems = _Problems(source)
     data = source.data
     if not isinstance(data, dict):
         raise ConfigError(f"{source.path}: a pipeline must be a mapping of roles (reader, estimator, ...)")
     base_dir = source.path.absolute().parent
+    outputs_into = None if out_dir is None else out_dir.expanduser().absolute()
 
     for key in data:
         if key not in TOP_KEYS:
@@ -137,7 +141,7 @@ def validate(source: PipelineSource, registry: StageRegistry) -> Pipeline:
             problems.add((), f"missing '{slot}' stage")
             specs[slot] = None
             continue
-        specs[slot] = _stage(entry, (slot,), slot, registry, problems, base_dir)
+        specs[slot] = _stage(entry, (slot,), slot, registry, problems, base_dir, outputs_into)
 
     writers: list[StageSpec] = []
     raw_writers = data.get("writers")
@@ -145,7 +149,7 @@ def validate(source: PipelineSource, registry: StageRegistry) -> Pipeline:
         problems.add(("writers",) if "writers" in data else (), "'writers' must be a non-empty list of writer stages")
     else:
         for i, entry in enumerate(raw_writers):
-            spec = _stage(entry, ("writers", i), "writers", registry, problems, base_dir)
+            spec = _stage(entry, ("writers", i), "writers", registry, problems, base_dir, outputs_into)
             if spec is not None:
                 writers.append(spec)
         _check_distinct_outputs(writers, problems)
@@ -179,6 +183,7 @@ def validate(source: PipelineSource, registry: StageRegistry) -> Pipeline:
     reader = specs.get("reader")
     if reader is not None:
         inputs = expand(getattr(reader.options, "paths", []), base_dir)[0]
+    _check_outputs_spare_inputs(writers, [*inputs, source.path], problems)
 
     if problems.items:
         count = len(problems.items)
@@ -206,7 +211,8 @@ def validate(source: PipelineSource, registry: StageRegistry) -> Pipeline:
 
 
 def _stage(
-    entry: Any, location: Location, slot: str, registry: StageRegistry, problems: _Problems, base_dir: Path
+    entry: Any, location: Location, slot: str, registry: StageRegistry, problems: _Problems, base_dir: Path,
+    out_dir: Path | None = None,
 ) -> StageSpec | None:
     if isinstance(entry, str):
         entry = {"type": entry}
@@ -240,7 +246,7 @@ def _stage(
     previous = problems.source.replaced_types.get(location)
     if previous is not None:
         raw_options = _options_kept_for(raw_options, cls, previous, location, problems.source)
-    resolved = _resolve_paths(cls.Options, raw_options, base_dir)
+    resolved = _resolve_paths(cls.Options, raw_options, base_dir, out_dir)
     try:
         options = cls.Options.model_validate(resolved)
     except ValidationError as error:
@@ -311,8 +317,9 @@ def _options_kept_for(raw_options: dict[str, Any], cls: type[Stage], previous: s
     return kept
 
 
-def _resolve_paths(model: type[StageOptions], raw: dict[str, Any], base_dir: Path) -> dict[str, Any]:
-    """Make relative path options absolute against the pipeline's folder."""
+def _resolve_paths(model: type[StageOptions], raw: dict[str, Any], base_dir: Path,
+                   out_dir: Path | None = None) -> dict[str, Any]:
+    """Make relative path options absolute against the pipeline's folder (outputs into ``out_dir`` if given)."""
     out = dict(raw)
     for name, info in model.model_fields.items():
         role = path_role(info)
@@ -324,7 +331,10 @@ def _resolve_paths(model: type[StageOptions], raw: dict[str, Any], base_dir: Pat
             if isinstance(values, list):
                 out[name] = [str(_absolute(str(v), base_dir)) for v in values]
         elif isinstance(value, (str, Path)):
-            out[name] = str(_absolute(str(value), base_dir))
+            if role == "output" and out_dir is not None:
+                out[name] = str(out_dir / Path(str(value)).name)
+            else:
+                out[name] = str(_absolute(str(value), base_dir))
     return out
 
 
@@ -383,6 +393,16 @@ def _check_distinct_outputs(writers: list[StageSpec], problems: _Problems) -> No
                 if key in seen:
                     problems.add(("writers", i, "options", name), f"{value} is also written by writers.{seen[key]}")
                 seen[key] = i
+
+
+def _check_outputs_spare_inputs(writers: list[StageSpec], inputs: list[Path], problems: _Problems) -> None:
+    """No writer may write over an input file or the pipeline itself (it would be replaced by the output)."""
+    protected = {path.resolve() for path in inputs if str(path) != "-"}
+    for i, spec in enumerate(writers):
+        for name, info in type(spec.options).model_fields.items():
+            value = getattr(spec.options, name)
+            if path_role(info) == "output" and value is not None and Path(value).resolve() in protected:
+                problems.add(("writers", i, "options", name), f"{value} is an input of this pipeline; it would be overwritten")
 
 
 def parse_aoi(value: str, base_dir: Path) -> tuple[BaseGeometry, CRS | None]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -10,6 +11,22 @@ import yaml
 from sssbathy.errors import ConfigError
 
 Location = tuple[str | int, ...]
+
+
+# Files a user may pass where a pipeline is expected, and what they are.
+DATA_SUFFIXES = {
+    ".xtf": "an XTF survey line", ".npz": "an npz survey line", ".tif": "a raster", ".tiff": "a raster",
+    ".ply": "a point cloud", ".pcd": "a point cloud", ".geojson": "a GeoJSON layer", ".csv": "a table",
+    ".png": "an image", ".pt": "a network checkpoint",
+}
+
+
+def _not_a_pipeline(path: Path, kind: str) -> str:
+    what = "a binary file" if kind == "binary" else kind
+    hint = (f"`sssbathy info {path}` describes it; a pipeline names it under reader.options.paths"
+            if kind in ("an XTF survey line", "an npz survey line", "binary") else "it is not a pipeline")
+    return (f"{path}: {what}, not a pipeline (YAML); {hint} (see examples/quickstart.yaml, or "
+            "`sssbathy run -` to read a pipeline from standard input)")
 
 
 class PipelineSource:
@@ -25,11 +42,23 @@ class PipelineSource:
 
     @classmethod
     def from_file(cls, path: Path) -> PipelineSource:
-        """Parse ``path``; ConfigError with the line of any YAML syntax error."""
+        """Parse ``path`` (``-``: standard input); ConfigError with the line of any YAML syntax error,
+        and one that says what to do when ``path`` is a survey or output file instead of a pipeline."""
+        if str(path) == "-":
+            return cls.from_text(sys.stdin.read(), path)
+        kind = DATA_SUFFIXES.get(path.suffix.lower())
+        if kind is not None and path.is_file():
+            raise ConfigError(_not_a_pipeline(path, kind))
         try:
-            text = path.read_text()
+            raw = path.read_bytes()
         except OSError as error:
             raise ConfigError(f"{path}: cannot read pipeline: {error.strerror or error}") from error
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError:
+            raise ConfigError(_not_a_pipeline(path, "binary")) from None
+        if "\x00" in text:
+            raise ConfigError(_not_a_pipeline(path, "binary"))
         return cls.from_text(text, path)
 
     @classmethod

@@ -137,3 +137,37 @@ def test_help_and_version_import_no_heavy_library() -> None:
             "assert not heavy, heavy")
     for args in (["--help"], ["--version"]):
         subprocess.run([sys.executable, "-c", code, *args], check=True)
+
+
+@pytest.mark.parametrize("command", ["run", "validate"])
+def test_a_data_file_instead_of_a_pipeline_says_what_to_do(runner: CliRunner, tmp_path: Path, scotsman_xtf: Path,
+                                                           command: str) -> None:
+    result = runner.invoke(cli, [command, str(scotsman_xtf)])
+    assert result.exit_code == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "an XTF survey line, not a pipeline (YAML)" in lines[0]
+    assert f"sssbathy info {scotsman_xtf}" in lines[0]
+    binary = tmp_path / "p.yaml"
+    binary.write_bytes(scotsman_xtf.read_bytes()[:4096])
+    result = runner.invoke(cli, [command, str(binary)])
+    assert result.exit_code == 2 and "a binary file, not a pipeline" in result.stderr
+
+
+def test_run_reads_the_pipeline_from_stdin_and_out_moves_every_output(runner: CliRunner, pipeline_file: Path,
+                                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(pipeline_file.parent)  # relative paths of a pipeline on stdin resolve against the working folder
+    out = pipeline_file.parent / "elsewhere"
+    result = runner.invoke(cli, ["-q", "run", "-", "--out", str(out)], input=pipeline_file.read_text())
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in out.iterdir()) == ["confidence.tif", "count.tif", "coverage.geojson", "depth.tif", "points.ply"]
+    assert not (pipeline_file.parent / "out").exists()
+
+
+def test_an_output_over_an_input_is_refused(runner: CliRunner, pipeline_file: Path) -> None:
+    text = pipeline_file.read_text().replace("path: out/points.ply", "path: pipeline.yaml")
+    text = text.replace("depth_path: out/depth.tif", "depth_path: lines/line_01.npz")
+    pipeline_file.write_text(text)
+    result = runner.invoke(cli, ["validate", str(pipeline_file)])
+    assert result.exit_code == 2
+    assert "lines/line_01.npz is an input of this pipeline; it would be overwritten" in result.stderr
+    assert "pipeline.yaml is an input of this pipeline; it would be overwritten" in result.stderr
