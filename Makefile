@@ -30,12 +30,13 @@ system-deps:
 		fi; \
 	fi
 
-# torch is installed first and pinned, so that pip takes the CPU wheel and never a CUDA build.
-$(STAMP): pyproject.toml | system-deps
+# Every package at the version in constraints.txt (pyproject.toml has ranges). torch is installed
+# first, so that pip takes the CPU wheel and never a CUDA build.
+$(STAMP): pyproject.toml constraints.txt | system-deps
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet torch==2.13.0
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -c constraints.txt torch
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[test]'
 	touch $(STAMP)
 
 clean:
