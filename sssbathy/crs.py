@@ -21,6 +21,28 @@ def parse_crs(value: str | int) -> CRS:
     return crs
 
 
+INSTANTANEOUS_WATER_LEVEL = {"down": "EPSG:5831 (Instantaneous Water Level depth)",
+                             "up": "EPSG:5829 (Instantaneous Water Level height)"}
+"""The vertical CRSs that say what sssbathy's values are: relative to the water surface at survey time."""
+
+
+def vertical_direction(crs: CRS | None) -> str | None:
+    """``"up"`` or ``"down"`` for a compound CRS's vertical axis; None for a horizontal-only CRS."""
+    if crs is None or not crs.is_compound:
+        return None
+    for sub in crs.sub_crs_list:
+        if sub.is_vertical and sub.axis_info:
+            return sub.axis_info[0].direction.lower()
+    return None
+
+
+def horizontal_crs(crs: CRS | None) -> CRS | None:
+    """The horizontal part of a compound CRS (the CRS itself otherwise): what positions are computed in."""
+    if crs is None or not crs.is_compound:
+        return crs
+    return next(sub for sub in crs.sub_crs_list if not sub.is_vertical)
+
+
 def utm_crs_for(lon: float, lat: float) -> CRS:
     """WGS84 / UTM zone CRS (EPSG 326xx north, 327xx south) that contains ``lon``, ``lat``."""
     infos = query_utm_crs_info(

@@ -138,6 +138,18 @@ class FusedGrid:
         """(rows, cols)."""
         return (int(self.depth_m.shape[0]), int(self.depth_m.shape[1]))
 
+    @property
+    def uncertainty_m(self) -> np.ndarray:
+        """One-sigma uncertainty per cell, metres: ``1 / sqrt(confidence)``.
+
+        The root of the harmonic mean of the estimates' variances. It does not shrink with the
+        count: the estimates that fall in one cell are neighbouring pixels of a few lines, whose
+        errors are largely shared, so treating them as independent (``1 / sqrt(sum 1/sigma^2)``)
+        would claim far more than the data holds.
+        """
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(self.confidence > 0, 1.0 / np.sqrt(self.confidence), np.nan).astype(np.float32)
+
     def cells(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Row, column and an inside-the-grid mask of map points ``x, y`` (rows/cols clipped to the grid)."""
         col = np.floor((np.asarray(x) - self.transform.c) / self.resolution_m).astype(np.int64)

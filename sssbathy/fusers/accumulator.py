@@ -154,28 +154,41 @@ class CellAccumulator:
         return len(self._tiles) * 4 * TILE * TILE * 8
 
     def grid(self, crs: CRS, aoi: BaseGeometry | None = None) -> FusedGrid | None:
-        """Assemble the tiles into one north-up grid cropped to the cells with data."""
+        """Assemble the tiles into one north-up grid: the cells with data, or, with an ``aoi``, its
+        bounds snapped outward to the lattice, so that every run over the same AOI at the same
+        resolution has the same transform and shape, whichever cells got data."""
         if not self._tiles:
             return None
-        keys = np.array(list(self._tiles))
-        tx0, ty0 = keys.min(axis=0)
-        tx1, ty1 = keys.max(axis=0)
-        width, height = (tx1 - tx0 + 1) * TILE, (ty1 - ty0 + 1) * TILE
-        planes = np.zeros((4, height, width), dtype=np.float64)
+        res = self.resolution_m
+        if aoi is not None:
+            minx, miny, maxx, maxy = aoi.bounds
+            ix0, iy0 = int(np.floor(minx / res)), int(np.floor(miny / res))
+            ix1, iy1 = int(np.ceil(maxx / res)), int(np.ceil(maxy / res))  # exclusive
+        else:
+            keys = np.array(list(self._tiles))
+            ix0, iy0 = (keys.min(axis=0) * TILE).tolist()
+            ix1, iy1 = ((keys.max(axis=0) + 1) * TILE).tolist()
+        width, height = ix1 - ix0, iy1 - iy0
+        planes = np.zeros((4, height, width), dtype=np.float64)  # row 0 is the southern edge here
         for (tx, ty), tile in self._tiles.items():
-            col = (tx - tx0) * TILE
-            row = (ty - ty0) * TILE  # row counted from the south here; flipped below
+            gx0, gy0 = max(ix0, tx * TILE), max(iy0, ty * TILE)
+            gx1, gy1 = min(ix1, (tx + 1) * TILE), min(iy1, (ty + 1) * TILE)
+            if gx0 >= gx1 or gy0 >= gy1:
+                continue
+            inner = (slice(gy0 - ty * TILE, gy1 - ty * TILE), slice(gx0 - tx * TILE, gx1 - tx * TILE))
             for plane, values in zip(planes, (tile.count, tile.sum_w, tile.sum_wz, tile.sum_inv_var)):
-                plane[row : row + TILE, col : col + TILE] = values.reshape(TILE, TILE)
+                plane[gy0 - iy0 : gy1 - iy0, gx0 - ix0 : gx1 - ix0] = values.reshape(TILE, TILE)[inner]
         planes = planes[:, ::-1, :]  # north up
         count, sum_w, sum_wz, sum_inv_var = planes
-        rows = np.flatnonzero(count.any(axis=1))
-        cols = np.flatnonzero(count.any(axis=0))
-        r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+        if aoi is None:  # crop to the cells with data
+            rows = np.flatnonzero(count.any(axis=1))
+            cols = np.flatnonzero(count.any(axis=0))
+            r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+        else:
+            r0, r1, c0, c1 = 0, height, 0, width
         count, sum_w, sum_wz, sum_inv_var = (p[r0:r1, c0:c1] for p in (count, sum_w, sum_wz, sum_inv_var))
-        res = self.resolution_m
-        top_iy = ty0 * TILE + height - r0  # iy of the cell row above the top row
-        transform = Affine(res, 0.0, (tx0 * TILE + c0) * res, 0.0, -res, top_iy * res)
+        top_iy = iy1 - r0  # iy of the cell row above the top row
+        transform = Affine(res, 0.0, (ix0 + c0) * res, 0.0, -res, top_iy * res)
         with np.errstate(invalid="ignore", divide="ignore"):
             has = (count > 0) & (sum_w > 0)
             depth = np.where(has, sum_wz / np.where(has, sum_w, 1.0), np.nan)

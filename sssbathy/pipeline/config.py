@@ -24,7 +24,7 @@ from pyproj import CRS
 from shapely.geometry import shape
 from shapely.geometry.base import BaseGeometry
 
-from sssbathy.crs import AUTO, parse_crs
+from sssbathy.crs import AUTO, INSTANTANEOUS_WATER_LEVEL, parse_crs, vertical_direction
 from sssbathy.errors import ConfigError
 from sssbathy.options import StageOptions, field_suffixes, path_role
 from sssbathy.pipeline.source import Location, PipelineSource
@@ -153,6 +153,7 @@ def validate(source: PipelineSource, registry: StageRegistry, out_dir: Path | No
             if spec is not None:
                 writers.append(spec)
         _check_distinct_outputs(writers, problems)
+        _check_vertical_axis(crs, raw_crs, writers, problems)
 
     grid = data.get("grid") or {}
     resolution, aoi, aoi_crs = DEFAULT_RESOLUTION_M, None, None
@@ -393,6 +394,29 @@ def _check_distinct_outputs(writers: list[StageSpec], problems: _Problems) -> No
                 if key in seen:
                     problems.add(("writers", i, "options", name), f"{value} is also written by writers.{seen[key]}")
                 seen[key] = i
+
+
+def _check_vertical_axis(crs: CRS | None, raw_crs: Any, writers: list[StageSpec], problems: _Problems) -> None:
+    """A compound CRS's vertical axis must point the way the writers' values do.
+
+    sssbathy's values are relative to the water surface at survey time (no tide or datum
+    reduction), which is EPSG:5831 (depth, down) or EPSG:5829 (height, up); another vertical
+    datum in the same direction is accepted with a warning, one in the other direction refused.
+    """
+    direction = vertical_direction(crs)
+    if direction is None:
+        return
+    for i, spec in enumerate(writers):
+        wanted = spec.cls.vertical_direction(spec.options)
+        if wanted is not None and wanted != direction:
+            problems.add(("crs",), f"{raw_crs!r} has a vertical axis pointing {direction}, but writers.{i} ({spec.cls.name}) "
+                                   f"writes values positive {wanted}; use {INSTANTANEOUS_WATER_LEVEL[wanted]} or the "
+                                   f"horizontal CRS alone")
+    assert crs is not None
+    vertical = next(sub for sub in crs.sub_crs_list if sub.is_vertical)
+    if vertical.to_epsg() not in (5831, 5829):
+        log.warning("crs %s: values are relative to the water surface at survey time; sssbathy does not reduce them to "
+                    "%s (EPSG:5831 / 5829 say what they are)", raw_crs, vertical.name)
 
 
 def _check_outputs_spare_inputs(writers: list[StageSpec], inputs: list[Path], problems: _Problems) -> None:

@@ -16,7 +16,7 @@ from shapely.geometry import LineString, Point
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import transform as shapely_transform
 
-from sssbathy.crs import auto_crs
+from sssbathy.crs import auto_crs, horizontal_crs
 from sssbathy.errors import DataError
 from sssbathy.estimators.sparse_interp import SparseInterpEstimator
 from sssbathy.footprint import line_footprint
@@ -35,7 +35,7 @@ log = logging.getLogger(__name__)
 def run_pipeline(pipeline: Pipeline) -> RunSummary:
     """Run ``pipeline`` and return what it produced; writers clean up if anything fails."""
     context = RunContext(
-        crs=pipeline.crs,
+        crs=horizontal_crs(pipeline.crs),  # positions are computed in the horizontal part of a compound CRS
         resolution_m=pipeline.resolution_m,
         settings=pipeline.settings,
         base_dir=pipeline.base_dir,
@@ -45,8 +45,8 @@ def run_pipeline(pipeline: Pipeline) -> RunSummary:
     estimator: Estimator = pipeline.estimator.cls(pipeline.estimator.options, context)  # type: ignore[assignment]
     writers: list[Writer] = [spec.cls(spec.options, context) for spec in pipeline.writers]  # type: ignore[misc]
     summary = RunSummary(grid=None)
-    if pipeline.crs is not None:
-        context.aoi = _aoi_in(pipeline, pipeline.crs)
+    if context.crs is not None:
+        context.aoi = _aoi_in(pipeline, context.crs)
     paths = reader.paths()
     if not paths:
         raise DataError(f"{pipeline.path}: the reader matched no files")
@@ -108,6 +108,8 @@ def run_pipeline(pipeline: Pipeline) -> RunSummary:
         summary.grid = fuser.result()
         if check is not None:
             summary.grid, summary.survey_check = check.finish(summary.grid)
+        if summary.grid is not None and pipeline.crs is not None and pipeline.crs.is_compound:
+            summary.grid.crs = pipeline.crs  # the outputs carry the vertical part too
         for writer in writers:
             summary.outputs.extend(writer.finish(summary.grid, summary))
     except BaseException:

@@ -152,6 +152,14 @@ class Writer(Stage, ABC):
         """Files this writer will create (checked for writability before the run)."""
         return []
 
+    @classmethod
+    def vertical_direction(cls, options: StageOptions) -> str | None:
+        """Which way the writer's vertical values point, ``"up"`` or ``"down"`` (None: it writes none).
+
+        Validation refuses a compound output CRS whose vertical axis points the other way.
+        """
+        return None
+
     def write_line(self, product: LineProduct) -> None:
         """Receive one finished line (default: nothing)."""
 

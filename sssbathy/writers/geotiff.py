@@ -1,10 +1,11 @@
-"""``writers.geotiff``: float32 depth, confidence and count rasters that GDAL and QGIS read."""
+"""``writers.geotiff``: depth, uncertainty, confidence and count rasters (Cloud Optimized GeoTIFF) that GDAL and QGIS read."""
 
 from __future__ import annotations
 
 import json
 import logging
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 import rasterio
@@ -35,61 +36,94 @@ PROFILE = {
 }
 
 BANDS = {
-    "depth": ("depth below the water surface, positive down", "m"),
+    "depth": ("depth below the water surface at survey time, positive down", "m"),
+    "elevation": ("elevation relative to the water surface at survey time, positive up", "m"),
+    "uncertainty": ("one-sigma uncertainty of the depth: 1 / sqrt(mean of 1/sigma^2 of the estimates in the cell)", "m"),
     "confidence": ("mean of 1/sigma^2 of the estimates in the cell", "m^-2"),
     "count": ("number of estimates fused in the cell", "1"),
 }
+COUNT_DTYPE = "uint32"  # nodata 0: a cell with no estimate has a count of 0
+
+VERTICAL_REFERENCE = ("the water surface at survey time (sensor depth + slant-range geometry); no tide, sound-speed "
+                      "profile or datum reduction is applied")
 
 
 class GeoTiffOptions(StageOptions):
-    depth_path: OutputPath = option(description="depth raster to write", suffixes=TIFF_SUFFIXES)
-    confidence_path: OutputPath | None = option(None, description="confidence raster to write (none: skip)", suffixes=TIFF_SUFFIXES)
+    depth_path: OutputPath = option(description="depth raster to write (elevation with elevation_up)", suffixes=TIFF_SUFFIXES)
+    uncertainty_path: OutputPath | None = option(
+        None, description="one-sigma depth uncertainty raster, metres (none: skip)", suffixes=TIFF_SUFFIXES)
+    confidence_path: OutputPath | None = option(
+        None, description="confidence raster, mean 1/sigma^2 in m^-2 (none: skip)", suffixes=TIFF_SUFFIXES)
     count_path: OutputPath | None = option(None, description="estimate-count raster to write (none: skip)", suffixes=TIFF_SUFFIXES)
+    layout: Literal["cog", "tiled"] = option(
+        "cog", description="'cog': Cloud Optimized GeoTIFF with overviews (GDAL's COG driver); 'tiled': plain tiled GeoTIFF")
+    elevation_up: bool = option(
+        False, description="write elevation (negative depth, positive up) instead of depth positive down")
 
 
 class GeoTiffWriter(Writer):
-    """Write the fused grid as tiled, deflate-compressed float32 GeoTIFFs with CRS and nodata.
+    """Write the fused grid as GeoTIFFs (Cloud Optimized, with overviews, by default) that GDAL and QGIS read.
 
-    Cells without an estimate are nodata (-9999), never 0. Each file carries a band description,
-    a unit and the run's settings (as JSON) in its metadata tags.
+    Depth (or elevation) and uncertainty are float32 in metres with nodata -9999, never 0; the
+    count is an unsigned integer with nodata 0. Each file carries a band description, a unit, the
+    vertical reference (the water surface at survey time: no tide or datum reduction), the run's
+    settings (as JSON) and, for a learned estimator, the survey check's figures in its tags.
     """
 
     name = "writers.geotiff"
     Options = GeoTiffOptions
     options: GeoTiffOptions
 
+    @classmethod
+    def vertical_direction(cls, options: GeoTiffOptions) -> str:  # type: ignore[override]
+        return "up" if options.elevation_up else "down"
+
     def outputs(self) -> list[Path]:
         o = self.options
-        return [p for p in (o.depth_path, o.confidence_path, o.count_path) if p is not None]
+        return [p for p in (o.depth_path, o.uncertainty_path, o.confidence_path, o.count_path) if p is not None]
 
     def finish(self, grid: FusedGrid | None, summary: RunSummary) -> list[Path]:
         if grid is None:
             log.warning("writers.geotiff: no cell has an estimate; no raster written")
             return []
-        written = []
         o = self.options
+        has = (grid.count > 0) & np.isfinite(grid.depth_m)
+        depth_kind = "elevation" if o.elevation_up else "depth"
+        written = []
         for kind, path, values in (
-            ("depth", o.depth_path, grid.depth_m),
+            (depth_kind, o.depth_path, -grid.depth_m if o.elevation_up else grid.depth_m),
+            ("uncertainty", o.uncertainty_path, grid.uncertainty_m),
             ("confidence", o.confidence_path, grid.confidence),
             ("count", o.count_path, grid.count),
         ):
             if path is None:
                 continue
-            data = np.where(np.isfinite(values) & (grid.count > 0), values, NODATA).astype(np.float32)
-            write_raster(path, data, grid, kind, self.context.settings)
+            if kind == "count":
+                data = np.where(has, np.rint(values), 0).astype(COUNT_DTYPE)
+            else:
+                data = np.where(has & np.isfinite(values), values, NODATA).astype(np.float32)
+            write_raster(path, data, grid, kind, self.context.settings, cog=o.layout == "cog")
             written.append(path)
         return written
 
 
-def write_raster(path: Path, data: np.ndarray, grid: FusedGrid, kind: str, settings: dict) -> None:
-    """Write one band of ``grid`` atomically (temporary name, then rename)."""
+def write_raster(path: Path, data: np.ndarray, grid: FusedGrid, kind: str, settings: dict, cog: bool = False) -> None:
+    """Write one band of ``grid`` atomically (temporary name, then rename); ``cog``: Cloud Optimized with overviews."""
     description, unit = BANDS[kind]
-    profile = dict(PROFILE, height=data.shape[0], width=data.shape[1], crs=grid.crs, transform=grid.transform)
-    if data.shape[0] < 256 or data.shape[1] < 256:
-        # GDAL needs blocks no larger than a small raster would allow; strips are fine there.
-        profile.update(tiled=False)
-        profile.pop("blockxsize")
-        profile.pop("blockysize")
+    integer = np.issubdtype(data.dtype, np.integer)
+    nodata = 0 if integer else NODATA
+    if cog:
+        profile = {"driver": "COG", "dtype": str(data.dtype), "count": 1, "nodata": nodata, "compress": "deflate",
+                   "predictor": 2 if integer else 3, "level": 6, "blocksize": 256, "overviews": "auto",
+                   "overview_resampling": "nearest" if kind == "count" else "average"}
+    else:
+        profile = dict(PROFILE, dtype=str(data.dtype), nodata=nodata, predictor=2 if integer else 3)
+        if data.shape[0] < 256 or data.shape[1] < 256:
+            # GDAL needs blocks no larger than a small raster would allow; strips are fine there.
+            profile.update(tiled=False)
+            profile.pop("blockxsize")
+            profile.pop("blockysize")
+    profile.update(height=data.shape[0], width=data.shape[1], crs=grid.crs, transform=grid.transform)
     with atomic_path(path) as tmp:
         with rasterio.open(tmp, "w", **profile) as dst:
             dst.write(data, 1)
@@ -100,7 +134,9 @@ def write_raster(path: Path, data: np.ndarray, grid: FusedGrid, kind: str, setti
                 SSSBATHY_VERSION=__version__,
                 SSSBATHY_PRODUCT=kind,
                 SSSBATHY_RESOLUTION_M=str(grid.resolution_m),
+                SSSBATHY_VERTICAL_REFERENCE=VERTICAL_REFERENCE,
                 SSSBATHY_SETTINGS=json.dumps(settings, default=str, sort_keys=True),
                 **grid.notes,
             )
-            dst.update_tags(1, UNIT=unit, POSITIVE="down" if kind == "depth" else "")
+            positive = {"depth": "down", "elevation": "up", "uncertainty": "", "confidence": "", "count": ""}[kind]
+            dst.update_tags(1, UNIT=unit, POSITIVE=positive)

@@ -46,6 +46,10 @@ class PointCloudWriter(Writer):
         super().__init__(options, context)
         self._parts: list[np.ndarray] = []
 
+    @classmethod
+    def vertical_direction(cls, options: PointCloudOptions) -> str:  # type: ignore[override]
+        return "up" if options.z_positive_up else "down"
+
     def outputs(self) -> list[Path]:
         return [self.options.path]
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import shapely
 import rasterio.transform
 from pyproj import CRS
 from shapely.geometry import box
@@ -55,10 +56,17 @@ def test_threshold_drops_uncertain_estimates() -> None:
     assert grid.depth_m[0, 0] == pytest.approx(10.0)
 
 
-def test_aoi_masks_cells() -> None:
+def test_aoi_sets_the_grid_and_masks_cells() -> None:
+    # The grid spans the AOI's bounds snapped to the lattice, whichever cells have data: cell A
+    # (x 10-11) lies outside it, cell B (x 11-12, y 5-6) is row 4, column 0 of it.
     grid = _fuse(WeightedFuser, WeightedOptions(), aoi=box(11.0, 0.0, 20.0, 10.0))
-    assert np.isnan(grid.depth_m[0, 0]) and grid.count[0, 0] == 0
-    assert grid.depth_m[0, 1] == pytest.approx(20.0)
+    assert grid.shape == (10, 9) and tuple(grid.transform)[:6] == (1.0, 0.0, 11.0, 0.0, -1.0, 10.0)
+    assert grid.depth_m[4, 0] == pytest.approx(20.0) and grid.count[4, 0] == 1
+    assert np.isfinite(grid.depth_m).sum() == 1
+    # A triangle: the cells of its bounding box outside it are masked.
+    grid = _fuse(WeightedFuser, WeightedOptions(), aoi=shapely.Polygon([(10, 5), (12, 5), (10, 6.6)]))
+    assert grid.shape == (2, 2) and grid.depth_m[1, 0] == pytest.approx(10.0 * 0.8 + 12.0 * 0.2, rel=1e-6)
+    assert np.isnan(grid.depth_m[1, 1]) and grid.count[1, 1] == 0  # cell B's centre lies outside the triangle
 
 
 def test_accumulator_across_tiles_and_negative_coordinates() -> None:
