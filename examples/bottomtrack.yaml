@@ -18,4 +18,4 @@ writers:
   - type: writers.geotiff
     options: {depth_path: out/bottomtrack/depth.tif, confidence_path: out/bottomtrack/confidence.tif}
   - type: writers.soundings
-    options: {csv_path: out/bottomtrack/soundings.csv, geojson_path: out/bottomtrack/soundings.geojson}
+    options: {csv_path: out/bottomtrack/soundings.csv, path: out/bottomtrack/soundings.gpkg}

@@ -31,7 +31,7 @@ writers:
       path: out/quickstart/points.ply
   - type: writers.coverage
     options:
-      path: out/quickstart/coverage.geojson
+      path: out/quickstart/coverage.gpkg
   - type: writers.quicklook
     options:
       path: out/quickstart/quicklook.png
@@ -39,4 +39,4 @@ writers:
   - type: writers.soundings
     options:
       csv_path: out/quickstart/soundings.csv
-      geojson_path: out/quickstart/soundings.geojson
+      path: out/quickstart/soundings.gpkg

@@ -10,7 +10,7 @@ from pyproj import Transformer
 
 from sssbathy.errors import DataFileError
 from sssbathy.formats.npz import load_swath
-from sssbathy.geojson import iso_utc
+from sssbathy.timestamps import iso_utc
 from sssbathy.formats.xtf import read_sonar
 from sssbathy.readers.xtf import XtfOptions, XtfReader, channel_khz, sidescan_pairs
 from sssbathy.stages.base import RunContext

@@ -5,6 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import shapely
+from pyogrio.raw import read
 from pyproj import CRS
 
 from sssbathy.swath import Swath
@@ -52,3 +54,9 @@ def flat_swath(
         crs=crs,
         frequency_hz=400_000.0,
     )
+
+
+def read_layer(path: Path, layer: str | None = None) -> tuple[str, list, dict[str, np.ndarray]]:
+    """A vector layer read back through GDAL (pyogrio): its CRS (WKT or name), shapely geometries and attributes."""
+    meta, _, geometry, fields = read(str(path), layer=layer)
+    return meta["crs"], list(shapely.from_wkb(geometry)), dict(zip(meta["fields"], fields))

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import shutil
 from pathlib import Path
 
@@ -12,9 +11,9 @@ import pytest
 import rasterio
 from pyproj import Transformer
 from rasterio.features import geometry_mask
-from shapely.geometry import shape
 
 from sssbathy.pipeline import load_pipeline, run_pipeline
+from tests.helpers import read_layer
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = sorted((ROOT / "examples").glob("*.yaml"))
@@ -46,8 +45,8 @@ def test_quickstart_depth_is_where_and_what_the_recording_says(quickstart: Path)
     # estimator spreads those depths across the swath.
     assert 25.0 <= depth.min() and depth.max() <= 27.5
     assert depth.count() > 10_000
-    coverage = json.loads((quickstart / "coverage.geojson").read_text())
-    footprint = shape(coverage["features"][0]["geometry"])
+    _, footprints, _ = read_layer(quickstart / "coverage.gpkg", "footprints")
+    footprint = footprints[0]
     outside = geometry_mask([footprint.buffer(1.0)], out_shape=shape_, transform=transform)
     assert depth.mask[outside].all()  # nodata outside the swath
     inside = ~geometry_mask([footprint.buffer(-1.0)], out_shape=shape_, transform=transform)

@@ -1,31 +1,36 @@
-"""``writers.soundings``: the sparse soundings a run used, as CSV and a GeoJSON point layer."""
+"""``writers.soundings``: the sparse soundings a run used, as CSV and a GeoPackage or GeoJSON point layer."""
 
 from __future__ import annotations
 
 import csv
-import json
 from pathlib import Path
 from typing import Any
 
+from shapely.geometry import Point
+
 from sssbathy.atomic import atomic_path
-from sssbathy.geojson import feature_collection, iso_utc
+from sssbathy.timestamps import iso_utc
 from sssbathy.options import OutputPath, StageOptions, option
 from sssbathy.products import FusedGrid, LineProduct, RunSummary
 from sssbathy.stages.base import RunContext, Writer
+from sssbathy.vector import VECTOR_SUFFIXES, Layer, write_layers
 
 COLUMNS = ("easting", "northing", "depth_m", "sigma_m", "source", "line_file", "ping", "ping_time")
 
 
 class SoundingsOptions(StageOptions):
     csv_path: OutputPath | None = option(None, description="CSV table of the soundings (none: skip)", suffixes=(".csv",))
-    geojson_path: OutputPath | None = option(None, description="GeoJSON point layer of the soundings (none: skip)", suffixes=(".geojson", ".json"))
+    path: OutputPath | None = option(
+        None, description="point layer of the soundings: GeoPackage (.gpkg) or RFC 7946 GeoJSON (.geojson, WGS 84) "
+        "(none: skip)", suffixes=VECTOR_SUFFIXES)
 
 
 class SoundingsWriter(Writer):
     """One row per sounding: easting, northing, depth below the surface, sigma, source stage, line, ping, time.
 
-    Lets a surveyor check the bottom track or altimeter in QGIS against other data. The GeoJSON
-    declares the output CRS in a ``crs`` member; depths are metres, positive down.
+    Lets a surveyor check the bottom track or altimeter in QGIS against other data. The CSV and
+    the GeoPackage layer are in the output CRS; GeoJSON in WGS 84 (RFC 7946). Depths are metres
+    below the water surface at survey time, positive down.
     """
 
     name = "writers.soundings"
@@ -37,7 +42,7 @@ class SoundingsWriter(Writer):
         self._rows: list[tuple[Any, ...]] = []
 
     def outputs(self) -> list[Path]:
-        return [p for p in (self.options.csv_path, self.options.geojson_path) if p is not None]
+        return [p for p in (self.options.csv_path, self.options.path) if p is not None]
 
     def write_line(self, product: LineProduct) -> None:
         s, swath = product.soundings, product.swath
@@ -55,13 +60,9 @@ class SoundingsWriter(Writer):
                 table.writerow(COLUMNS)
                 table.writerows(self._rows)
             written.append(self.options.csv_path)
-        if self.options.geojson_path is not None:
-            doc = feature_collection("sssbathy soundings", self.context.crs, [
-                {"type": "Feature", "geometry": {"type": "Point", "coordinates": [row[0], row[1]]},
-                 "properties": dict(zip(COLUMNS[2:], row[2:]))}
-                for row in self._rows
-            ])
-            with atomic_path(self.options.geojson_path) as tmp:
-                tmp.write_text(json.dumps(doc))
-            written.append(self.options.geojson_path)
+        if self.options.path is not None:
+            layer = Layer("soundings", "Point")
+            for row in self._rows:
+                layer.add(Point(row[0], row[1]), **dict(zip(COLUMNS[2:], row[2:])))
+            written.extend(write_layers(self.options.path, [layer], self.context.crs))
         return written

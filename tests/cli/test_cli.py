@@ -159,7 +159,7 @@ def test_run_reads_the_pipeline_from_stdin_and_out_moves_every_output(runner: Cl
     out = pipeline_file.parent / "elsewhere"
     result = runner.invoke(cli, ["-q", "run", "-", "--out", str(out)], input=pipeline_file.read_text())
     assert result.exit_code == 0, result.output
-    assert sorted(p.name for p in out.iterdir()) == ["confidence.tif", "count.tif", "coverage.geojson", "depth.tif", "points.ply"]
+    assert sorted(p.name for p in out.iterdir()) == ["confidence.tif", "count.tif", "coverage.gpkg", "depth.tif", "points.ply"]
     assert not (pipeline_file.parent / "out").exists()
 
 

@@ -36,7 +36,7 @@ writers:
   - type: writers.pointcloud
     options: {path: out/points.ply}
   - type: writers.coverage
-    options: {path: out/coverage.geojson}
+    options: {path: out/coverage.gpkg}
 """
 
 

@@ -188,14 +188,14 @@ def test_weights_and_output_suffixes_checked_before_any_data_is_read(tmp_path: P
     (tmp_path / "corrupt.pt").write_bytes(b"not a checkpoint" * 64)
     text = PIPELINE.replace("estimator: {type: estimators.flat}",
                             "estimator: {type: estimators.fcn, options: {weights: missing.pt, no_sparse_weights: corrupt.pt}}")
-    text = text.replace("path: out/points.ply", "path: out/points.las").replace("depth_path: out/depth.tif", "depth_path: out/depth.png")
+    text = text.replace("path: out/points.ply", "path: out/points.e57").replace("depth_path: out/depth.tif", "depth_path: out/depth.png")
     problems = _problems(tmp_path, text)
     assert len(problems) == 4, problems
     joined = "\n".join(problems)
     # Relative weights resolve against the pipeline file's folder, like every other path.
     assert f"estimator.options.weights: {tmp_path / 'missing.pt'}: weights file not found" in joined
     assert f"estimator.options.no_sparse_weights: {tmp_path / 'corrupt.pt'}: not an sssbathy checkpoint" in joined
-    assert "writers.1.options.path: points.las: this writer cannot write .las (use .ply or .pcd" in joined
+    assert "writers.1.options.path: points.e57: this writer cannot write .e57 (use .ply or .pcd" in joined
     assert "writers.0.options.depth_path: depth.png: this writer cannot write .png (use .tif or .tiff)" in joined
     ok = PIPELINE.replace("estimator: {type: estimators.flat}", "estimator: {type: estimators.fcn, options: {weights: builtin}}")
     (tmp_path / "ok.yaml").write_text(ok)

@@ -9,11 +9,12 @@ import numpy as np
 import open3d as o3d
 import pytest
 import rasterio
+from pyproj import CRS
 
 from sssbathy.errors import DataError
 from sssbathy.formats.npz import save_swath
 from sssbathy.pipeline import load_pipeline, run_pipeline
-from tests.helpers import flat_swath
+from tests.helpers import flat_swath, read_layer
 
 
 def test_flat_survey_outputs(pipeline_file: Path) -> None:
@@ -38,12 +39,12 @@ def test_flat_survey_outputs(pipeline_file: Path) -> None:
     assert len(positions) == count.sum()
     np.testing.assert_allclose(positions[:, 2], 15.0, atol=1e-4)
     assert set(np.unique(cloud.point.line.numpy())) == {0, 1}
-    coverage = json.loads((out / "coverage.geojson").read_text())
-    assert coverage["crs"]["properties"]["name"] == "urn:ogc:def:crs:EPSG::32633"
-    footprints = [f for f in coverage["features"] if f["properties"]["kind"] == "footprint"]
-    tracks = [f for f in coverage["features"] if f["properties"]["kind"] == "track"]
-    assert [f["properties"]["pings"] for f in footprints] == [80, 80]
-    assert [f["geometry"]["type"] for f in tracks] == ["LineString", "LineString"]
+    crs, footprints, attributes = read_layer(out / "coverage.gpkg", "footprints")
+    assert CRS(crs).to_epsg() == 32633
+    assert list(attributes["pings"]) == [80, 80]
+    assert [g.geom_type for g in footprints] == ["MultiPolygon", "MultiPolygon"] and all(g.is_valid for g in footprints)
+    _, tracks, _ = read_layer(out / "coverage.gpkg", "tracks")
+    assert [g.geom_type for g in tracks] == ["LineString", "LineString"]
     assert not list(out.glob(".*"))  # no temporary files left behind
 
 
