@@ -14,6 +14,7 @@ from sssbathy.sparse.altimeter import AltimeterSource
 from sssbathy.sparse.dvl import DvlSource
 from sssbathy.sparse.nadir import NadirSource
 from sssbathy.sparse.none import NoSparseSource
+from sssbathy.writers.bag import BagWriter
 from sssbathy.writers.coverage import CoverageWriter
 from sssbathy.writers.geotiff import GeoTiffWriter
 from sssbathy.writers.pointcloud import PointCloudWriter
@@ -39,6 +40,7 @@ def sssbathy_register_stages() -> list[type]:
         MeanFuser,
         ThresholdFuser,
         GeoTiffWriter,
+        BagWriter,
         PointCloudWriter,
         CoverageWriter,
         SoundingsWriter,

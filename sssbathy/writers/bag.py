@@ -1,0 +1,76 @@
+"""``writers.bag``: the fused grid as a Bathymetric Attributed Grid (BAG), the hydrographic delivery format."""
+
+from __future__ import annotations
+
+import datetime as dt
+import logging
+from pathlib import Path
+
+import numpy as np
+import rasterio
+from pyproj import CRS
+from pyproj.enums import WktVersion
+
+from sssbathy import __version__
+from sssbathy.atomic import atomic_path
+from sssbathy.crs import horizontal_crs
+from sssbathy.options import OutputPath, StageOptions, option
+from sssbathy.products import FusedGrid, RunSummary
+from sssbathy.stages.base import Writer
+
+log = logging.getLogger(__name__)
+
+BAG_NODATA = 1_000_000.0  # the BAG specification's no-data value for both layers
+INSTANTANEOUS_WATER_LEVEL_HEIGHT = 5829  # EPSG: what the elevations are relative to (no tide reduction)
+
+
+class BagOptions(StageOptions):
+    path: OutputPath = option(description="BAG file to write", suffixes=(".bag",))
+    abstract: str = option("Bathymetry from sidescan sonar (sssbathy)", description="the metadata's abstract")
+    individual_name: str = option("unknown", description="responsible party recorded in the metadata")
+    organisation_name: str = option("unknown", description="organisation recorded in the metadata")
+
+
+class BagWriter(Writer):
+    """Write elevation (positive up, metres) and its one-sigma uncertainty through GDAL's BAG driver.
+
+    The BAG's two layers are the fused grid's negated depth and :attr:`FusedGrid.uncertainty_m`,
+    with the specification's no-data value 1000000. Its ISO 19115 metadata comes from GDAL's
+    template, filled with the abstract, the responsible party, the date and the horizontal CRS;
+    the vertical CRS is EPSG:5829 (Instantaneous Water Level height): sssbathy applies no tide
+    or datum reduction, so the elevations are relative to the water surface at survey time.
+    """
+
+    name = "writers.bag"
+    Options = BagOptions
+    options: BagOptions
+
+    @classmethod
+    def vertical_direction(cls, options: BagOptions) -> str:  # type: ignore[override]
+        return "up"
+
+    def outputs(self) -> list[Path]:
+        return [self.options.path]
+
+    def finish(self, grid: FusedGrid | None, summary: RunSummary) -> list[Path]:
+        if grid is None:
+            log.warning("writers.bag: no cell has an estimate; %s not written", self.options.path)
+            return []
+        has = (grid.count > 0) & np.isfinite(grid.depth_m) & np.isfinite(grid.uncertainty_m)
+        elevation = np.where(has, -grid.depth_m, BAG_NODATA).astype(np.float32)
+        uncertainty = np.where(has, grid.uncertainty_m, BAG_NODATA).astype(np.float32)
+        o = self.options
+        profile = {
+            "driver": "BAG", "dtype": "float32", "count": 2, "width": grid.shape[1], "height": grid.shape[0],
+            "crs": horizontal_crs(grid.crs), "transform": grid.transform, "nodata": BAG_NODATA,
+            "VAR_ABSTRACT": o.abstract, "VAR_INDIVIDUAL_NAME": o.individual_name,
+            "VAR_ORGANISATION_NAME": o.organisation_name, "VAR_DATE": dt.date.today().isoformat(),
+            "VAR_VERT_WKT": CRS.from_epsg(INSTANTANEOUS_WATER_LEVEL_HEIGHT).to_wkt(WktVersion.WKT1_GDAL),
+            "VAR_PROCESS_STEP_DESCRIPTION": f"sssbathy {__version__}: sidescan sonar to depth, fused per cell",
+        }
+        with atomic_path(o.path) as tmp:
+            with rasterio.open(tmp, "w", **profile) as dst:
+                dst.write(elevation, 1)
+                dst.write(uncertainty, 2)
+        log.info("wrote %s (%d x %d cells)", o.path, grid.shape[1], grid.shape[0])
+        return [o.path]
