@@ -58,7 +58,8 @@ def write_layers(path: Path, layers: list[Layer], crs: CRS | None) -> list[Path]
         with atomic_path(path) as tmp:
             tmp.unlink()  # GDAL creates the GeoPackage itself
             for i, layer in enumerate(layers):
-                _write(tmp, layer, driver, crs, append=i > 0)
+                # GeoPackage 1.2: what GDAL 3.6 / QGIS 3.22 read without a warning (GDAL 3.10+ writes 1.4).
+                _write(tmp, layer, driver, crs, append=i > 0, dataset_options=None if i else {"VERSION": "1.2"})
         return targets
     with contextlib.ExitStack() as stack:  # every file renamed only when all are written
         temporaries = [stack.enter_context(atomic_path(target)) for target in targets]
@@ -69,7 +70,7 @@ def write_layers(path: Path, layers: list[Layer], crs: CRS | None) -> list[Path]
 
 
 def _write(path: Path, layer: Layer, driver: str, crs: CRS | None, append: bool,
-           layer_options: dict[str, str] | None = None) -> None:
+           layer_options: dict[str, str] | None = None, dataset_options: dict[str, str] | None = None) -> None:
     from pyogrio.raw import write  # noqa: PLC0415 (GDAL's vector side: only the vector writers need it)
 
     geometry = np.array(shapely.to_wkb(layer.geometries), dtype=object) if layer.geometries else np.array([], dtype=object)
@@ -77,4 +78,5 @@ def _write(path: Path, layer: Layer, driver: str, crs: CRS | None, append: bool,
     columns = [np.asarray(layer.properties[name], dtype=object if isinstance(layer.properties[name][0], str) else None)
                for name in names] if layer.geometries else [np.array([]) for _ in names]
     write(str(path), geometry, columns, names, layer=layer.name, driver=driver, geometry_type=layer.geometry_type,
-          crs=crs.to_wkt() if crs is not None else None, append=append, layer_options=layer_options)
+          crs=crs.to_wkt() if crs is not None else None, append=append, layer_options=layer_options,
+          dataset_options=dataset_options)

@@ -1,0 +1,114 @@
+"""Outputs of a survey with crossing lines: they open in QGIS with the run's CRS (its Python API, from Debian's
+python3-qgis; skipped without it), the rasters are valid COGs, the LAZ has its CRS, grids over one AOI align.
+
+QGIS's Python API lives in the system Python, not in the virtual environment, so the check runs
+there in a subprocess.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import laspy
+import pytest
+from rio_cogeo.cogeo import cog_validate
+
+from sssbathy.pipeline import load_pipeline, run_pipeline
+from sssbathy.sim.settings import resolve_settings
+from sssbathy.sim.simulate import simulate_survey
+
+CHECK = r"""
+import json, sys
+from qgis.core import QgsApplication, QgsRasterLayer, QgsVectorLayer
+QgsApplication.setPrefixPath("/usr", True)
+app = QgsApplication([], False)
+app.initQgis()
+out = {}
+for path in sys.argv[1:]:
+    if path.endswith((".tif", ".bag")):
+        layer = QgsRasterLayer(path, "r")
+        out[path] = {"valid": layer.isValid(), "crs": layer.crs().authid(), "bands": layer.bandCount()}
+    else:
+        file, name = path.split("|")
+        layer = QgsVectorLayer(f"{file}|layername={name}", name, "ogr")
+        out[path] = {"valid": layer.isValid(), "crs": layer.crs().authid(), "features": layer.featureCount(),
+                     "geometry": layer.wkbType()}
+print(json.dumps(out), flush=True)
+import os
+os._exit(0)  # QGIS's own shutdown can crash a headless interpreter; the report is out
+"""
+
+
+def _python_with_qgis() -> str | None:
+    for candidate in (sys.executable, shutil.which("python3", path="/usr/bin")):
+        if candidate and subprocess.run([candidate, "-c", "import qgis.core"], capture_output=True).returncode == 0:
+            return candidate
+    return None
+
+
+@pytest.fixture(scope="module")
+def survey(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A simulated survey with crossing lines (the tiny preset: three lines and a crossing one) and its outputs."""
+    root = tmp_path_factory.mktemp("qgis")
+    settings, _ = resolve_settings("tiny", {"lines": 3, "crossing_lines": 1}, seed=5)
+    simulate_survey(settings, root, seed=5)
+    (root / "pipeline.yaml").write_text(
+        "version: 1\ncrs: auto\nreader: {type: readers.npz, options: {paths: [lines/*.npz]}}\n"
+        "sparse_depth: {type: sparse.altimeter}\nestimator: {type: estimators.sparse_interp}\n"
+        "grid: {resolution_m: 0.25}\nwriters:\n"
+        "  - {type: writers.geotiff, options: {depth_path: out/depth.tif, uncertainty_path: out/uncertainty.tif, "
+        "confidence_path: out/confidence.tif, count_path: out/count.tif}}\n"
+        "  - {type: writers.bag, options: {path: out/survey.bag}}\n"
+        "  - {type: writers.coverage, options: {path: out/coverage.gpkg}}\n"
+        "  - {type: writers.soundings, options: {path: out/soundings.gpkg}}\n"
+        "  - {type: writers.pointcloud, options: {path: out/points.laz}}\n")
+    return root
+
+
+@pytest.fixture(scope="module")
+def summary(survey: Path):
+    """The run of the survey's pipeline (once for the module)."""
+    return run_pipeline(load_pipeline(survey / "pipeline.yaml"))
+
+
+def test_outputs_open_in_qgis(survey: Path, summary) -> None:
+    python = _python_with_qgis()
+    if python is None:
+        pytest.skip("QGIS's Python API is not installed (Debian: apt-get install python3-qgis)")
+    epsg = f"EPSG:{summary.grid.crs.to_epsg()}"
+    out = survey / "out"
+    items = [str(out / n) for n in ("depth.tif", "uncertainty.tif", "confidence.tif", "count.tif", "survey.bag")]
+    items += [f"{out / 'coverage.gpkg'}|footprints", f"{out / 'coverage.gpkg'}|tracks", f"{out / 'soundings.gpkg'}|soundings"]
+    env = dict(os.environ, QT_QPA_PLATFORM="offscreen")
+    result = subprocess.run([python, "-c", CHECK, *items], capture_output=True, text=True, env=env, timeout=300)
+    assert result.returncode == 0, result.stderr[-2000:]
+    report = json.loads(result.stdout.strip().splitlines()[-1])
+    for item in items:
+        assert report[item]["valid"], (item, report[item])
+        assert report[item]["crs"] == epsg or item.endswith(".bag"), (item, report[item])
+    assert report[str(out / "survey.bag")]["bands"] == 2
+    assert report[f"{out / 'coverage.gpkg'}|footprints"]["features"] == 4
+    assert report[f"{out / 'soundings.gpkg'}|soundings"]["features"] == sum(line["soundings"] for line in summary.lines)
+    assert "partially supported" not in result.stderr  # the GeoPackage version QGIS 3.22's GDAL knows
+
+
+def test_crossing_survey_outputs_are_valid_cogs_laz_and_aligned_grids(survey: Path, summary) -> None:
+    out = survey / "out"
+    for name in ("depth.tif", "uncertainty.tif", "confidence.tif", "count.tif"):
+        valid, errors, _ = cog_validate(str(out / name), quiet=True)
+        assert valid, (name, errors)
+    las = laspy.read(out / "points.laz")
+    assert las.header.parse_crs() == summary.grid.crs and len(las.points) > 100_000
+    # Two estimators over the same AOI: the same transform and shape, so the maps difference cell for cell.
+    west, north = summary.grid.transform.c + 5, summary.grid.transform.f - 5
+    aoi = f"POLYGON (({west} {north - 40}, {west + 50} {north - 40}, {west + 50} {north}, {west} {north}, {west} {north - 40}))"
+    grids = [run_pipeline(load_pipeline(survey / "pipeline.yaml", [f"grid.aoi={aoi}", f"estimator.type={estimator}",
+                                                                    "writers=[{type: writers.geotiff, options: {depth_path: "
+                                                                    f"out/aoi_{estimator}.tif}}}}]"])).grid
+             for estimator in ("estimators.sparse_interp", "estimators.flat")]
+    assert grids[0].transform == grids[1].transform and grids[0].shape == grids[1].shape == (160, 200)
