@@ -11,6 +11,7 @@ import pytest
 import rasterio
 from pyproj import Transformer
 from rasterio.features import geometry_mask
+from rio_cogeo.cogeo import cog_validate
 
 from sssbathy.pipeline import load_pipeline, run_pipeline
 from tests.helpers import read_layer
@@ -54,6 +55,9 @@ def test_quickstart_depth_is_where_and_what_the_recording_says(quickstart: Path)
 
 
 def test_quickstart_rasters_and_point_cloud(quickstart: Path) -> None:
+    for name in ("depth.tif", "confidence.tif", "count.tif"):
+        valid, errors, _ = cog_validate(str(quickstart / name), quiet=True)
+        assert valid, (name, errors)
     with rasterio.open(quickstart / "confidence.tif") as src:
         conf = src.read(1, masked=True)
         assert src.nodata == -9999.0 and conf.min() > 0
