@@ -34,6 +34,7 @@ from affine import Affine
 
 from sssbathy.association import associate, concat_soundings
 from sssbathy.estimators.flat import bridge_gaps
+from sssbathy.estimators.sparse_interp import SparseInterpEstimator
 from sssbathy.geometry import place, slant_ranges
 from sssbathy.products import DepthEstimate, FusedGrid, Soundings, SparseDepth, SparseImage
 from sssbathy.stages.base import Estimator, Fuser
@@ -191,7 +192,7 @@ class SurveyCheck:
     """
 
     mode: str
-    reference: Estimator
+    reference: SparseInterpEstimator
     reference_fuser: Fuser | None
     _sums: _Sums = field(default_factory=_Sums)
 
@@ -207,7 +208,7 @@ class SurveyCheck:
             log.info("%s: survey check: no other line's soundings far in its swath, or no nadir depth of its own",
                      swath.source)
             return
-        parts = [_errors(swath, sparse, masks, estimator.estimate(swath, view), self.reference.estimate(swath, view))
+        parts = [_errors(swath, sparse, masks, estimator.estimate(swath, view), self.reference, view)
                  for view, masks in rounds]
         est_err, ref_err, z = (np.concatenate(values) for values in zip(*parts))
         if est_err.size == 0:
@@ -245,15 +246,16 @@ class SurveyCheck:
 
 
 def _errors(swath: Swath, sparse: SparseDepth, masks: dict[str, np.ndarray], estimate: DepthEstimate,
-            reference: DepthEstimate) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Errors of both estimates at the hidden pixels (where both have one), and the estimator's error / sigma."""
+            reference: SparseInterpEstimator, view: SparseDepth) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Errors of the estimate and of the reference (from ``view``, at those pixels only) at the hidden
+    pixels where both have a depth, and the estimator's error over its sigma."""
     est_err, ref_err, z = [], [], []
     for side, mask in masks.items():
         k, i = np.nonzero(mask)
         truth = getattr(sparse.image, side)[k, i].astype(np.float64) + swath.sensor_depth_m[k]
         d_est = getattr(estimate, f"{side}_depth_m")[k, i].astype(np.float64)
         s_est = getattr(estimate, f"{side}_sigma_m")[k, i].astype(np.float64)
-        d_ref = getattr(reference, f"{side}_depth_m")[k, i].astype(np.float64)
+        d_ref = reference.depth_at(swath, view, side, k, i)
         both = np.isfinite(d_est) & np.isfinite(d_ref)
         est_err.append(d_est[both] - truth[both])
         ref_err.append(d_ref[both] - truth[both])

@@ -48,6 +48,12 @@ class SparseInterpEstimator(Estimator):
             out[side] = (depth.astype(np.float32), np.where(valid, sigma, np.nan).astype(np.float32))
         return DepthEstimate(out["port"][0], out["starboard"][0], out["port"][1], out["starboard"][1])
 
+    def depth_at(self, swath: Swath, sparse: SparseDepth, side: str, pings: np.ndarray, samples: np.ndarray) -> np.ndarray:
+        """The depth :meth:`estimate` gives at pixels ``(pings[j], samples[j])`` of ``side``, computed at those pixels only."""
+        r = (samples + 0.5) * swath.sample_spacing_m[pings]
+        dz, _ = sparse_surface(swath, sparse, side, r, anchored=self.options.nadir_anchored, pings=pings)
+        return np.where((dz > 0) & (dz < r), dz + swath.sensor_depth_m[pings], np.nan)
+
 
 # The nadir-anchored interpolation (see sparse_surface); fixed, because networks are trained on it.
 NADIR_TREND_WINDOW_M = 10.0  # along-track running median that separates the nadir depth's trend from local relief
@@ -55,8 +61,10 @@ NADIR_DECAY_M = 2.0  # how far beyond the first return a ping's local nadir reli
 
 
 def sparse_surface(swath: Swath, sparse: SparseDepth, side: str, r_s: np.ndarray,
-                   anchored: bool = True) -> tuple[np.ndarray, np.ndarray]:
+                   anchored: bool = True, pings: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Depth below the sonar interpolated from the sparse depths over ``r_s`` ``(pings, n)``, and the distance (m) to the nearest sounding.
+
+    With ``pings``, ``r_s`` is instead one slant range per entry of ``pings`` (points, not a grid).
 
     Known points: the line's own nadir depth at the first return and every sounding associated
     into ``side`` of the waterfall. The interpolation is anchored on each ping's own nadir depth
@@ -108,8 +116,8 @@ def sparse_surface(swath: Swath, sparse: SparseDepth, side: str, r_s: np.ndarray
         u_assoc = native_r - h[k]
         points = np.concatenate([np.c_[along[k], u_assoc], np.c_[along[has], np.zeros(int(has.sum()))]])
         values = np.concatenate([associated - model(k, u_assoc), np.zeros(int(has.sum()))])
-        u_query = r_s - h[:, None]
-        added = model(np.arange(swath.n_pings)[:, None], u_query)
+        u_query = r_s - (h[:, None] if pings is None else h[pings])
+        added = model(np.arange(swath.n_pings)[:, None] if pings is None else pings, u_query)
     else:  # the depths themselves over slant range
         points = np.concatenate([np.c_[along[k], native_r], np.c_[along[has], nadir[has]]])
         values = np.concatenate([associated, nadir[has]])
@@ -117,7 +125,8 @@ def sparse_surface(swath: Swath, sparse: SparseDepth, side: str, r_s: np.ndarray
         added = np.zeros(r_s.shape)
     if values.size == 0:
         raise DataError(f"{swath.source}: no sparse depth to interpolate")
-    query = np.c_[np.repeat(along, r_s.shape[1]), u_query.ravel()]
+    query_along = np.repeat(along, r_s.shape[1]) if pings is None else along[pings]
+    query = np.c_[query_along, u_query.ravel()]
     dz = np.full(len(query), np.nan)
     if values.size >= 3 and np.ptp(points[:, 0]) > 0 and np.ptp(points[:, 1]) > 0:
         try:
