@@ -183,7 +183,9 @@ def validate(source: PipelineSource, registry: StageRegistry, out_dir: Path | No
     inputs: list[Path] = []
     reader = specs.get("reader")
     if reader is not None:
-        inputs = expand(getattr(reader.options, "paths", []), base_dir)[0]
+        paths_field = type(reader.options).model_fields.get("paths")
+        inputs = expand(getattr(reader.options, "paths", []), base_dir,
+                        field_suffixes(paths_field) if paths_field is not None else ()).files
     _check_outputs_spare_inputs(writers, [*inputs, source.path], problems)
 
     if problems.items:
@@ -352,9 +354,13 @@ def _check_paths(options: StageOptions, location: Location, problems: _Problems,
             continue
         where = (*location, name)
         if role == "input-globs":
-            files, unmatched = expand(value, base_dir)
-            for pattern in unmatched:
-                problems.add(where, f"no file matches {pattern}")
+            suffixes = field_suffixes(info)
+            matched = expand(value, base_dir, suffixes)
+            kinds = " or ".join(suffixes) if suffixes else "readable"
+            for pattern in matched.unmatched:
+                problems.add(where, f"no {kinds} file matches {pattern}")
+            for skipped in matched.skipped:
+                log.warning("%s: skipped: not a %s file", skipped, kinds)
         elif role == "input" and not Path(value).is_file():
             problems.add(where, f"input file not found: {value}")
         elif role == "output":

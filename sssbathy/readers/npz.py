@@ -5,14 +5,15 @@ from __future__ import annotations
 from pathlib import Path
 
 from sssbathy.formats.npz import load_swath
-from sssbathy.options import InputGlobs, StageOptions, option
+from sssbathy.options import InputGlobs, StageOptions, field_suffixes, option
 from sssbathy.readers.paths import expand
 from sssbathy.stages.base import Reader
 from sssbathy.swath import Swath
 
 
 class NpzOptions(StageOptions):
-    paths: InputGlobs = option(description="npz swath files or glob patterns, one file per survey line")
+    paths: InputGlobs = option(description="npz swath files, folders or glob patterns, one file per survey line (other "
+                               "files in a folder are skipped)", suffixes=(".npz",))
 
 
 class NpzReader(Reader):
@@ -23,7 +24,7 @@ class NpzReader(Reader):
     options: NpzOptions
 
     def paths(self) -> list[Path]:
-        return expand(self.options.paths, self.context.base_dir)[0]
+        return expand(self.options.paths, self.context.base_dir, field_suffixes(type(self.options).model_fields["paths"])).files
 
     def read(self, path: Path) -> Swath:
         swath = load_swath(path)

@@ -1,28 +1,54 @@
-"""Expanding a reader's ``paths`` option (file names and glob patterns) into files."""
+"""Expanding a reader's ``paths`` option (file names, folders and glob patterns) into files."""
 
 from __future__ import annotations
 
 import glob
+from dataclasses import dataclass, field
 from pathlib import Path
 
 
-def expand(patterns: list[str], base_dir: Path) -> tuple[list[Path], list[str]]:
-    """Files matched by ``patterns`` (relative to ``base_dir``), sorted per pattern, no duplicates.
+@dataclass
+class Matched:
+    """What a list of patterns matched.
 
-    Returns the files and the patterns that matched nothing.
+    Attributes:
+        files: the matching files the reader can read, sorted per pattern, without duplicates.
+        unmatched: the patterns that matched no such file.
+        skipped: files a pattern matched that the reader cannot read (another suffix).
     """
-    files: list[Path] = []
-    unmatched: list[str] = []
+
+    files: list[Path] = field(default_factory=list)
+    unmatched: list[str] = field(default_factory=list)
+    skipped: list[Path] = field(default_factory=list)
+
+
+def expand(patterns: list[str], base_dir: Path, suffixes: tuple[str, ...] = ()) -> Matched:
+    """Files matched by ``patterns`` (relative to ``base_dir``); a folder stands for the files in it.
+
+    With ``suffixes`` (lower case, with the dot), only files with one of them are kept; the other
+    files matched are reported in :attr:`Matched.skipped` (hidden files are ignored), so that
+    ``lines/*`` or ``lines/`` picks the survey lines out of a folder that also holds other files.
+    """
+    out = Matched()
     seen: set[Path] = set()
     for pattern in patterns:
         full = Path(pattern).expanduser()
         if not full.is_absolute():
             full = base_dir / full
-        matches = sorted(Path(p) for p in glob.glob(str(full)) if Path(p).is_file())
-        if not matches:
-            unmatched.append(pattern)
-        for match in matches:
+        candidates = sorted(full.iterdir()) if full.is_dir() else sorted(Path(p) for p in glob.glob(str(full)))
+        found = False
+        for match in candidates:
+            if not match.is_file() or match.name.startswith("."):
+                continue
+            if suffixes and match.suffix.lower() not in suffixes:
+                if match.resolve() not in seen:
+                    seen.add(match.resolve())
+                    out.skipped.append(match)
+                continue
+            found = True
             if match.resolve() not in seen:
                 seen.add(match.resolve())
-                files.append(match)
-    return files, unmatched
+                out.files.append(match)
+        if not found:
+            out.unmatched.append(pattern)
+    return out

@@ -12,7 +12,7 @@ from pyproj import CRS
 
 from sssbathy.errors import DataFileError
 from sssbathy.formats.xtf import PORT, STARBOARD, XtfChannel, XtfSonar, describe_channels, read_sonar
-from sssbathy.options import InputGlobs, StageOptions, option
+from sssbathy.options import InputGlobs, StageOptions, field_suffixes, option
 from sssbathy.readers.paths import expand
 from sssbathy.stages.base import Reader, RunContext
 from sssbathy.swath import Swath, interpolate_held_positions
@@ -25,7 +25,8 @@ NAV_UNITS_LONLAT = 3
 
 
 class XtfOptions(StageOptions):
-    paths: InputGlobs = option(description="XTF files or glob patterns, one file per survey line")
+    paths: InputGlobs = option(description="XTF files, folders or glob patterns, one file per survey line (other files "
+                               "in a folder are skipped)", suffixes=(".xtf",))
     nav_crs: str | None = option(
         None,
         description="CRS of the recorded navigation; default EPSG:4326 for lon/lat files (NavUnits 3), "
@@ -78,7 +79,7 @@ class XtfReader(Reader):
         self._noted: set[tuple[Path, str]] = set()  # (file, message) already logged, see _note
 
     def paths(self) -> list[Path]:
-        return expand(self.options.paths, self.context.base_dir)[0]
+        return expand(self.options.paths, self.context.base_dir, field_suffixes(type(self.options).model_fields["paths"])).files
 
     def read(self, path: Path) -> Swath:
         sonar = read_sonar(path)

@@ -57,7 +57,7 @@ def test_bad_values_missing_inputs_unknown_keys(tmp_path: Path) -> None:
     problems = _problems(tmp_path, text)  # no lines/ folder was written: the glob matches nothing
     joined = "\n".join(problems)
     assert "p.yaml:2 crs: not a valid CRS: 'EPSG:999999'" in joined
-    assert f"p.yaml:6 reader.options.paths: no file matches {tmp_path}/lines/*.npz" in joined
+    assert f"p.yaml:6 reader.options.paths: no .npz file matches {tmp_path}/lines/*.npz" in joined
     assert "p.yaml:7 sparse_depth.options.sigma_m: Input should be greater than 0 (got -0.1)" in joined
     assert "p.yaml:10 grid.resolution_m: must be a positive number of metres, got -1" in joined
     assert "p.yaml:18 writer: unknown key (did you mean 'writers'?)" in joined
@@ -200,3 +200,23 @@ def test_weights_and_output_suffixes_checked_before_any_data_is_read(tmp_path: P
     ok = PIPELINE.replace("estimator: {type: estimators.flat}", "estimator: {type: estimators.fcn, options: {weights: builtin}}")
     (tmp_path / "ok.yaml").write_text(ok)
     assert load_pipeline(tmp_path / "ok.yaml").estimator.cls.name == "estimators.fcn"
+
+
+def test_a_folder_or_glob_keeps_the_reader_s_files_and_names_each_skipped(tmp_path: Path, flat_survey: Path,
+                                                                          caplog: pytest.LogCaptureFixture) -> None:
+    (flat_survey / "notes.txt").write_text("survey log")
+    (flat_survey / "line_01.tif").write_bytes(b"II*\x00")
+    (flat_survey / ".hidden.npz").write_bytes(b"")
+    for paths in ("[lines]", "[lines/*]", "[lines/]"):
+        path = tmp_path / "p.yaml"
+        path.write_text(PIPELINE.replace("paths: [lines/*.npz]", f"paths: {paths}"))
+        caplog.clear()
+        with caplog.at_level("WARNING", logger="sssbathy.pipeline.config"):
+            spec = load_pipeline(path)
+        assert [p.name for p in spec.inputs] == ["line_01.npz", "line_02.npz"], paths
+        assert sorted(r.getMessage() for r in caplog.records) == [
+            f"{flat_survey / 'line_01.tif'}: skipped: not a .npz file", f"{flat_survey / 'notes.txt'}: skipped: not a .npz file"]
+    (flat_survey / "line_01.npz").unlink()
+    (flat_survey / "line_02.npz").unlink()
+    problems = _problems(tmp_path, PIPELINE.replace("paths: [lines/*.npz]", "paths: [lines]"))
+    assert problems == [f"{tmp_path / 'p.yaml'}:6 reader.options.paths: no .npz file matches {flat_survey}"]
