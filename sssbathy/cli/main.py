@@ -49,6 +49,7 @@ def cli(ctx: click.Context, verbose: int, quiet: bool, traceback: bool) -> None:
 # tests/cli/test_cli.py checks these lines against each command's docstring.
 COMMANDS: dict[str, tuple[str, str]] = {
     "run": ("sssbathy.cli.run", "Run PIPELINE (a YAML file) and write its outputs."),
+    "init": ("sssbathy.cli.init", "Write a pipeline for PATHS (survey files, folders or glob patterns), from what the files record."),
     "validate": ("sssbathy.cli.validate",
                  "Check PIPELINE: stage types, options, files and CRS; exit 2 listing all problems."),
     "stages": ("sssbathy.cli.stages", "List all stages, or show the options of stage TYPE (e.g. estimators.flat)."),

@@ -10,7 +10,8 @@ import numpy as np
 from pydantic import Field
 from pyproj import CRS
 
-from sssbathy.errors import DataFileError
+from sssbathy.crs import parse_crs
+from sssbathy.errors import ConfigError, DataFileError
 from sssbathy.formats.xtf import PORT, STARBOARD, XtfChannel, XtfSonar, describe_channels, read_sonar
 from sssbathy.options import InputGlobs, StageOptions, field_suffixes, option
 from sssbathy.readers.paths import expand
@@ -77,6 +78,17 @@ class XtfReader(Reader):
     def __init__(self, options: XtfOptions, context: RunContext) -> None:
         super().__init__(options, context)
         self._noted: set[tuple[Path, str]] = set()  # (file, message) already logged, see _note
+
+    @classmethod
+    def check_options(cls, options: XtfOptions, base_dir: Path) -> list[tuple[str, str]]:  # type: ignore[override]
+        """``nav_crs``, when given, must be a CRS pyproj knows."""
+        if options.nav_crs is None:
+            return []
+        try:
+            parse_crs(options.nav_crs)
+        except ConfigError as error:
+            return [("nav_crs", str(error))]
+        return []
 
     def paths(self) -> list[Path]:
         return expand(self.options.paths, self.context.base_dir, field_suffixes(type(self.options).model_fields["paths"])).files
