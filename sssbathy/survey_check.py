@@ -201,7 +201,8 @@ class SurveyCheck:
 
         ``others``: the soundings of every other line of the survey, one entry per line.
         """
-        if self.reference_fuser is not None:
+        has_sparse = bool(np.isfinite(sparse.soundings.nadir_depth_m).any()) or sparse.image.count > 0
+        if self.reference_fuser is not None and has_sparse:  # the interpolation has nothing to give a line without any
             self.reference_fuser.add(place(swath, self.reference.estimate(swath, sparse)))
         rounds = hidden_rounds(swath, sparse, others)
         if not rounds:

@@ -24,7 +24,9 @@ from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import load_truth, simulate_survey
 from sssbathy.sparse.altimeter import AltimeterOptions, AltimeterSource
 from sssbathy.stages.base import Estimator, RunContext
-from sssbathy.survey_check import FAR_FACTOR, blend_grids, hidden_rounds, trust_weight
+from sssbathy.estimators.sparse_interp import SparseInterpEstimator
+from sssbathy.fusers.cellwise import WeightedFuser, WeightedOptions
+from sssbathy.survey_check import FAR_FACTOR, SurveyCheck, blend_grids, hidden_rounds, trust_weight
 from sssbathy.weights import builtin_members
 from tests.helpers import UTM33, flat_swath
 
@@ -176,3 +178,14 @@ def test_baselines_and_off_are_not_checked(survey: Path) -> None:
     spec = StageSpec("estimator", TruthEstimator, TruthEstimator.Options())
     summary, _, _ = _run(survey, "truth_off", ["survey_check=off"], spec)
     assert summary.survey_check is None
+
+
+def test_a_line_without_any_sparse_depth_is_left_out_of_the_reference_map() -> None:
+    swath = flat_swath()
+    context = RunContext(crs=UTM33, resolution_m=1.0)
+    none = concat_soundings([])
+    none = replace(none, nadir_depth_m=np.full(swath.n_pings, np.nan))
+    check = SurveyCheck("blend", SparseInterpEstimator(SparseInterpEstimator.Options(), context),
+                        WeightedFuser(WeightedOptions(), context))
+    check.add_line(swath, SparseDepth(none, associate(swath, none)), SparseInterpEstimator(SparseInterpEstimator.Options(), context), [])
+    assert check.reference_fuser.result() is None and check.result().pixels == 0
