@@ -27,12 +27,12 @@ import numpy as np
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
 from sssbathy.sparse.calibration import edge_from_ratio
 from sssbathy.sparse.nadir import compare_with_recorded
-from sssbathy.survey_info import read_any
+from sssbathy.readers import read_swath
 
 
 def main() -> None:
     path = Path(sys.argv[1] if len(sys.argv) > 1 else Path(__file__).resolve().parents[2] / "shared/data/xtf/scotsman-iver2.xtf")
-    swath = read_any(path)
+    swath = read_swath(path)
     track = track_bottom(swath)
     first = track.first_return_m * np.cos(np.radians(swath.pitch_deg))
     altitude = swath.altitude_m

@@ -49,7 +49,7 @@ from sssbathy.nn.inputs import DEFAULT_PRIOR, check_prior, sparse_prior
 from sssbathy.products import SparseDepth
 from sssbathy.sparse.base import empty_soundings
 from sssbathy.stages.base import SparseSource
-from sssbathy.survey_info import read_any
+from sssbathy.readers import read_swath
 from sssbathy.swath import Swath
 
 log = logging.getLogger(__name__)
@@ -124,8 +124,11 @@ def assign_splits(n_lines: int, fractions: tuple[float, float, float], seed: int
 
 def build_dataset(surveys: list[SurveyInput], sparse: SparseSource, out_dir: Path, *, bins: int = 256,
                   window: int = 256, overlap: float = 0.75, fractions: tuple[float, float, float] = (0.7, 0.15, 0.15),
-                  seed: int = 0, prior: str = DEFAULT_PRIOR, without_own_share: float = 0.0) -> dict:
+                  seed: int = 0, prior: str = DEFAULT_PRIOR, without_own_share: float = 0.0,
+                  reader_options: dict | None = None) -> dict:
     """Build a dataset folder (see the module docs); returns its metadata.
+
+    ``reader_options``: options for reading the line files (:func:`sssbathy.readers.read_swath`).
 
     ``without_own_share``: this share of the lines (chosen with ``seed``) is cut a second time as if
     its own sparse depth had failed: no soundings of its own, only the other lines' associated. The
@@ -148,7 +151,7 @@ def build_dataset(surveys: list[SurveyInput], sparse: SparseSource, out_dir: Pat
         lines_meta: list[dict] = []
         for survey in surveys:
             terrain = Raster.open(survey.terrain)
-            swaths = [read_any(path).to_crs(terrain.crs) for path in survey.lines]
+            swaths = [read_swath(path, **(reader_options or {})).to_crs(terrain.crs) for path in survey.lines]
             own = [sparse.soundings(s) for s in swaths]
             soundings = concat_soundings(own)
             for i, (path, swath, mine) in enumerate(progress(list(zip(survey.lines, swaths, own)), desc=f"draping {survey.name}", unit="line")):

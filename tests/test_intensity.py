@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from sssbathy.intensity import CLIP, downsample_bins, downsample_mean_valid, normalize
-from sssbathy.survey_info import read_any
+from sssbathy.readers import read_swath
 from tests.helpers import flat_swath
 
 
@@ -32,7 +32,7 @@ def test_downsampling() -> None:
 
 
 def test_real_recording_normalises_like_simulated_data(scotsman_xtf: Path) -> None:
-    real = read_any(scotsman_xtf)
+    real = read_swath(scotsman_xtf)
     sim = flat_swath(pings=400, samples=1024)
     for swath in (real, sim):
         for side in ("port", "starboard"):

@@ -9,22 +9,25 @@ import click
 
 from sssbathy.sparse.bottom_track import TRACKER_METHODS, TrackerSettings
 from sssbathy.sparse.calibration import calibrate_beam_edge
-from sssbathy.survey_info import read_any
+from sssbathy.cli.reader_options import parse_reader_options, reader_options
+from sssbathy.readers import read_swath
 
 
 @click.command("calibrate-nadir")
 @click.argument("files", nargs=-1, required=True, type=click.Path(path_type=Path, dir_okay=False))
-@click.option("--nav-crs", default=None, help="CRS of projected XTF navigation (NavUnits 0).")
+@reader_options
 @click.option("--tracker", type=click.Choice(TRACKER_METHODS), default="path", show_default=True,
               help="Bottom tracker to calibrate (use the one sparse.nadir's 'tracker' option will use).")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
-def command(files: tuple[Path, ...], nav_crs: str | None, tracker: str, as_json: bool) -> None:
+def command(files: tuple[Path, ...], raw_reader_options: tuple[str, ...], nav_crs: str | None, tracker: str,
+            as_json: bool) -> None:
     """Estimate sparse.nadir's beam_edge_depression_deg on FILES (.xtf or .npz with a recorded altitude).
 
     Do it once per sonar model and mounting; then sparse.nadir tracks the bottom on lines without
     an altimeter. Prints the angle, each line's own value, and the pipeline setting to use.
     """
-    result = calibrate_beam_edge([read_any(path, nav_crs=nav_crs) for path in files], TrackerSettings(method=tracker))
+    options = parse_reader_options(raw_reader_options, nav_crs)
+    result = calibrate_beam_edge([read_swath(path, **options) for path in files], TrackerSettings(method=tracker))
     if as_json:
         click.echo(json.dumps({"beam_edge_depression_deg": round(result.edge_deg, 2), "pings": result.pings,
                                "spread_deg": round(result.spread_deg, 2),

@@ -7,17 +7,18 @@ from pathlib import Path
 import click
 
 from sssbathy.formats.npz import save_swath
-from sssbathy.survey_info import read_any
+from sssbathy.cli.reader_options import parse_reader_options, reader_options
+from sssbathy.readers import read_swath
 
 
 @click.command("convert")
 @click.argument("source", type=click.Path(path_type=Path, dir_okay=False))
 @click.argument("target", type=click.Path(path_type=Path, dir_okay=False))
-@click.option("--nav-crs", default=None, help="CRS of projected XTF navigation (NavUnits 0).")
-def command(source: Path, target: Path, nav_crs: str | None) -> None:
+@reader_options
+def command(source: Path, target: Path, raw_reader_options: tuple[str, ...], nav_crs: str | None) -> None:
     """Convert SOURCE (.xtf) to TARGET (.npz), losslessly for every canonical field."""
     if target.suffix.lower() != ".npz":
         raise click.BadParameter("TARGET must end in .npz", param_hint="TARGET")
-    swath = read_any(source, nav_crs=nav_crs)
+    swath = read_swath(source, **parse_reader_options(raw_reader_options, nav_crs))
     save_swath(swath, target)
     click.echo(f"wrote {target}: {swath.n_pings} pings x {swath.n_samples} samples per side")

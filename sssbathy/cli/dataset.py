@@ -7,6 +7,7 @@ from pathlib import Path
 
 import click
 
+from sssbathy.cli.reader_options import parse_reader_options, reader_options
 from sssbathy.dataset import SurveyInput, build_dataset, survey_from_folder
 from sssbathy.errors import ConfigError
 from sssbathy.nn.inputs import DEFAULT_PRIOR, PRIORS
@@ -33,7 +34,9 @@ from sssbathy.stages.base import RunContext
 @click.option("--without-own-share", default=0.0, show_default=True, type=float,
               help="Share of the lines also cut without their own sparse depth (only other lines' soundings), as if "
                    "their altimeter had failed; the copies go in their line's split.")
-def command(surveys, line_glob, terrain, out_dir, sparse_type, bins, window, overlap, split, seed, prior, without_own_share) -> None:
+@reader_options
+def command(surveys, line_glob, terrain, out_dir, sparse_type, bins, window, overlap, split, seed, prior, without_own_share,
+            raw_reader_options, nav_crs) -> None:
     """Drape lines on a terrain and cut training windows (see docs/simulator.md, "Training set")."""
     inputs = [survey_from_folder(folder) for folder in surveys]
     if line_glob or terrain:
@@ -53,5 +56,6 @@ def command(surveys, line_glob, terrain, out_dir, sparse_type, bins, window, ove
     cls = default_registry().get(sparse_type)
     sparse = cls(cls.Options(), RunContext(crs=None, resolution_m=1.0))
     meta = build_dataset(inputs, sparse, out_dir, bins=bins, window=window, overlap=overlap, fractions=fractions, seed=seed, prior=prior,  # type: ignore[arg-type]
-                         without_own_share=without_own_share)
+                         without_own_share=without_own_share,
+                         reader_options=parse_reader_options(raw_reader_options, nav_crs))
     click.echo(f"{len(meta['lines'])} lines -> " + ", ".join(f"{k}: {v} windows" for k, v in meta["splits"].items()) + f" in {out_dir}")

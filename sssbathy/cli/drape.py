@@ -10,19 +10,23 @@ import numpy as np
 from sssbathy.atomic import atomic_path
 from sssbathy.drape import SEABED, SHADOW, WATER_COLUMN, drape_line
 from sssbathy.raster import Raster
-from sssbathy.survey_info import read_any
+from sssbathy.cli.reader_options import parse_reader_options, reader_options
+from sssbathy.readers import read_swath
 
 
 @click.command("drape")
 @click.argument("lines", nargs=-1, required=True, type=click.Path(path_type=Path, dir_okay=False, exists=True))
 @click.option("--terrain", required=True, type=click.Path(path_type=Path, dir_okay=False, exists=True), help="Terrain GeoTIFF, depth positive down.")
 @click.option("--out", "out_dir", required=True, type=click.Path(path_type=Path, file_okay=False), help="Folder for the per-line results.")
-def command(lines: tuple[Path, ...], terrain: Path, out_dir: Path) -> None:
+@reader_options
+def command(lines: tuple[Path, ...], terrain: Path, out_dir: Path, raw_reader_options: tuple[str, ...],
+            nav_crs: str | None) -> None:
     """Drape LINES (.xtf/.npz) on a terrain: per pixel depth, position and a validity code (npz per line)."""
     raster = Raster.open(terrain)
     out_dir.mkdir(parents=True, exist_ok=True)
+    options = parse_reader_options(raw_reader_options, nav_crs)
     for path in lines:
-        swath = read_any(path).to_crs(raster.crs)
+        swath = read_swath(path, **options).to_crs(raster.crs)
         draped = drape_line(swath, raster)
         target = out_dir / f"{path.stem}.drape.npz"
         arrays = {}

@@ -99,9 +99,9 @@ def nadir_report(xtf: Path, figure: Path, settings: TrackerSettings | None = Non
     """
     from sssbathy.plots import plot_altitude_series
     from sssbathy.sparse.calibration import edge_from_ratio
-    from sssbathy.survey_info import read_any
+    from sssbathy.readers import read_swath
 
-    swath = read_any(xtf)
+    swath = read_swath(xtf)
     recorded = swath.altitude_m
     geometric = track_bottom(swath, settings)
     report: dict[str, object] = {"file": xtf.name, "pings": swath.n_pings,

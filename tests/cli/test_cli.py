@@ -96,12 +96,35 @@ def test_info_xtf(runner: CliRunner, scotsman_xtf: Path) -> None:
     result = runner.invoke(cli, ["info", "--json", str(scotsman_xtf)])
     assert result.exit_code == 0, result.output
     doc = json.loads(result.stdout)
-    assert doc["pings"] == 460 and doc["samples per side"] == 1024
-    assert doc["slant range"] == "29.98 - 29.98 m"
-    assert doc["latitude"].startswith("48.44") and doc["longitude"].startswith("-68.82")
-    assert doc["time span"].startswith("2013-09-10T21:13:08.130")
-    assert doc["sidescan pairs"] == "600 kHz (channels 0/1)"
-    assert doc["time delay"] == "0.0 - 0.0 ms" and doc["recorded layback"] == "0.0 - 0.0 m"
+    assert doc["pings"] == 460 and doc["samples_per_side"] == 1024
+    assert doc["slant_range_m"] == {"min": 29.98, "max": 29.98}
+    assert 48.44 < doc["latitude_deg"]["min"] < doc["latitude_deg"]["max"] < 48.45
+    assert -68.83 < doc["longitude_deg"]["min"] < doc["longitude_deg"]["max"] < -68.82
+    assert doc["start_utc"].startswith("2013-09-10T21:13:08.130") and doc["duration_s"] > 0
+    assert doc["sidescan_pairs"] == [{"frequency_khz": 600.0, "port_channel": 0, "starboard_channel": 1}]
+    assert doc["time_delay_ms"] == {"min": 0.0, "max": 0.0} and doc["recorded_layback_m"] == {"min": 0.0, "max": 0.0}
+    assert 25.0 < doc["water_depth_m"]["min"] < doc["water_depth_m"]["max"] < 27.5
+    text = runner.invoke(cli, ["info", str(scotsman_xtf)]).stdout
+    assert "slant range" in text and "29.98 - 29.98 m" in text and "600 kHz (channels 0/1)" in text
+
+
+def test_every_command_that_reads_a_file_takes_the_reader_options(runner: CliRunner, tmp_path: Path,
+                                                                   scotsman_xtf: Path) -> None:
+    as_read = json.loads(runner.invoke(cli, ["info", "--json", str(scotsman_xtf)]).stdout)
+    flipped = json.loads(runner.invoke(cli, ["info", "--json", str(scotsman_xtf), "-r", "port_order=nadir-first",
+                                             "-r", "layback=10"]).stdout)
+    assert flipped["pings"] == as_read["pings"] and flipped["longitude_deg"] != as_read["longitude_deg"]  # 10 m behind
+    out = tmp_path / "line.npz"
+    assert runner.invoke(cli, ["convert", str(scotsman_xtf), str(out), "-r", "layback=10"]).exit_code == 0
+    plain = tmp_path / "plain.npz"
+    assert runner.invoke(cli, ["convert", str(scotsman_xtf), str(plain)]).exit_code == 0
+    assert np.median(np.abs(load_swath(out).y - load_swath(plain).y)) * 111_000 > 5.0  # metres of latitude: 10 m behind
+    for command in (["info"], ["convert"], ["calibrate-nadir"]):
+        args = [*command, str(scotsman_xtf), *([str(tmp_path / "x.npz")] if command == ["convert"] else []), "-r", "frequncy=high"]
+        result = runner.invoke(cli, args)
+        assert result.exit_code == 2 and "readers.xtf options: frequncy: Extra inputs are not permitted" in result.stderr, command
+    for command in ("dataset", "drape"):
+        assert "--reader-option" in runner.invoke(cli, [command, "--help"]).stdout
 
 
 def test_info_errors(runner: CliRunner, tmp_path: Path, r2sonic_xtf: Path) -> None:

@@ -14,7 +14,7 @@ from sssbathy.errors import DataFileError
 from sssbathy.formats.npz import save_swath
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
 from sssbathy.sparse.calibration import calibrate_beam_edge
-from sssbathy.survey_info import read_any
+from sssbathy.readers import read_swath
 from tests.conftest import EXAMPLE_XTF, SHARED_XTF
 from tests.helpers import flat_swath
 
@@ -25,7 +25,7 @@ def _scotsman_path() -> Path:
 
 
 def test_angle_of_the_real_sonar_and_what_it_buys() -> None:
-    swath = read_any(_scotsman_path())
+    swath = read_swath(_scotsman_path())
     first_half, second_half = (swath.subset(np.arange(swath.n_pings) < swath.n_pings // 2),
                                swath.subset(np.arange(swath.n_pings) >= swath.n_pings // 2))
     result = calibrate_beam_edge([first_half])
@@ -57,7 +57,7 @@ def test_a_line_without_altimeter_is_a_one_line_error(tmp_path: Path) -> None:
     path = tmp_path / "no_altimeter.npz"
     save_swath(swath, path)
     with pytest.raises(DataFileError, match="no_altimeter.npz: only 0 pings have both"):
-        calibrate_beam_edge([read_any(path)])
+        calibrate_beam_edge([read_swath(path)])
     result = CliRunner().invoke(cli, ["calibrate-nadir", str(path)])
     assert result.exit_code == 1
     assert "no_altimeter.npz: only 0 pings" in result.output and len(result.output.strip().splitlines()) == 1

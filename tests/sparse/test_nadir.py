@@ -13,7 +13,7 @@ from sssbathy.sim.simulate import load_truth, simulate_survey
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
 from sssbathy.sparse.nadir import NadirOptions, NadirSource, compare_with_recorded
 from sssbathy.stages.base import RunContext
-from sssbathy.survey_info import read_any
+from sssbathy.readers import read_swath
 
 
 @pytest.fixture(scope="module")
@@ -21,7 +21,7 @@ def scotsman(request: pytest.FixtureRequest):
     from tests.conftest import EXAMPLE_XTF, SHARED_XTF
 
     path = SHARED_XTF / "scotsman-iver2.xtf"
-    swath = read_any(path if path.is_file() else EXAMPLE_XTF)
+    swath = read_swath(path if path.is_file() else EXAMPLE_XTF)
     recorded = swath.altitude_m.copy()
     swath.altitude_m[:] = np.nan  # the tracker must not see the recorded altitude
     return swath, recorded

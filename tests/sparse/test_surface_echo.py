@@ -12,7 +12,7 @@ from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import load_truth, simulate_survey
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
 from sssbathy.sparse.surface_echo import MIN_AT_SURFACE, SurfaceFinding
-from sssbathy.survey_info import read_any
+from sssbathy.readers import read_swath
 
 
 def _towed_line(tmp: Path, sonar_depth: float, altitude: float, surface_echo: float = 0.5):
@@ -91,7 +91,7 @@ def test_real_iver2_line_is_unchanged() -> None:
     from tests.conftest import EXAMPLE_XTF, SHARED_XTF
 
     path = SHARED_XTF / "scotsman-iver2.xtf"
-    swath = read_any(path if path.is_file() else EXAMPLE_XTF)
+    swath = read_swath(path if path.is_file() else EXAMPLE_XTF)
     with_check = track_bottom(swath)
     np.testing.assert_array_equal(with_check.altitude_m, track_bottom(swath, TrackerSettings(surface_echo=False)).altitude_m)
     for finding in with_check.surface.values():
