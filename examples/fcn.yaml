@@ -10,7 +10,8 @@ fuser: {type: fusers.weighted}
 grid: {resolution_m: 0.5}
 writers:
   - type: writers.geotiff
-    options: {depth_path: out/fcn/depth.tif, confidence_path: out/fcn/confidence.tif, count_path: out/fcn/count.tif}
+    options: {depth_path: out/fcn/depth.tif, uncertainty_path: out/fcn/uncertainty.tif, confidence_path: out/fcn/confidence.tif,
+              count_path: out/fcn/count.tif}
   - type: writers.pointcloud
     options: {path: out/fcn/points.ply}
   - type: writers.quicklook

@@ -1,5 +1,5 @@
 # sssbathy quickstart: a real Sea Scan HDS 600 kHz line from an Iver2 AUV (see data/README.md)
-# to depth and confidence GeoTIFFs, a point cloud and the swath footprint.
+# to depth and uncertainty GeoTIFFs (Cloud Optimized), a point cloud and the swath footprint.
 # Relative paths are resolved against this file's folder.
 #   sssbathy run examples/quickstart.yaml
 version: 1
@@ -24,6 +24,7 @@ writers:
   - type: writers.geotiff
     options:
       depth_path: out/quickstart/depth.tif
+      uncertainty_path: out/quickstart/uncertainty.tif   # one sigma, metres
       confidence_path: out/quickstart/confidence.tif
       count_path: out/quickstart/count.tif
   - type: writers.pointcloud

@@ -166,5 +166,7 @@ class RunSummary:
     lines: list[dict[str, Any]] = field(default_factory=list)
     outputs: list[Path] = field(default_factory=list)
     skipped_lines: list[Path] = field(default_factory=list)
+    phase_seconds: dict[str, float] = field(default_factory=dict)
+    """Wall time of each phase: ``soundings`` (every line's soundings), ``lines`` (estimate, place, fuse), ``writing``."""
     survey_check: Any = None
     """The :class:`~sssbathy.survey_check.CheckResult` of the run, or None when no check ran."""

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import click
+import numpy as np
 
 from sssbathy.pipeline import load_pipeline, run_pipeline
 
@@ -27,7 +28,12 @@ def command(pipeline: Path, overrides: tuple[str, ...], out_dir: Path | None) ->
         click.echo(f"{len(summary.skipped_lines)} line(s) outside the area of interest skipped")
     if summary.grid is not None:
         g = summary.grid
-        click.echo(f"grid {g.shape[1]} x {g.shape[0]} cells of {g.resolution_m} m in {g.crs.to_string()}")
+        has = (g.count > 0) & np.isfinite(g.depth_m)
+        click.echo(f"grid {g.shape[1]} x {g.shape[0]} cells of {g.resolution_m} m in {g.crs.to_string()}, "
+                   f"{int(has.sum())} with a depth" + (f" ({np.nanmin(g.depth_m[has]):.2f} to {np.nanmax(g.depth_m[has]):.2f} m)"
+                                                      if has.any() else ""))
+    if summary.phase_seconds:
+        click.echo("time: " + ", ".join(f"{phase} {seconds:.1f} s" for phase, seconds in summary.phase_seconds.items()))
     if summary.survey_check is not None:
         click.echo(summary.survey_check.describe())
     for path in summary.outputs:

@@ -72,6 +72,7 @@ def run_pipeline(pipeline: Pipeline) -> RunSummary:
             all_soundings.append(sparse.soundings(swath))
         survey_soundings = concat_soundings(all_soundings)
         log.info("%d soundings from %d lines", survey_soundings.count, len(all_soundings))
+        summary.phase_seconds["soundings"] = time.perf_counter() - started
         # Built once the output CRS is known (it may be "auto", resolved from the first line).
         fuser: Fuser = pipeline.fuser.cls(pipeline.fuser.options, context)  # type: ignore[assignment]
         check = _survey_check(pipeline, estimator, context)
@@ -105,13 +106,16 @@ def run_pipeline(pipeline: Pipeline) -> RunSummary:
                 "%s: %d pings, %d own soundings, %d associated, %d points placed", path, swath.n_pings,
                 product.soundings.count, product.sparse_image.count, product.points.count,
             )
+        summary.phase_seconds["lines"] = time.perf_counter() - started - summary.phase_seconds["soundings"]
         summary.grid = fuser.result()
         if check is not None:
             summary.grid, summary.survey_check = check.finish(summary.grid)
         if summary.grid is not None and pipeline.crs is not None and pipeline.crs.is_compound:
             summary.grid.crs = pipeline.crs  # the outputs carry the vertical part too
+        written = time.perf_counter()
         for writer in writers:
             summary.outputs.extend(writer.finish(summary.grid, summary))
+        summary.phase_seconds["writing"] = time.perf_counter() - written
     except BaseException:
         for writer in writers:
             writer.abort()
