@@ -18,10 +18,12 @@ from pyproj import CRS
 from rasterio.features import geometry_mask
 from shapely.geometry.base import BaseGeometry
 
+from sssbathy.errors import DataError
 from sssbathy.products import FusedGrid
 
 TILE = 256
 DENSE_LIMIT = 16_000_000  # cells of one chunk's bounding box summed densely (128 MB of float64 sums)
+MAX_GRID_CELLS = 200_000_000  # 6.4 GB of float64 sums while assembling; 5 x 5 km at 0.5 m is 10^8 cells
 CHUNK = 1 << 16  # points summed together: a few pings of a line, whose sums stay in cache (benchmarks/speed.py)
 
 
@@ -169,6 +171,10 @@ class CellAccumulator:
             ix0, iy0 = (keys.min(axis=0) * TILE).tolist()
             ix1, iy1 = ((keys.max(axis=0) + 1) * TILE).tolist()
         width, height = ix1 - ix0, iy1 - iy0
+        if width * height > MAX_GRID_CELLS:
+            raise DataError(f"the grid would be {width} x {height} cells of {res} m ({width * res / 1000:.1f} x "
+                            f"{height * res / 1000:.1f} km): more than {MAX_GRID_CELLS:.0e} cells; a navigation jump, "
+                            "positions in the wrong CRS, or grid.aoi to cut it")
         planes = np.zeros((4, height, width), dtype=np.float64)  # row 0 is the southern edge here
         for (tx, ty), tile in self._tiles.items():
             gx0, gy0 = max(ix0, tx * TILE), max(iy0, ty * TILE)

@@ -12,6 +12,7 @@ import difflib
 import json
 import logging
 import os
+import tempfile
 import types
 import typing
 from dataclasses import dataclass, field
@@ -41,6 +42,8 @@ DEFAULT_TYPES = {"sparse_depth": "sparse.altimeter", "estimator": "estimators.fl
 TOP_KEYS = ("version", "crs", *SINGLE_SLOTS, "grid", "survey_check", "writers")
 GRID_KEYS = ("resolution_m", "aoi")
 DEFAULT_RESOLUTION_M = 0.5
+MIN_RESOLUTION_M = 0.01  # a centimetre: finer than any sidescan's footprint
+MAX_RESOLUTION_M = 1000.0
 
 
 @dataclass
@@ -166,6 +169,9 @@ def validate(source: PipelineSource, registry: StageRegistry, out_dir: Path | No
         value = grid.get("resolution_m", DEFAULT_RESOLUTION_M)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
             problems.add(("grid", "resolution_m"), f"must be a positive number of metres, got {value!r}")
+        elif not MIN_RESOLUTION_M <= value <= MAX_RESOLUTION_M:
+            problems.add(("grid", "resolution_m"), f"{value!r} m is outside {MIN_RESOLUTION_M} - {MAX_RESOLUTION_M} m "
+                                                    "(finer than a sidescan resolves, or coarser than a survey)")
         else:
             resolution = float(value)
         if grid.get("aoi") is not None:
@@ -387,6 +393,12 @@ def writable_problem(path: Path) -> str | None:
         return f"cannot create {path.parent}: {ancestor} is not a folder"
     if not os.access(ancestor, os.W_OK | os.X_OK):
         return f"cannot write into {ancestor}"
+    # Permission bits do not say everything (read-only mounts, /proc, /sys): try a file there.
+    try:
+        with tempfile.NamedTemporaryFile(dir=ancestor, prefix=".sssbathy-check-"):
+            pass
+    except OSError as error:
+        return f"cannot write into {ancestor}: {error.strerror or error}"
     return None
 
 

@@ -65,8 +65,17 @@ class PipelineSource:
     def from_text(cls, text: str, path: Path) -> PipelineSource:
         """Parse pipeline text that came from ``path``."""
         try:
+            # Anchors and aliases are refused: a pipeline has no use for them, and they are how a
+            # small file becomes an exponential one ("billion laughs") or a structure that refers
+            # to itself.
+            for event in yaml.parse(text, Loader=yaml.SafeLoader):
+                if isinstance(event, yaml.AliasEvent):
+                    raise ConfigError(f"{path}:{event.start_mark.line + 1}: YAML aliases (*{event.anchor}) are not "
+                                      "supported in a pipeline; write the value out")
             node = yaml.compose(text, Loader=yaml.SafeLoader)
             data = yaml.safe_load(text)
+        except RecursionError:
+            raise ConfigError(f"{path}: the YAML is nested too deeply to be a pipeline") from None
         except yaml.YAMLError as error:
             mark = getattr(error, "problem_mark", None)
             where = f"{path}:{mark.line + 1}" if mark is not None else str(path)

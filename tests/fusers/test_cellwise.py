@@ -9,6 +9,7 @@ import rasterio.transform
 from pyproj import CRS
 from shapely.geometry import box
 
+from sssbathy.errors import DataError
 from sssbathy.fusers.accumulator import TILE, CellAccumulator
 from sssbathy.fusers.cellwise import MeanFuser, MeanOptions, ThresholdFuser, ThresholdOptions, WeightedFuser, WeightedOptions
 from sssbathy.products import PlacedPoints
@@ -124,3 +125,12 @@ def test_accumulator_chunks_and_sparse_boxes_match_a_direct_sum(monkeypatch, chu
     again = CellAccumulator(0.5)
     again.add(x, y, depth, weight, weight)
     np.testing.assert_array_equal(again.grid(CRS33).depth_m, grid.depth_m)  # deterministic despite threads
+
+
+def test_a_navigation_jump_is_refused_before_a_huge_grid_is_made() -> None:
+    accumulator = CellAccumulator(0.5)
+    # One ping a degree (111 km) away from the others: a 222,000 x 222,000-cell grid.
+    accumulator.add(np.array([500_000.0, 611_000.0]), np.array([6_400_000.0, 6_511_000.0]), np.array([10.0, 10.0]),
+                    np.ones(2), np.ones(2))
+    with pytest.raises(DataError, match=r"the grid would be 222\d{3} x 222\d{3} cells of 0.5 m .* a navigation jump"):
+        accumulator.grid(CRS33)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 
 import pytest
@@ -220,3 +221,28 @@ def test_a_folder_or_glob_keeps_the_reader_s_files_and_names_each_skipped(tmp_pa
     (flat_survey / "line_02.npz").unlink()
     problems = _problems(tmp_path, PIPELINE.replace("paths: [lines/*.npz]", "paths: [lines]"))
     assert problems == [f"{tmp_path / 'p.yaml'}:6 reader.options.paths: no .npz file matches {flat_survey}"]
+
+
+@pytest.mark.parametrize("text, message", [
+    ("a: &x [1, 2]\nb: *x\n", "p.yaml:2: YAML aliases (*x) are not supported in a pipeline"),
+    ("a: &a [*a]\n", "YAML aliases (*a) are not supported"),
+    ("l0: &l0 [x, x, x, x, x, x, x, x, x]\nl1: &l1 [*l0, *l0, *l0, *l0, *l0, *l0, *l0, *l0, *l0]\n"
+     "l2: [*l1, *l1, *l1, *l1, *l1, *l1, *l1, *l1, *l1]\n", "YAML aliases (*l0) are not supported"),
+    ("a: " + "[" * 5000 + "]" * 5000 + "\n", "nested too deeply"),
+])
+def test_hostile_yaml_is_refused_quickly(tmp_path: Path, text: str, message: str) -> None:
+    path = tmp_path / "p.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        load_pipeline(path)
+
+
+@pytest.mark.parametrize("value", ["1e-6", "5e-324", ".inf", "1e300", "0.001"])
+def test_resolution_outside_what_a_sidescan_resolves_is_refused(tmp_path: Path, flat_survey: Path, value: str) -> None:
+    problems = _problems(tmp_path, PIPELINE.replace("grid: {resolution_m: 1.0}", f"grid: {{resolution_m: {value}}}"))
+    assert len(problems) == 1 and "grid.resolution_m" in problems[0]
+
+
+def test_output_where_nothing_can_be_written(tmp_path: Path, flat_survey: Path) -> None:
+    problems = _problems(tmp_path, PIPELINE.replace("depth_path: out/depth.tif", "depth_path: /proc/sssbathy/depth.tif"))
+    assert len(problems) == 1 and "writers.0.options.depth_path: cannot write into /proc" in problems[0]
