@@ -1,6 +1,6 @@
 """Association speed: every line's altimeter soundings into every line of a 36-line survey.
 
-    python benchmarks/association.py [--survey DIR]     # DIR from `sssbathy simulate --preset flat-lake`
+    python -m benchmarks.association [--survey DIR]     # DIR from `sssbathy simulate --preset flat-lake`
 
 Without --survey, the flat-lake preset (36 lines, 0.16 km^2) is simulated first (~5 minutes).
 Prints the number of soundings, the time to associate them into all lines, and soundings/s.

@@ -1,6 +1,6 @@
 """Fused-map MAE of the ablation's sparse-depth rows for several sets of weights, side by side.
 
-    python benchmarks/compare_maps.py --work DIR WEIGHTS [WEIGHTS ...] [--modes main,both] [--surveys D1,D2,D3]
+    python -m benchmarks.compare_maps --work DIR WEIGHTS [WEIGHTS ...] [--modes main,both] [--surveys D1,D2,D3]
 
 DIR holds the held-out surveys of ``benchmarks/ablation.py --work DIR``. WEIGHTS is anything
 ``estimators.fcn``'s ``weights`` takes (``builtin``, or checkpoint paths separated by commas).
@@ -18,8 +18,7 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from ablation import row_metrics, runs, slug  # noqa: E402  (a sibling script, not a package)
+from benchmarks.ablation import row_metrics, runs, slug
 
 
 ROWS = ("fcn 100%", "fcn 50%", "fcn 30%")

@@ -1,6 +1,6 @@
 """Drape a simulated survey on its own terrain and compare with the simulator's per-pixel truth.
 
-    python benchmarks/drape_check.py [--preset tiny] [--seed 5] [--out /tmp/drape-check]
+    python -m benchmarks.drape_check [--preset tiny] [--seed 5] [--out /tmp/drape-check]
 
 The survey is simulated with zero navigation error and draped with the recorded navigation, so
 the comparison measures the draping (and the simulator's own sampling), nothing else. Prints the

@@ -1,6 +1,6 @@
 """Fused error by distance to the edge of the surveyed area, from the rasters benchmarks/ablation.py left in --work.
 
-    python benchmarks/edge_strips.py --work /tmp/ablation3 [--rows 'fcn 100%;sparse interpolation;flat seabed']
+    python -m benchmarks.edge_strips --work /tmp/ablation3 [--rows 'fcn 100%;sparse interpolation;flat seabed']
 
 For each survey (D1, D2, D3) and row, the MAE of the fused map against the simulated terrain in
 bands of distance (m) from the edge of the surveyed area (the simulator's width x height, without
@@ -20,8 +20,7 @@ import numpy as np
 import rasterio
 from rasterio.transform import xy
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from ablation import slug  # noqa: E402  (a sibling script, not a package)
+from benchmarks.ablation import slug
 
 from sssbathy.evaluate import load_comparison  # noqa: E402
 

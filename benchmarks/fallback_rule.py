@@ -1,6 +1,6 @@
 """Which lines should fall back on the sidescan-only weights when part of the sparse depth is missing.
 
-    python benchmarks/fallback_rule.py --work DIR [--weights builtin] [--surveys D1,D2,D3] > docs/results/fallback_rule.md
+    python -m benchmarks.fallback_rule --work DIR [--weights builtin] [--surveys D1,D2,D3] > docs/results/fallback_rule.md
 
 DIR holds the held-out surveys of ``benchmarks/ablation.py --work DIR`` (D1, D2, D3). Runs the
 ablation's 50 % and 30 % rows (where some lines have no nadir depth of their own, only other
@@ -19,8 +19,7 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from ablation import row_metrics, runs  # noqa: E402  (a sibling script, not a package)
+from benchmarks.ablation import row_metrics, runs
 
 
 ROWS = ("fcn 50%", "fcn 30%")

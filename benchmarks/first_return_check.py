@@ -1,6 +1,6 @@
 """How far the bottom tracker's first-return pick lies from the simulator's true first return, per ping.
 
-    python benchmarks/first_return_check.py /tmp/ablation_new/D1 /tmp/ablation_new/D2 /tmp/ablation_new/D3
+    python -m benchmarks.first_return_check /tmp/ablation_new/D1 /tmp/ablation_new/D2 /tmp/ablation_new/D3
 
 For each simulated survey folder (lines/, truth/; e.g. from ``benchmarks/ablation.py --work``), the
 true first return of a ping is the nearest range bin, on either side, that the simulator does not

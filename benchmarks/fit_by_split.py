@@ -1,6 +1,6 @@
 """MAE and NLL of checkpoints on the train, validation and test windows of the training datasets.
 
-    python benchmarks/fit_by_split.py sssbathy/weights/fcn-0.pt [more.pt ...]
+    python -m benchmarks.fit_by_split sssbathy/weights/fcn-0.pt [more.pt ...]
 
 A model that fits its training windows no better than unseen ones is short of capacity rather
 than of data (docs/network.md, "Widening"). Scores 128 windows per split, spread evenly, of the

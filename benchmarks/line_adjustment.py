@@ -1,6 +1,6 @@
 """Line-to-line adjustment of the FCN's depths: does making overlapping lines agree help? (tried, not kept)
 
-    python benchmarks/line_adjustment.py DIR/D1 DIR/D2 DIR/D3 [--node-pings 256 --cell-m 0.5 --prior-m 0.3 --smoothness 3]
+    python -m benchmarks.line_adjustment DIR/D1 DIR/D2 DIR/D3 [--node-pings 256 --cell-m 0.5 --prior-m 0.3 --smoothness 3]
 
 DIR from `benchmarks/ablation.py --work`. Per pixel, much of the FCN's error on the hilly held-out
 survey is low-order along a line: an offset and a tilt across track fitted with the truth to every

@@ -1,6 +1,6 @@
 """How well each network's sigma matches its error on lines without a nadir depth of their own.
 
-    python benchmarks/mixture_calibration.py --work DIR [--weights builtin] [--offset 30]
+    python -m benchmarks.mixture_calibration --work DIR [--weights builtin] [--offset 30]
 
 ``estimators.fcn`` with ``without_own_nadir: both`` combines the main and the sidescan-only
 weights per pixel with weights 1/sigma^2; that is only right if both sigmas are calibrated
@@ -16,14 +16,12 @@ same lines with their own altimeter too.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from ablation import SURVEYS, simulated  # noqa: E402  (a sibling script, not a package)
+from benchmarks.ablation import SURVEYS, simulated
 
 from sssbathy.association import associate, concat_soundings  # noqa: E402
 from sssbathy.estimators.fcn import FcnEstimator, FcnOptions  # noqa: E402

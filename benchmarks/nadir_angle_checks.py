@@ -1,6 +1,6 @@
 """Checks on the bottom tracker's first-echo angle on a real XTF line (see docs/sparse.md).
 
-    python benchmarks/nadir_angle_checks.py [../shared/data/xtf/scotsman-iver2.xtf]
+    python -m benchmarks.nadir_angle_checks [../shared/data/xtf/scotsman-iver2.xtf]
 
 Uses the recorded altitude only to *diagnose* (never inside sparse.nadir):
 1. is the tracker's excess a factor (a beam-edge angle) or an offset (a time delay)? Fits

@@ -1,6 +1,6 @@
 """sparse.nadir altitude error on simulated surveys with known truth, across noise levels.
 
-    python benchmarks/nadir_noise.py [--seed 3] [--methods ping,path]
+    python -m benchmarks.nadir_noise [--seed 3] [--methods ping,path]
 
 For each electronic-noise level (relative to the median seabed return) and speckle setting, a
 `tiny` survey is simulated and bottom-tracked; the error is against the true altitude under the

@@ -1,6 +1,6 @@
 """What limits the ablation's maps: the pipeline with perfect depths, and the FCN's depths with another sigma.
 
-    python benchmarks/oracle.py --work /tmp/ablation [--weights builtin]
+    python -m benchmarks.oracle --work /tmp/ablation [--weights builtin]
 
 Needs the simulated surveys that `benchmarks/ablation.py --work DIR` keeps (DIR/D1, DIR/D2, ...; every survey folder found there).
 Rows, each through the real pipeline (readers.npz -> sparse.altimeter -> placement ->

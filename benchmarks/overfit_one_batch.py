@@ -1,6 +1,6 @@
 """How fast the network fits a single training batch: a check of the output scaling and the loss.
 
-    python benchmarks/overfit_one_batch.py [DATASET] [--steps 150]
+    python -m benchmarks.overfit_one_batch [DATASET] [--steps 150]
 
 Fits one batch of 8 crops from DATASET (default /tmp/sssbathy-train/data, from
 benchmarks/make_training_data.sh) twice on one CPU thread: with the shipped output scaling

@@ -1,6 +1,6 @@
 """Per-pixel depth error of each estimator on a simulated survey, by slant range or by distance to the nearest sounding (before any fusion).
 
-    python benchmarks/per_pixel.py --survey /tmp/ablation2/D1 [--weights builtin] [--no-fcn] [--by distance]
+    python -m benchmarks.per_pixel --survey /tmp/ablation2/D1 [--weights builtin] [--no-fcn] [--by distance]
 
 Runs readers.npz -> sparse.altimeter -> association like the pipeline, then each estimator on
 every line, and compares its per-pixel depth with the simulator's per-pixel truth (seabed pixels

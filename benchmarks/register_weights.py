@@ -1,6 +1,6 @@
 """Copy trained checkpoints into the package as shipped weights and write their registry.
 
-    python benchmarks/register_weights.py /tmp/sssbathy-weights
+    python -m benchmarks.register_weights /tmp/sssbathy-weights
 
 Expects ``ensemble/member_*/`` and ``sidescan-only/`` training folders under the folder (as
 benchmarks/train_shipped_weights.sh writes). Of each folder's ``best.pt`` (best validation NLL)
@@ -199,7 +199,7 @@ def main() -> None:
     commands = ([line for line in listed.read_text().splitlines() if line.strip()] if listed.is_file() else
                 ["bash benchmarks/make_training_data.sh /tmp/sssbathy-train",
                  f"bash benchmarks/train_shipped_weights.sh /tmp/sssbathy-train/data {root}"])
-    commands.append(f"python benchmarks/register_weights.py {root}")
+    commands.append(f"python -m benchmarks.register_weights {root}")
     registry = {
         "builtin": entry(sorted(p.parent for p in root.glob("ensemble/member_*/best.pt")), "fcn",
                          "ensemble of FCNs trained on domain-randomised simulated surveys (gothenburg and flat-lake presets)", commands),

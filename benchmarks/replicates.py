@@ -1,6 +1,6 @@
 """The ablation's three held-out surveys redrawn with other seeds: is the network's lead over the baselines more than one seabed's luck?
 
-    python benchmarks/replicates.py --work /tmp/replicates [--offsets 10,20] [--weights builtin] [--reuse] [--rows 'A;B']
+    python -m benchmarks.replicates --work /tmp/replicates [--offsets 10,20] [--weights builtin] [--reuse] [--rows 'A;B']
 
 For each of D1, D2, D3 of benchmarks/ablation.py (same preset, settings and line layout) and each
 seed offset, simulates the survey with seed + offset (seeds that no training survey uses), runs
@@ -17,8 +17,7 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from ablation import SURVEYS, run_row, runs, simulated  # noqa: E402  (a sibling script, not a package)
+from benchmarks.ablation import SURVEYS, run_row, runs, simulated
 
 from sssbathy.evaluate import load_comparison, metrics
 from sssbathy.sim.settings import resolve_settings

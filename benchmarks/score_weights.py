@@ -1,6 +1,6 @@
 """Validation MAE of checkpoints on the validation windows of dataset folders, as `sssbathy train` scores them.
 
-    python benchmarks/score_weights.py --data /tmp/sssbathy-train/data --data /tmp/sssbathy-train/data2 \
+    python -m benchmarks.score_weights --data /tmp/sssbathy-train/data --data /tmp/sssbathy-train/data2 \
         sssbathy/weights/fcn-0.pt sssbathy/weights/fcn-1.pt sssbathy/weights/fcn-2.pt
 
 Compares weights trained on different datasets on the same windows (e.g. the previous shipped

@@ -1,6 +1,6 @@
 """Throughput of each stage, the real-time factor of a whole run, peak memory, and fusion against GMT blockmean.
 
-    python benchmarks/speed.py [--lines 8] [--samples 2048] [--weights builtin]
+    python -m benchmarks.speed [--lines 8] [--samples 2048] [--weights builtin]
 
 Simulates a survey (flat-lake terrain, 50 m range, --samples per side), then in this process:
 XTF read (pings/s), association (soundings/s), FCN inference (windows/s), fusion (points/s),

@@ -1,6 +1,6 @@
 """sparse.nadir with a sea-surface echo: sonar depth 0.3-20 m, altitude 2-30 m, several echo strengths.
 
-    python benchmarks/surface_echo.py [--seed 5] [--out docs/results/surface_echo.md] [--quick]
+    python -m benchmarks.surface_echo [--seed 5] [--out docs/results/surface_echo.md] [--quick]
 
 Each case is one simulated 60 m line (a towed sonar at the given depth over a seabed at the given
 altitude, +-0.5 m of relief, the simulator's surface echo at sea state 2 with a surface-bounced
@@ -108,7 +108,7 @@ def main() -> None:
                        f"worst off > 0.5 m {100 * max(offs):.1f} %")
     print("\n".join(summary))
     if args.out:
-        args.out.write_text("# sparse.nadir with a sea-surface echo\n\n`python benchmarks/surface_echo.py"
+        args.out.write_text("# sparse.nadir with a sea-surface echo\n\n`python -m benchmarks.surface_echo"
                             + (" --quick" if args.quick else "") + f" --seed {args.seed}`\n\n" + "\n".join(lines + summary) + "\n")
 
 

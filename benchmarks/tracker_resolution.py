@@ -1,6 +1,6 @@
 """The bottom tracker on the same seabed recorded with few and with many samples per side.
 
-    python benchmarks/tracker_resolution.py [--work DIR] [--reuse]
+    python -m benchmarks.tracker_resolution [--work DIR] [--reuse]
 
 Simulates three small surveys, each twice with only the sample count changed (same seed, same
 seabed, same navigation):

@@ -1,6 +1,6 @@
 """Assemble docs/results.md from what the benchmarks wrote (never typed in).
 
-    python benchmarks/write_results.py
+    python -m benchmarks.write_results
 
 Reads docs/results/results.json and tables.md (benchmarks/ablation.py),
 docs/results/oracle.json (benchmarks/oracle.py) and docs/results/speed.json (benchmarks/speed.py).
@@ -9,11 +9,9 @@ docs/results/oracle.json (benchmarks/oracle.py) and docs/results/speed.json (ben
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from ablation import metric_table  # noqa: E402  (a sibling script, not a package)
+from benchmarks.ablation import metric_table
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 
@@ -90,7 +88,7 @@ def main() -> None:
     oracle = DOCS / "results" / "oracle.json"
     if oracle.is_file():
         o = json.loads(oracle.read_text())["results"]
-        parts += ["### What limits these maps (`python benchmarks/oracle.py --work DIR`, DIR from `ablation.py --work`)", "",
+        parts += ["### What limits these maps (`python -m benchmarks.oracle --work DIR`, DIR from `ablation.py --work`)", "",
                   "\"truth per pixel\" gives every pixel the simulator's true seabed depth and runs it through the same",
                   "placement, fusion and scoring: its error is what navigation errors and gridding alone cost, the floor for",
                   "any estimator. The second row keeps the FCN's depths but weights them with the sparse interpolation's",
@@ -164,7 +162,7 @@ def main() -> None:
     if speed.is_file():
         s = json.loads(speed.read_text())
         w1, w2 = s["whole_run"], s["whole_run_twice_the_lines"]
-        parts += ["## Speed (`python benchmarks/speed.py`)", "",
+        parts += ["## Speed (`python -m benchmarks.speed`)", "",
                   f"Survey: {s['lines']} lines (flat-lake terrain), {s['samples_per_side']} samples per side, 50 m range.", "",
                   "| stage | throughput |", "| --- | --- |",
                   f"| XTF read | {s['xtf_read_pings_per_s']:,.0f} pings/s |",
@@ -180,7 +178,7 @@ def main() -> None:
                   f"| {s['lines']} lines, {w1['pings']:,} pings | {w1['survey_s']:.0f} s | {w1['seconds']:.1f} s | {w1['real_time_factor']:.1f}x | {w1['peak_mb']:.0f} MB |",
                   f"| {2 * s['lines']} lines, {w2['pings']:,} pings | {w2['survey_s']:.0f} s | {w2['seconds']:.1f} s | {w2['real_time_factor']:.1f}x | {w2['peak_mb']:.0f} MB |",
                   "", "Target: at least 20x real time; peak memory bounded by the grid and one line, not the survey size.", ""]
-    parts += [f"Ablation run time: {results['seconds'] / 60:.1f} min (`python benchmarks/ablation.py --weights {results['weights']}`)."]
+    parts += [f"Ablation run time: {results['seconds'] / 60:.1f} min (`python -m benchmarks.ablation --weights {results['weights']}`)."]
     (DOCS / "results.md").write_text("\n".join(parts) + "\n")
     print("wrote", DOCS / "results.md")
 

@@ -1,0 +1,1 @@
+"""Reproducible benchmarks of sssbathy, run from the repository root as ``python -m benchmarks.<name>``."""
