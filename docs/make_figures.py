@@ -2,6 +2,8 @@
 
     python docs/make_figures.py simulator     # docs/figures/sim_waterfall.png
     python docs/make_figures.py nadir         # docs/figures/nadir_scotsman.png and its numbers
+    python docs/make_figures.py quicklook     # docs/figures/fcn_scotsman_quicklook.png (what `make demo` draws)
+    python docs/make_figures.py all           # every figure
 """
 
 from __future__ import annotations
@@ -48,7 +50,22 @@ def nadir() -> None:
         print(f"{key}: {value}")
 
 
+def quicklook() -> None:
+    """The quicklook `make demo` draws: examples/fcn.yaml (the shipped network on the Iver2 line)."""
+    import shutil
+
+    from sssbathy.pipeline import load_pipeline, run_pipeline
+
+    root = Path(__file__).resolve().parents[1]
+    with tempfile.TemporaryDirectory() as tmp:
+        run_pipeline(load_pipeline(root / "examples" / "fcn.yaml", out_dir=Path(tmp)))
+        shutil.copy(Path(tmp) / "quicklook.png", FIGURES / "fcn_scotsman_quicklook.png")
+
+
+FIGURE_MAKERS = {"simulator": simulator, "nadir": nadir, "quicklook": quicklook}
+
 if __name__ == "__main__":
     FIGURES.mkdir(exist_ok=True)
-    for name in sys.argv[1:] or ["simulator"]:
-        globals()[name]()
+    names = sys.argv[1:] or ["simulator"]
+    for name in (list(FIGURE_MAKERS) if names == ["all"] else names):
+        FIGURE_MAKERS[name]()

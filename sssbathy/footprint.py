@@ -45,7 +45,9 @@ def line_footprint(swath: Swath, estimate: DepthEstimate, simplify_m: float = 0.
             rings = np.stack([np.c_[ie[a], in_[a]], np.c_[ie[b], in_[b]], np.c_[oe[b], on[b]], np.c_[oe[a], on[a]],
                               np.c_[ie[a], in_[a]]], axis=1)
             finite = np.isfinite(rings).all(axis=(1, 2))
-            quads.extend(shapely.make_valid(shapely.polygons(rings[finite])))
+            # A quad whose edges cross (consecutive fans crossing at far range in a turn) would be made
+            # valid as two triangles with a slit between them; what the two pings cover is its hull.
+            quads.extend(shapely.convex_hull(shapely.polygons(rings[finite])))
     if not quads:
         return MultiPolygon()
     merged = shapely.union_all(quads)

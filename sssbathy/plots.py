@@ -150,7 +150,7 @@ def plot_evaluation(comparison, result: dict, path: Path, title: str = "") -> No
 
 
 def plot_quicklook(grid, footprints: list, tracks: list, path: Path, title: str = "") -> None:
-    """Hillshaded depth with a colour bar, the confidence map, tracks and footprints, scale bar, north arrow."""
+    """Hillshaded depth with a colour bar, the uncertainty map (metres), tracks and footprints, scale bar, north arrow."""
     extent = _extent(grid.transform, grid.depth_m.shape)
     fig, axes = plt.subplots(1, 2, figsize=(14, 6.5), sharex=True, sharey=True)
     depth = grid.depth_m.astype(np.float64)
@@ -158,9 +158,12 @@ def plot_quicklook(grid, footprints: list, tracks: list, path: Path, title: str 
     shown = axes[0].imshow(depth, extent=extent, cmap="viridis_r", alpha=0.65)
     fig.colorbar(shown, ax=axes[0], label="depth below surface (m)", shrink=0.8)
     axes[0].set_title("hillshaded depth")
-    conf = axes[1].imshow(np.log10(np.where(grid.confidence > 0, grid.confidence, np.nan)), extent=extent, cmap="magma")
-    fig.colorbar(conf, ax=axes[1], label="log10 confidence (1/m^2)", shrink=0.8)
-    axes[1].set_title("confidence (mean 1/sigma^2)")
+    sigma = grid.uncertainty_m
+    finite = sigma[np.isfinite(sigma)]
+    top = float(np.percentile(finite, 98)) if finite.size else 1.0
+    shown = axes[1].imshow(sigma, extent=extent, cmap="magma_r", vmin=0.0, vmax=top)
+    fig.colorbar(shown, ax=axes[1], label="one-sigma uncertainty (m)", shrink=0.8)
+    axes[1].set_title("uncertainty (1 sigma)")
     for ax in axes:
         for geom in footprints:
             for poly in getattr(geom, "geoms", [geom]):

@@ -20,7 +20,7 @@ class QuicklookOptions(StageOptions):
 
 
 class QuicklookWriter(Writer):
-    """Hillshaded depth with a colour bar in metres, the confidence map, tracks and footprints.
+    """Hillshaded depth with a colour bar in metres, the one-sigma uncertainty map, tracks and footprints.
 
     With a scale bar, a north arrow and the CRS in the caption.
     """
