@@ -1,4 +1,4 @@
-"""Outputs of a survey with crossing lines: they open in QGIS with the run's CRS (its Python API, from Debian's
+"""Outputs of a survey with crossing lines: they open in QGIS with the run's CRS and pass GDAL's own COG validator (the Python API of QGIS and GDAL, from Debian's
 python3-qgis; skipped without it), the rasters are valid COGs, the LAZ has its CRS, grids over one AOI align.
 
 QGIS's Python API lives in the system Python, not in the virtual environment, so the check runs
@@ -112,3 +112,14 @@ def test_crossing_survey_outputs_are_valid_cogs_laz_and_aligned_grids(survey: Pa
                                                                     f"out/aoi_{estimator}.tif}}}}]"])).grid
              for estimator in ("estimators.sparse_interp", "estimators.flat")]
     assert grids[0].transform == grids[1].transform and grids[0].shape == grids[1].shape == (160, 200)
+
+
+def test_rasters_pass_gdal_s_own_cog_validation(survey: Path, summary) -> None:
+    python = next((c for c in (sys.executable, shutil.which("python3", path="/usr/bin")) if c and subprocess.run(
+        [c, "-c", "import osgeo_utils.samples.validate_cloud_optimized_geotiff"], capture_output=True).returncode == 0), None)
+    if python is None:
+        pytest.skip("GDAL's Python utilities are not installed (Debian: apt-get install python3-gdal)")
+    for name in ("depth.tif", "uncertainty.tif", "confidence.tif", "count.tif"):
+        result = subprocess.run([python, "-m", "osgeo_utils.samples.validate_cloud_optimized_geotiff", str(survey / "out" / name)],
+                                capture_output=True, text=True, timeout=120)
+        assert result.returncode == 0 and "is a valid cloud optimized GeoTIFF" in result.stdout, (name, result.stdout, result.stderr)
