@@ -1,5 +1,6 @@
-"""Outputs of a survey with crossing lines: they open in QGIS with the run's CRS and pass GDAL's own COG validator (the Python API of QGIS and GDAL, from Debian's
-python3-qgis; skipped without it), the rasters are valid COGs, the LAZ has its CRS, grids over one AOI align.
+"""Outputs of a survey with crossing lines: they open in QGIS with the run's CRS and pass GDAL's own
+COG validator (the Python APIs of QGIS and GDAL, from Debian's python3-qgis; skipped without it);
+the rasters are valid COGs, the LAZ has its CRS, and grids over one AOI align.
 
 QGIS's Python API lives in the system Python, not in the virtual environment, so the check runs
 there in a subprocess.
