@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from types import UnionType
 from typing import Annotated, Literal, Union, get_args, get_origin
@@ -67,6 +68,12 @@ def stages_markdown(registry: StageRegistry, origin: str = "sssbathy") -> str:
                 out += ["| " + " | ".join(_cell(c) for c in (f"`{r[0]}`", r[1], f"`{r[2]}`", r[3], r[4])) + " |" for r in rows]
                 out.append("")
     return "\n".join(out).rstrip() + "\n"
+
+
+def plain_text(text: str) -> str:
+    """A docstring for a terminal: Sphinx roles (``:func:`x```) and double backquotes reduced to the names."""
+    text = re.sub(r":[a-z]+:`~?([^`]+)`", lambda m: m.group(1).rsplit(".", 1)[-1] if m.group(0).count("~") else m.group(1), text)
+    return re.sub(r"``([^`]+)``", r"\1", text)
 
 
 def _cell(text: str) -> str:

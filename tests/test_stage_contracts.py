@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
 
-from sssbathy.registry import StageRegistry
-from sssbathy.stage_docs import stages_markdown
+from sssbathy.registry import StageRegistry, default_registry
+from sssbathy.stage_docs import plain_text, stages_markdown
 from sssbathy.stages.base import ROLE_PREFIX
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -35,3 +36,12 @@ def test_every_stage_has_summary_role_and_documented_options(registry: StageRegi
 def test_stage_reference_is_up_to_date(registry: StageRegistry) -> None:
     current = (ROOT / "docs" / "stages.md").read_text()
     assert current == stages_markdown(registry), "docs/stages.md is stale: run `sssbathy stages --markdown > docs/stages.md`"
+
+
+def test_stage_descriptions_for_the_terminal_have_no_sphinx_markup() -> None:
+    assert plain_text("see :func:`water_column` and :class:`~sssbathy.products.FusedGrid`, ``x``") == \
+        "see water_column and FusedGrid, x"
+    registry = default_registry()
+    for name in registry.names():
+        text = plain_text(registry.get(name).description())
+        assert "``" not in text and not re.search(r":[a-z]+:`", text), name

@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 
 from sssbathy.registry import StageRegistry, default_registry
-from sssbathy.stage_docs import option_rows, stages_markdown
+from sssbathy.stage_docs import option_rows, plain_text, stages_markdown
 
 
 @click.command("stages")
@@ -23,7 +23,7 @@ def command(stage_type: str | None, markdown: bool) -> None:
         return
     cls = registry.get(stage_type)
     click.echo(f"{cls.name}  ({registry.origin(cls.name)})\n")
-    click.echo(cls.description() + "\n")
+    click.echo(plain_text(cls.description()) + "\n")
     rows = option_rows(cls)
     if not rows:
         click.echo("(no options)")

@@ -84,14 +84,22 @@ class Pipeline:
 
 
 class _Problems:
+    """Problems found so far; :attr:`items` lists them in the order of the lines they are on."""
+
     def __init__(self, source: PipelineSource) -> None:
         self.source = source
-        self.items: list[str] = []
+        self._found: list[tuple[int, int, str]] = []
 
     def add(self, location: Location, message: str) -> None:
         where = self.source.line_of(location)
         dotted = ".".join(str(p) for p in location)
-        self.items.append(f"{where} {dotted}: {message}" if dotted else f"{where}: {message}")
+        line = where.rsplit(":", 1)[-1]
+        order = int(line) if line.isdigit() else 10**9  # --set and file-level problems after the file's lines
+        self._found.append((order, len(self._found), f"{where} {dotted}: {message}" if dotted else f"{where}: {message}"))
+
+    @property
+    def items(self) -> list[str]:
+        return [text for _, _, text in sorted(self._found)]
 
 
 def load_pipeline(

@@ -78,7 +78,8 @@ class PipelineSource:
             raise ConfigError(f"{path}: the YAML is nested too deeply to be a pipeline") from None
         except yaml.YAMLError as error:
             mark = getattr(error, "problem_mark", None)
-            where = f"{path}:{mark.line + 1}" if mark is not None else str(path)
+            # A problem found at the end of the file is marked on the line after its last newline.
+            where = f"{path}:{min(mark.line + 1, max(1, len(text.splitlines())))}" if mark is not None else str(path)
             problem = getattr(error, "problem", None) or str(error)
             raise ConfigError(f"{where}: invalid YAML: {problem}") from error
         lines: dict[Location, int] = {}

@@ -246,3 +246,15 @@ def test_resolution_outside_what_a_sidescan_resolves_is_refused(tmp_path: Path, 
 def test_output_where_nothing_can_be_written(tmp_path: Path, flat_survey: Path) -> None:
     problems = _problems(tmp_path, PIPELINE.replace("depth_path: out/depth.tif", "depth_path: /proc/sssbathy/depth.tif"))
     assert len(problems) == 1 and "writers.0.options.depth_path: cannot write into /proc" in problems[0]
+
+
+def test_problems_come_in_line_order_and_a_bad_last_line_is_named(tmp_path: Path, flat_survey: Path) -> None:
+    text = PIPELINE.replace("type: writers.coverage", "type: writers.coverge").replace("crs: EPSG:32633", "crs: EPSG:4326")
+    text = text.replace("sparse_depth: {type: sparse.altimeter}", "sparse_depth: {type: sparse.altimeterr}")
+    problems = _problems(tmp_path, text)
+    lines = [int(p.split(":", 2)[1].split()[0]) for p in problems]
+    assert len(problems) == 3 and lines == sorted(lines)
+    path = tmp_path / "two.yaml"
+    path.write_text("version: 1\nreader: [\n")
+    with pytest.raises(ConfigError, match=r"two\.yaml:2: invalid YAML"):
+        load_pipeline(path)
