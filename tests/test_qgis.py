@@ -22,6 +22,7 @@ from rio_cogeo.cogeo import cog_validate
 from sssbathy.pipeline import load_pipeline, run_pipeline
 from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import simulate_survey
+from tests.helpers import read_layer
 
 CHECK = r"""
 import json, sys
@@ -45,11 +46,22 @@ os._exit(0)  # QGIS's own shutdown can crash a headless interpreter; the report 
 """
 
 
-def _python_with_qgis() -> str | None:
+def _python_with(module: str) -> str | None:
+    """This interpreter or the system's, whichever can import ``module`` (None: neither)."""
     for candidate in (sys.executable, shutil.which("python3", path="/usr/bin")):
-        if candidate and subprocess.run([candidate, "-c", "import qgis.core"], capture_output=True).returncode == 0:
+        if candidate and subprocess.run([candidate, "-c", f"import {module}"], capture_output=True).returncode == 0:
             return candidate
     return None
+
+
+def _python_with_qgis() -> str | None:
+    return _python_with("qgis.core")
+
+
+def _gdal_cog_check(python: str, path: Path) -> None:
+    result = subprocess.run([python, "-m", "osgeo_utils.samples.validate_cloud_optimized_geotiff", str(path)],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0 and "is a valid cloud optimized GeoTIFF" in result.stdout, (path, result.stdout, result.stderr)
 
 
 @pytest.fixture(scope="module")
@@ -116,11 +128,43 @@ def test_crossing_survey_outputs_are_valid_cogs_laz_and_aligned_grids(survey: Pa
 
 
 def test_rasters_pass_gdal_s_own_cog_validation(survey: Path, summary) -> None:
-    python = next((c for c in (sys.executable, shutil.which("python3", path="/usr/bin")) if c and subprocess.run(
-        [c, "-c", "import osgeo_utils.samples.validate_cloud_optimized_geotiff"], capture_output=True).returncode == 0), None)
+    python = _python_with("osgeo_utils.samples.validate_cloud_optimized_geotiff")
     if python is None:
         pytest.skip("GDAL's Python utilities are not installed (Debian: apt-get install python3-gdal)")
     for name in ("depth.tif", "uncertainty.tif", "confidence.tif", "count.tif"):
-        result = subprocess.run([python, "-m", "osgeo_utils.samples.validate_cloud_optimized_geotiff", str(survey / "out" / name)],
-                                capture_output=True, text=True, timeout=120)
-        assert result.returncode == 0 and "is a valid cloud optimized GeoTIFF" in result.stdout, (name, result.stdout, result.stderr)
+        _gdal_cog_check(python, survey / "out" / name)
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """`make demo`'s two pipelines, run on a copy of examples/ (nothing written into the repository)."""
+    work = tmp_path_factory.mktemp("demo")
+    shutil.copytree(Path(__file__).resolve().parents[1] / "examples", work, dirs_exist_ok=True,
+                    ignore=shutil.ignore_patterns("out"))
+    for name in ("fcn.yaml", "quickstart.yaml"):
+        run_pipeline(load_pipeline(work / name))
+    return work / "out"
+
+
+def test_demo_outputs_are_valid_cogs_valid_features_and_open_in_qgis(demo: Path) -> None:
+    rasters = sorted(demo.glob("*/*.tif"))
+    assert len(rasters) == 8  # depth, uncertainty, confidence, count of both examples
+    for path in rasters:
+        valid, errors, _ = cog_validate(str(path), quiet=True)
+        assert valid, (path, errors)
+    for layer in ("footprints", "tracks"):
+        _, geometries, _ = read_layer(demo / "quickstart" / "coverage.gpkg", layer)
+        assert geometries and all(g.is_valid for g in geometries)
+    gdal_python = _python_with("osgeo_utils.samples.validate_cloud_optimized_geotiff")
+    for path in rasters if gdal_python else []:
+        _gdal_cog_check(gdal_python, path)
+    python = _python_with_qgis()
+    if python is None:
+        pytest.skip("QGIS's Python API is not installed (Debian: apt-get install python3-qgis)")
+    items = [str(p) for p in rasters] + [f"{demo / 'quickstart' / 'coverage.gpkg'}|footprints",
+                                         f"{demo / 'quickstart' / 'soundings.gpkg'}|soundings"]
+    result = subprocess.run([python, "-c", CHECK, *items], capture_output=True, text=True,
+                            env=dict(os.environ, QT_QPA_PLATFORM="offscreen"), timeout=300)
+    assert result.returncode == 0, result.stderr[-2000:]
+    report = json.loads(result.stdout.strip().splitlines()[-1])
+    assert all(report[i]["valid"] and report[i]["crs"] == "EPSG:32619" for i in items), report
