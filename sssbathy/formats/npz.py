@@ -26,6 +26,8 @@ key                           unit            meaning
 
 from __future__ import annotations
 
+import logging
+
 import zipfile
 from pathlib import Path
 
@@ -35,6 +37,8 @@ from pyproj import CRS
 from sssbathy.atomic import atomic_path
 from sssbathy.errors import DataFileError
 from sssbathy.swath import PER_PING_FIELDS, Swath
+
+log = logging.getLogger(__name__)
 
 FORMAT_NAME = "sssbathy-swath"
 FORMAT_VERSION = 1
@@ -69,7 +73,10 @@ def load_swath(path: Path) -> Swath:
         raise DataFileError(f"{path}: not a readable npz file ({error})") from error
     if str(arrays.get("format", "")) != FORMAT_NAME:
         raise DataFileError(f"{path}: not an sssbathy swath file (no format key {FORMAT_NAME!r})")
-    version = int(arrays["format_version"])
+    try:
+        version = int(arrays["format_version"])
+    except (KeyError, TypeError, ValueError):
+        raise DataFileError(f"{path}: swath file without a readable format_version") from None
     if version > FORMAT_VERSION:
         raise DataFileError(f"{path}: swath format version {version} is newer than this sssbathy reads ({FORMAT_VERSION})")
     required = ("port", "starboard", "crs", *PER_PING_FIELDS)
@@ -77,16 +84,49 @@ def load_swath(path: Path) -> Swath:
     if missing:
         raise DataFileError(f"{path}: swath file lacks {', '.join(missing)}")
     try:
-        return Swath(
+        crs = CRS.from_wkt(str(arrays["crs"]))
+    except Exception as error:  # pyproj's CRSError and others for garbage text
+        raise DataFileError(f"{path}: swath file with an unreadable crs ({type(error).__name__})") from None
+    try:
+        swath = Swath(
             # The file actually read, so that every later message names what the user gave;
             # the stored ``source`` (what the line was converted from) is provenance only.
             source=Path(path),
             port=arrays["port"],
             starboard=arrays["starboard"],
-            crs=CRS.from_wkt(str(arrays["crs"])),
+            crs=crs,
             frequency_hz=float(arrays.get("frequency_hz", 0.0)),
             extra={k[len(EXTRA_PREFIX):]: v for k, v in arrays.items() if k.startswith(EXTRA_PREFIX)},
             **{name: arrays[name] for name in PER_PING_FIELDS},
         )
-    except ValueError as error:
+    except (ValueError, TypeError) as error:
         raise DataFileError(f"{path}: inconsistent swath file: {error}") from error
+    return drop_unusable_pings(swath, path)
+
+
+# Per-ping values a ping cannot be placed without: it is dropped (and counted) when one is not finite.
+NEEDED_FINITE = ("time_s", "x", "y", "heading_deg", "pitch_deg", "sensor_depth_m", "slant_range_m", "sound_speed_mps")
+
+
+def drop_unusable_pings(swath: Swath, path: Path) -> Swath:
+    """``swath`` without the pings whose position, time, attitude or range is not finite (or range not
+    positive), with their count per reason in one warning, and in time order; DataFileError when no
+    ping is left."""
+    keep = np.ones(swath.n_pings, bool)
+    reasons = []
+    for name in NEEDED_FINITE:
+        bad = ~np.isfinite(getattr(swath, name))
+        if name == "slant_range_m":
+            bad |= ~(getattr(swath, name) > 0)
+        if bad.any():
+            reasons.append(f"{int(bad.sum())} with {name} not finite" + (" or not positive" if name == "slant_range_m" else ""))
+            keep &= ~bad
+    if not keep.any():
+        raise DataFileError(f"{path}: no usable ping ({'; '.join(reasons)})")
+    if not keep.all():
+        log.warning("%s: dropped %d of %d pings: %s", path, int((~keep).sum()), swath.n_pings, "; ".join(reasons))
+        swath = swath.subset(keep)
+    if np.any(np.diff(swath.time_s) < 0):  # geometry and association assume pings in time order
+        log.warning("%s: pings out of time order; sorted by time", path)
+        swath = swath.subset(np.argsort(swath.time_s, kind="stable"))
+    return swath

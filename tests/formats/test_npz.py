@@ -43,3 +43,49 @@ def test_garbage_file(tmp_path: Path) -> None:
     path.write_bytes(b"PK\x03\x04garbage")
     with pytest.raises(DataFileError, match="junk.npz: not a readable npz file"):
         load_swath(path)
+
+
+def _rewrite(path: Path, **changes) -> None:
+    with np.load(path, allow_pickle=False) as data:
+        arrays = {key: data[key] for key in data.files}
+    arrays.update(changes)
+    for key in [k for k, v in changes.items() if v is None]:
+        del arrays[key]
+    np.savez(path, **arrays)
+
+
+@pytest.mark.parametrize("field", ["x", "y", "time_s", "heading_deg", "pitch_deg", "slant_range_m"])
+def test_pings_with_non_finite_values_are_dropped_and_counted(tmp_path: Path, field: str,
+                                                              caplog: pytest.LogCaptureFixture) -> None:
+    path = tmp_path / "line.npz"
+    save_swath(flat_swath(pings=40), path)
+    values = getattr(flat_swath(pings=40), field).copy()
+    values[[3, 7]] = np.nan
+    values[9] = np.inf
+    _rewrite(path, **{field: values})
+    with caplog.at_level("WARNING"):
+        swath = load_swath(path)
+    assert swath.n_pings == 37
+    assert f"dropped 3 of 40 pings: 3 with {field} not finite" in caplog.text
+
+
+def test_hostile_npz_fields_are_one_line_errors(tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
+    path = tmp_path / "line.npz"
+    save_swath(flat_swath(pings=20), path)
+    _rewrite(path, x=np.full(20, np.nan))
+    with pytest.raises(DataFileError, match="line.npz: no usable ping .*20 with x not finite"):
+        load_swath(path)
+    save_swath(flat_swath(pings=20), path)
+    _rewrite(path, format_version=None)
+    with pytest.raises(DataFileError, match="line.npz: swath file without a readable format_version"):
+        load_swath(path)
+    save_swath(flat_swath(pings=20), path)
+    _rewrite(path, crs=np.array("not a crs at all"))
+    with pytest.raises(DataFileError, match="line.npz: swath file with an unreadable crs"):
+        load_swath(path)
+    save_swath(flat_swath(pings=20), path)
+    shuffled = flat_swath(pings=20).time_s[::-1].copy()
+    _rewrite(path, time_s=shuffled)
+    with caplog.at_level("WARNING"):
+        swath = load_swath(path)
+    assert np.all(np.diff(swath.time_s) >= 0) and "pings out of time order; sorted by time" in caplog.text
