@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import torch
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from sssbathy import __version__
 from sssbathy.atomic import atomic_path
@@ -26,6 +27,27 @@ from sssbathy.nn.model import Architecture, DepthFCN
 FORMAT = "sssbathy-fcn"
 FORMAT_VERSION = 1
 INPUTS = "intensity log-ratio | sparse depth below sonar / slant range | sparse-interpolation prior / slant range | slant range / max range | distance to nearest sparse depth / slant range"
+
+
+class ArchitectureMeta(BaseModel):
+    """The architecture a checkpoint records, within sizes a network of this design can have."""
+
+    model_config = ConfigDict(extra="forbid")
+    in_channels: int = Field(IN_CHANNELS, ge=1, le=64)
+    width: int = Field(16, ge=1, le=512)
+    blocks: int = Field(7, ge=0, le=64)
+    output_unit: float = Field(0.01, gt=0, le=1)
+
+
+class CheckpointMeta(BaseModel):
+    """What inference reads from a checkpoint's metadata, checked before use (other keys are provenance)."""
+
+    model_config = ConfigDict(extra="allow")
+    architecture: ArchitectureMeta
+    bins: int = Field(ge=4, le=8192)
+    window_pings: int = Field(ge=4, le=8192)
+    prior: str | None = None
+    sparse_channel: str | None = None
 
 
 @dataclass
@@ -78,6 +100,8 @@ def load_checkpoint(path: Path, expected_sha256: str | None = None, window: int 
         state = blob["state_dict"]
     except Exception as error:  # pickle, zip and key errors all mean "not our checkpoint"
         raise DataFileError(f"{path}: not an sssbathy checkpoint ({type(error).__name__}: {error})") from error
+    if not isinstance(meta, dict):
+        raise DataFileError(f"{path}: checkpoint metadata is not a mapping")
     if meta.get("format") != FORMAT:
         raise DataFileError(f"{path}: not an sssbathy FCN checkpoint (format {meta.get('format')!r})")
     if meta.get("format_version", 0) > FORMAT_VERSION:
@@ -90,7 +114,14 @@ def load_checkpoint(path: Path, expected_sha256: str | None = None, window: int 
         raise DataFileError(f"{path}: checkpoint was trained with prior {meta['prior']!r}, this sssbathy knows {', '.join(PRIORS)}")
     if bins is not None and meta.get("bins") not in (None, bins):
         raise DataFileError(f"{path}: checkpoint was trained on {meta.get('bins')} range bins, the estimator uses {bins}")
-    arch = Architecture(**meta["architecture"])
+    try:
+        checked = CheckpointMeta.model_validate(meta)
+    except ValidationError as error:
+        first = error.errors()[0]
+        where = ".".join(str(p) for p in first["loc"])
+        raise DataFileError(f"{path}: checkpoint metadata {where}: {first['msg']} (got {first.get('input')!r})") from None
+    meta = {**meta, **checked.model_dump(exclude_none=True)}
+    arch = Architecture(**checked.architecture.model_dump())
     model = DepthFCN(arch)
     try:
         model.load_state_dict(state, strict=True)
