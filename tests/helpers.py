@@ -9,6 +9,8 @@ import shapely
 from pyogrio.raw import read
 from pyproj import CRS
 
+from sssbathy.sim.settings import resolve_settings
+from sssbathy.sim.simulate import simulate_survey
 from sssbathy.swath import Swath
 
 UTM33 = CRS.from_epsg(32633)
@@ -60,3 +62,15 @@ def read_layer(path: Path, layer: str | None = None) -> tuple[str, list, dict[st
     """A vector layer read back through GDAL (pyogrio): its CRS (WKT or name), shapely geometries and attributes."""
     meta, _, geometry, fields = read(str(path), layer=layer)
     return meta["crs"], list(shapely.from_wkb(geometry)), dict(zip(meta["fields"], fields))
+
+
+def crossing_survey(root: Path, resolution_m: float, writers: list[str]) -> Path:
+    """The tiny preset with three lines and a crossing line (seed 5) in ``root``, and ``root/pipeline.yaml``:
+    readers.npz, sparse.altimeter, estimators.sparse_interp and the given writer lines (YAML flow mappings)."""
+    settings, _ = resolve_settings("tiny", {"lines": 3, "crossing_lines": 1}, seed=5)
+    simulate_survey(settings, root, seed=5)
+    (root / "pipeline.yaml").write_text(
+        "version: 1\ncrs: auto\nreader: {type: readers.npz, options: {paths: [lines/*.npz]}}\n"
+        "sparse_depth: {type: sparse.altimeter}\nestimator: {type: estimators.sparse_interp}\n"
+        f"grid: {{resolution_m: {resolution_m}}}\nwriters:\n" + "".join(f"  - {w}\n" for w in writers))
+    return root

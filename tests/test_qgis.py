@@ -20,9 +20,7 @@ import pytest
 from rio_cogeo.cogeo import cog_validate
 
 from sssbathy.pipeline import load_pipeline, run_pipeline
-from sssbathy.sim.settings import resolve_settings
-from sssbathy.sim.simulate import simulate_survey
-from tests.helpers import read_layer
+from tests.helpers import crossing_survey, read_layer
 
 CHECK = r"""
 import json, sys
@@ -67,20 +65,13 @@ def _gdal_cog_check(python: str, path: Path) -> None:
 @pytest.fixture(scope="module")
 def survey(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A simulated survey with crossing lines (the tiny preset: three lines and a crossing one) and its outputs."""
-    root = tmp_path_factory.mktemp("qgis")
-    settings, _ = resolve_settings("tiny", {"lines": 3, "crossing_lines": 1}, seed=5)
-    simulate_survey(settings, root, seed=5)
-    (root / "pipeline.yaml").write_text(
-        "version: 1\ncrs: auto\nreader: {type: readers.npz, options: {paths: [lines/*.npz]}}\n"
-        "sparse_depth: {type: sparse.altimeter}\nestimator: {type: estimators.sparse_interp}\n"
-        "grid: {resolution_m: 0.25}\nwriters:\n"
-        "  - {type: writers.geotiff, options: {depth_path: out/depth.tif, uncertainty_path: out/uncertainty.tif, "
-        "confidence_path: out/confidence.tif, count_path: out/count.tif}}\n"
-        "  - {type: writers.bag, options: {path: out/survey.bag}}\n"
-        "  - {type: writers.coverage, options: {path: out/coverage.gpkg}}\n"
-        "  - {type: writers.soundings, options: {path: out/soundings.gpkg}}\n"
-        "  - {type: writers.pointcloud, options: {path: out/points.laz}}\n")
-    return root
+    return crossing_survey(tmp_path_factory.mktemp("qgis"), 0.25, [
+        "{type: writers.geotiff, options: {depth_path: out/depth.tif, uncertainty_path: out/uncertainty.tif, "
+        "confidence_path: out/confidence.tif, count_path: out/count.tif}}",
+        "{type: writers.bag, options: {path: out/survey.bag}}",
+        "{type: writers.coverage, options: {path: out/coverage.gpkg}}",
+        "{type: writers.soundings, options: {path: out/soundings.gpkg}}",
+        "{type: writers.pointcloud, options: {path: out/points.laz}}"])
 
 
 @pytest.fixture(scope="module")

@@ -20,15 +20,14 @@ from sssbathy.nn.checkpoint import load_checkpoint, save_checkpoint
 from sssbathy.pipeline import load_pipeline, run_pipeline
 from sssbathy.pipeline.config import StageSpec
 from sssbathy.products import DepthEstimate, FusedGrid, Soundings, SparseDepth
-from sssbathy.sim.settings import resolve_settings
-from sssbathy.sim.simulate import load_truth, simulate_survey
+from sssbathy.sim.simulate import load_truth
 from sssbathy.sparse.altimeter import AltimeterOptions, AltimeterSource
 from sssbathy.stages.base import Estimator, RunContext
 from sssbathy.estimators.sparse_interp import SparseInterpEstimator
 from sssbathy.fusers.cellwise import WeightedFuser, WeightedOptions
 from sssbathy.survey_check import FAR_FACTOR, SurveyCheck, blend_grids, hidden_rounds, trust_weight
 from sssbathy.weights import builtin_members
-from tests.helpers import UTM33, flat_swath
+from tests.helpers import UTM33, crossing_survey, flat_swath
 
 
 @pytest.mark.parametrize(("ratio", "weight"), [(0.4, 1.0), (1.0, 1.0), (1.125, 0.5), (1.25, 0.0), (3.0, 0.0), (float("nan"), 0.0)])
@@ -97,16 +96,9 @@ def _without_nadir(soundings: Soundings) -> Soundings:
 @pytest.fixture(scope="module")
 def survey(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The tiny preset with three lines and a crossing line, and a pipeline file for it."""
-    root = tmp_path_factory.mktemp("survey_check")
-    settings, _ = resolve_settings("tiny", {"lines": 3, "crossing_lines": 1}, seed=5)
-    simulate_survey(settings, root, seed=5)
-    (root / "pipeline.yaml").write_text(
-        "version: 1\ncrs: auto\nreader: {type: readers.npz, options: {paths: [lines/*.npz]}}\n"
-        "sparse_depth: {type: sparse.altimeter}\nestimator: {type: estimators.sparse_interp}\n"
-        "grid: {resolution_m: 0.5}\n"
-        "writers:\n  - {type: writers.geotiff, options: {depth_path: out/depth.tif, confidence_path: out/confidence.tif}}\n"
-        "  - {type: writers.pointcloud, options: {path: out/points.ply}}\n")
-    return root
+    return crossing_survey(tmp_path_factory.mktemp("survey_check"), 0.5, [
+        "{type: writers.geotiff, options: {depth_path: out/depth.tif, confidence_path: out/confidence.tif}}",
+        "{type: writers.pointcloud, options: {path: out/points.ply}}"])
 
 
 def _run(survey: Path, name: str, overrides: list[str], estimator: StageSpec | None = None):
