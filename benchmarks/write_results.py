@@ -81,10 +81,20 @@ def main() -> None:
              "\"Which weights estimate a line without a nadir depth of its own\" below). The thresholded",
              "row drops estimates with sigma above 0.9 m, so it covers fewer cells (second table). \"sparse interpolation",
              "(slant range)\" is the older interpolation, not anchored on each ping's nadir depth (docs/network.md); it",
-             "stays as a baseline, and the better of the two counts as the best baseline.", "", tables, "",
+             "stays as a baseline, and the better of the two counts as the best baseline. The fcn rows are with the",
+             "survey check on, as a pipeline has it by default (`survey_check: blend`, docs/network.md): it moved the",
+             "network's map toward the interpolation in D2's rows with an altimeter or a bottom track (fcn 100 %: 0.082 m",
+             "against 0.076 m for the map as it is; bottom-tracked 0.160 against 0.140 m) and in D1's 50 % row (0.576",
+             "against 0.566 m); \"The survey check\" below has both maps side by side.", "", tables, "",
              "![D1 fcn](results/D1_fcn_100_.png)", "", "![D1 sparse interpolation](results/D1_sparse_interpolation.png)", "",
              "![D2 fcn](results/D2_fcn_100_.png)", "", "![D3 fcn](results/D3_fcn_100_.png)", "",
              "![D3 sparse interpolation](results/D3_sparse_interpolation.png)", ""]
+    check = DOCS / "results" / "survey_check.md"
+    if check.is_file():
+        parts += ["### The survey check (`python -m benchmarks.survey_check --work DIR --out docs/results/survey_check.md`)", "",
+                  "The network's map as it is (`survey_check: report`), the interpolation's, and the checked map a pipeline",
+                  "gives by default, on D1-D3 and on surveys unlike the training data (the rule: docs/network.md).", "",
+                  check.read_text(), ""]
     oracle = DOCS / "results" / "oracle.json"
     if oracle.is_file():
         o = json.loads(oracle.read_text())["results"]
