@@ -43,6 +43,7 @@ sparse_depth: {{type: sparse.altimeter}}
 estimator: {{type: estimators.fcn, options: {{weights: {weights}}}}}
 fuser: {{type: fusers.weighted}}
 grid: {{resolution_m: 0.5}}
+survey_check: {survey_check}
 writers: [{{type: writers.geotiff, options: {{depth_path: "{out}/depth.tif", confidence_path: "{out}/confidence.tif"}}}}]
 """
 
@@ -54,10 +55,11 @@ def simulate(root: Path, lines: int, samples: int) -> Path:
     return simulate_survey(settings, root, seed=77).out_dir
 
 
-def whole_run(survey: Path, weights: str, out: Path) -> dict:
+def whole_run(survey: Path, weights: str, out: Path, survey_check: str = "blend") -> dict:
+    """``sssbathy run`` of the survey in a fresh process: seconds, peak memory, real-time factor."""
     out.mkdir(parents=True, exist_ok=True)
     pipeline = out / "pipeline.yaml"
-    pipeline.write_text(PIPELINE.format(lines=survey / "lines", weights=weights, out=out))
+    pipeline.write_text(PIPELINE.format(lines=survey / "lines", weights=weights, out=out, survey_check=survey_check))
     code = ("import resource, time, sys; from pathlib import Path; from sssbathy.pipeline import load_pipeline, run_pipeline; "
             "t=time.perf_counter(); s=run_pipeline(load_pipeline(Path(sys.argv[1]))); el=time.perf_counter()-t; "
             "dur=sum(l['duration_s'] for l in s.lines); print(el, dur, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, "
@@ -74,7 +76,18 @@ def main() -> None:
     parser.add_argument("--samples", type=int, default=2048)
     parser.add_argument("--weights", default="builtin")
     parser.add_argument("--work", type=Path, default=None, help="keep (and reuse) the simulated surveys here")
+    parser.add_argument("--whole-run-only", type=Path, default=None, metavar="JSON",
+                        help="only the whole run, with the survey check on (the default) and off, written to JSON")
     args = parser.parse_args()
+    if args.whole_run_only is not None:
+        with tempfile.TemporaryDirectory() as tmp:
+            keep = args.work or Path(tmp)
+            survey = keep / "survey" if (keep / "survey" / "manifest.json").is_file() else simulate(keep / "survey", args.lines, args.samples)
+            report = {"lines": args.lines, "samples_per_side": args.samples,
+                      **{f"whole_run_check_{mode}": whole_run(survey, args.weights, Path(tmp) / mode, mode) for mode in ("blend", "off")}}
+        print(json.dumps(report, indent=1))
+        args.whole_run_only.write_text(json.dumps(report, indent=1) + "\n")
+        return
     report: dict = {"lines": args.lines, "samples_per_side": args.samples}
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
