@@ -16,7 +16,8 @@ soundings of its own:
    0 from ``q >= TRUST_NONE_RATIO``, linear between;
 4. the fused map is ``reference + w (estimator - reference)`` cell by cell, where the reference
    map is the survey fused from the reference estimates with every sounding (the baseline that
-   the estimator has to beat), :func:`blend_grids`.
+   the estimator has to beat), :func:`blend_grids`; it is made, in a pass over the lines after
+   the others, only when ``w < 1``.
 
 The rule was fixed before it was measured (docs/network.md, "The survey check"). With fewer than
 :data:`MIN_CHECK_PIXELS` hidden pixels (a single line, lines that do not overlap) there is no
@@ -27,6 +28,7 @@ from __future__ import annotations
 
 import json
 import logging
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -187,8 +189,8 @@ class _Sums:
 class SurveyCheck:
     """Collects the check line by line during a run and applies it to the fused grid at the end.
 
-    ``reference`` estimates every line with all its soundings into ``reference_fuser`` (only in
-    ``blend`` mode, where that map is needed) and, with the others hidden, for the check.
+    ``reference`` scores the hidden pixels for the check and, in ``blend`` mode when the weight is
+    below 1, makes the reference map in ``reference_fuser`` from the lines given to :meth:`finish`.
     """
 
     mode: str
@@ -197,13 +199,10 @@ class SurveyCheck:
     _sums: _Sums = field(default_factory=_Sums)
 
     def add_line(self, swath: Swath, sparse: SparseDepth, estimator: Estimator, others: list[Soundings]) -> None:
-        """Check one line (already estimated with all soundings by the caller) and add its reference map.
+        """Check one line (already estimated with all soundings by the caller).
 
         ``others``: the soundings of every other line of the survey, one entry per line.
         """
-        has_sparse = bool(np.isfinite(sparse.soundings.nadir_depth_m).any()) or sparse.image.count > 0
-        if self.reference_fuser is not None and has_sparse:  # the interpolation has nothing to give a line without any
-            self.reference_fuser.add(place(swath, self.reference.estimate(swath, sparse)))
         rounds = hidden_rounds(swath, sparse, others)
         if not rounds:
             log.info("%s: survey check: no other line's soundings far in its swath, or no nadir depth of its own",
@@ -235,11 +234,29 @@ class SurveyCheck:
             sigma_ratio=float(np.sqrt(s.squared_z / n)) if s.pixels else nan,
         )
 
-    def finish(self, grid: FusedGrid | None) -> tuple[FusedGrid | None, CheckResult]:
-        """The output grid (blended in ``blend`` mode) carrying the check in its notes, and the result."""
+    def add_reference_line(self, swath: Swath, sparse: SparseDepth) -> None:
+        """Add one line, estimated by the interpolation with all its soundings, to the reference map."""
+        if self.reference_fuser is None:
+            return
+        if not (np.isfinite(sparse.soundings.nadir_depth_m).any() or sparse.image.count > 0):
+            return  # the interpolation has nothing to give a line without any sparse depth
+        self.reference_fuser.add(place(swath, self.reference.estimate(swath, sparse)))
+
+    def finish(self, grid: FusedGrid | None,
+               lines: Callable[[], Iterable[tuple[Swath, SparseDepth]]] | None = None) -> tuple[FusedGrid | None, CheckResult]:
+        """The output grid (blended in ``blend`` mode) carrying the check in its notes, and the result.
+
+        ``lines`` gives the survey's lines again (each with all its soundings): the reference map is
+        made from them only when the map is to be blended, so a survey the network fits pays nothing
+        for it.
+        """
         result = self.result()
         log.log(logging.WARNING if result.checked and result.weight < 1.0 else logging.INFO, "%s", result.describe())
         if self.reference_fuser is not None and result.applied_weight < 1.0:
+            if lines is not None:
+                log.info("survey check: the lines again, for the interpolation's map")
+                for swath, sparse in lines():
+                    self.add_reference_line(swath, sparse)
             grid = blend_grids(grid, self.reference_fuser.result(), result.applied_weight)
         if grid is not None:
             grid.notes.update(result.tags())

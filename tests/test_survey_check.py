@@ -179,5 +179,7 @@ def test_a_line_without_any_sparse_depth_is_left_out_of_the_reference_map() -> N
     none = replace(none, nadir_depth_m=np.full(swath.n_pings, np.nan))
     check = SurveyCheck("blend", SparseInterpEstimator(SparseInterpEstimator.Options(), context),
                         WeightedFuser(WeightedOptions(), context))
-    check.add_line(swath, SparseDepth(none, associate(swath, none)), SparseInterpEstimator(SparseInterpEstimator.Options(), context), [])
+    sparse = SparseDepth(none, associate(swath, none))
+    check.add_line(swath, sparse, SparseInterpEstimator(SparseInterpEstimator.Options(), context), [])
+    check.add_reference_line(swath, sparse)
     assert check.reference_fuser.result() is None and check.result().pixels == 0

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import shapely
@@ -109,7 +110,15 @@ def run_pipeline(pipeline: Pipeline) -> RunSummary:
         summary.phase_seconds["lines"] = time.perf_counter() - started - summary.phase_seconds["soundings"]
         summary.grid = fuser.result()
         if check is not None:
-            summary.grid, summary.survey_check = check.finish(summary.grid)
+            checked = time.perf_counter()
+
+            def lines_again() -> Iterator[tuple[Swath, SparseDepth]]:
+                for line, path in enumerate(kept):
+                    swath = reader.read(path).to_crs(context.crs)
+                    yield swath, SparseDepth(all_soundings[line], associate(swath, survey_soundings))
+
+            summary.grid, summary.survey_check = check.finish(summary.grid, lines_again)
+            summary.phase_seconds["survey check"] = time.perf_counter() - checked
         if summary.grid is not None and pipeline.crs is not None and pipeline.crs.is_compound:
             summary.grid.crs = pipeline.crs  # the outputs carry the vertical part too
         written = time.perf_counter()
