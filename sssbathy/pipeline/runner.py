@@ -8,9 +8,11 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
+import numpy as np
 import shapely
 from pyproj import CRS, Transformer
 from shapely.geometry import LineString, Point
@@ -70,7 +72,9 @@ def run_pipeline(pipeline: Pipeline) -> RunSummary:
                 skipped.add(path)
                 summary.skipped_lines.append(path)
                 continue
-            all_soundings.append(sparse.soundings(swath))
+            with _step(swath, f"soundings ({sparse.name})") as note:
+                all_soundings.append(sparse.soundings(swath))
+                note(f"{all_soundings[-1].count} soundings")
         survey_soundings = concat_soundings(all_soundings)
         log.info("%d soundings from %d lines", survey_soundings.count, len(all_soundings))
         summary.phase_seconds["soundings"] = time.perf_counter() - started
@@ -86,10 +90,12 @@ def run_pipeline(pipeline: Pipeline) -> RunSummary:
             swath = reader.read(path).to_crs(context.crs)
             line = kept.index(path)
             product = process_line(index, swath, all_soundings[line], survey_soundings, estimator)
-            fuser.add(product.points)
+            with _step(swath, f"fusion ({pipeline.fuser.cls.name})"):
+                fuser.add(product.points)
             if check is not None:
                 others = all_soundings[:line] + all_soundings[line + 1:]
-                check.add_line(swath, SparseDepth(product.soundings, product.sparse_image), estimator, others)
+                with _step(swath, "survey check"):
+                    check.add_line(swath, SparseDepth(product.soundings, product.sparse_image), estimator, others)
             for writer in writers:
                 writer.write_line(product)
             summary.lines.append(
@@ -134,12 +140,31 @@ def run_pipeline(pipeline: Pipeline) -> RunSummary:
 
 
 def process_line(index: int, swath: Swath, soundings: Soundings, survey_soundings: Soundings, estimator: Estimator) -> LineProduct:
-    """Associated sparse image, per-pixel estimate, placed points and footprint of one line (output CRS)."""
-    image = associate(swath, survey_soundings)
-    estimate = estimator.estimate(swath, SparseDepth(soundings, image))
-    points = place(swath, estimate)
-    footprint = line_footprint(swath, estimate)
+    """Associated sparse image, per-pixel estimate, placed points and footprint of one line (output CRS).
+
+    Each step is logged (INFO, ``sssbathy run -v``) with what it made and how long it took.
+    """
+    with _step(swath, "association") as note:
+        image = associate(swath, survey_soundings)
+        note(f"{image.count} of the survey's {survey_soundings.count} soundings into its waterfall")
+    with _step(swath, f"estimate ({estimator.name})") as note:
+        estimate = estimator.estimate(swath, SparseDepth(soundings, image))
+        estimated = int(np.isfinite(estimate.port_depth_m).sum() + np.isfinite(estimate.starboard_depth_m).sum())
+        note(f"{estimated} of {2 * swath.port.size} pixels")
+    with _step(swath, "placement") as note:
+        points = place(swath, estimate)
+        footprint = line_footprint(swath, estimate)
+        note(f"{points.count} points, footprint {footprint.area:.0f} m^2")
     return LineProduct(index, swath, soundings, image, estimate, points, footprint)
+
+
+@contextmanager
+def _step(swath: Swath, name: str) -> Iterator[Callable[[str], None]]:
+    """Log one step of a line: ``FILE: NAME: what it made (seconds)``."""
+    said: list[str] = []
+    started = time.perf_counter()
+    yield said.append
+    log.info("%s: %s: %s (%.2f s)", swath.source, name, "; ".join(said) or "done", time.perf_counter() - started)
 
 
 def _survey_check(pipeline: Pipeline, estimator: Estimator, context: RunContext) -> SurveyCheck | None:

@@ -194,3 +194,12 @@ def test_an_output_over_an_input_is_refused(runner: CliRunner, pipeline_file: Pa
     assert result.exit_code == 2
     assert "lines/line_01.npz is an input of this pipeline; it would be overwritten" in result.stderr
     assert "pipeline.yaml is an input of this pipeline; it would be overwritten" in result.stderr
+
+
+def test_run_verbose_shows_every_step_of_every_line(runner: CliRunner, pipeline_file: Path) -> None:
+    result = runner.invoke(cli, ["-v", "run", str(pipeline_file)])
+    assert result.exit_code == 0, result.output
+    for line in ("line_01.npz", "line_02.npz"):
+        for step in ("soundings (sparse.altimeter): 80 soundings", "association: ", "estimate (estimators.flat): ",
+                     "placement: ", "fusion (fusers.weighted): "):
+            assert f"{line}: {step}" in result.stderr, (line, step)
