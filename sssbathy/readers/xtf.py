@@ -23,6 +23,9 @@ log = logging.getLogger(__name__)
 # XTF NavUnits: 0 = projected metres, 3 = longitude/latitude degrees.
 NAV_UNITS_PROJECTED = 0
 NAV_UNITS_LONLAT = 3
+# A TimeDelay longer than this many times the recorded duration is not a range offset but a
+# corrupt field: padding by it would allocate without bound.
+MAX_DELAY_OVER_DURATION = 20.0
 
 
 class XtfOptions(StageOptions):
@@ -131,7 +134,8 @@ class XtfReader(Reader):
             raise DataFileError(f"{path}: no ping has valid navigation ({n_pings} pings read)")
 
         half_speed = self._half_sound_speed(f["SoundVelocity"])
-        delayed = np.any(np.asarray(port.time_delay) > 0) or np.any(np.asarray(starboard.time_delay) > 0)
+        # Any recorded delay, including an invalid one (negative, NaN), goes through the checks of _undelay.
+        delayed = np.any(np.asarray(port.time_delay) != 0) or np.any(np.asarray(starboard.time_delay) != 0)
         if delayed:
             slant, port_samples, starboard_samples = self._undelay(path, port, starboard, half_speed, keep)
         else:
@@ -211,10 +215,16 @@ class XtfReader(Reader):
             if np.any(duration[keep] <= 0):
                 raise DataFileError(f"{path}: channel {channel.index} has a TimeDelay but no TimeDuration; "
                                     "the range of its samples is unknown")
+            delay = np.asarray(channel.time_delay, dtype=float)
+            bad = keep & ~(np.isfinite(delay) & (delay >= 0) & (delay <= MAX_DELAY_OVER_DURATION * duration))
+            if bad.any():
+                k = int(np.flatnonzero(bad)[0])
+                raise DataFileError(f"{path}: channel {channel.index}, ping {k}: TimeDelay {delay[k]!r} s is not a delay "
+                                    f"before {duration[k]!r} s of recording ({int(bad.sum())} such pings)")
             rows = []
             for k, samples in enumerate(channel.samples):
                 interval = duration[k] / max(samples.size, 1)
-                pad = int(round(channel.time_delay[k] / interval)) if interval > 0 else 0
+                pad = int(round(channel.time_delay[k] / interval)) if interval > 0 and keep[k] else 0
                 zeros = np.zeros(pad, dtype=samples.dtype)
                 rows.append(np.concatenate([zeros, samples] if near_first[channel.kind] else [samples, zeros]))
                 if channel is starboard:

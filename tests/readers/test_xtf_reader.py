@@ -215,3 +215,26 @@ def test_layback_places_the_sonar_behind_along_the_track(scotsman_xtf: Path) -> 
     np.testing.assert_array_equal(_reader(layback="recorded").to_swath(sonar).x, _reader().to_swath(sonar).x)
     sonar.fields["Layback"][:] = 10.0
     np.testing.assert_allclose(_reader(layback="recorded").to_swath(sonar).x, _reader(layback=10.0).read(scotsman_xtf).x)
+
+
+@pytest.mark.parametrize("bad", [1e30, float("inf"), -0.5])
+def test_a_corrupt_time_delay_is_refused_before_padding(scotsman_xtf: Path, tmp_path: Path, bad: float) -> None:
+    """A TimeDelay that is not a delay (huge, infinite, negative: a bit-flipped field) would make the
+    reader pad every ping without bound; it is refused naming the channel and ping."""
+    import dataclasses
+    import struct
+
+    from sssbathy.formats.xtf_write import write_xtf
+
+    full = _reader().read(scotsman_xtf)
+    skip = 60
+    delay = skip * full.sample_spacing_m[0] / (full.sound_speed_mps[0] / 2.0)
+    late = dataclasses.replace(full, port=full.port[:, skip:].copy(), starboard=full.starboard[:, skip:].copy())
+    path = tmp_path / "delayed.xtf"
+    write_xtf(late, path, time_delay_s=delay)
+    data = path.read_bytes()
+    written = struct.pack("<f", np.float32(delay))
+    assert data.count(written) >= 2 * full.n_pings  # the field of every channel of every ping
+    path.write_bytes(data.replace(written, struct.pack("<f", np.float32(bad))))
+    with pytest.raises(DataFileError, match=r"delayed.xtf: channel \d, ping \d+: TimeDelay .* is not a delay"):
+        _reader().read(path)
