@@ -53,14 +53,11 @@ class Inspection:
 
 def inspect(patterns: list[str], base_dir: Path) -> Inspection:
     """Inspect every file ``patterns`` match (folders stand for their files); unreadable ones are skipped."""
-    matched = expand(patterns, base_dir)
+    matched = expand(patterns, base_dir, tuple(READABLE))
     result = Inspection(skipped=[(p, "not a survey file sssbathy reads (.xtf, .npz)") for p in matched.skipped])
     for pattern in matched.unmatched:
-        result.skipped.append((Path(pattern), "no file matches"))
+        result.skipped.append((Path(pattern), "no .xtf or .npz file matches"))
     for path in matched.files:
-        if path.suffix.lower() not in READABLE:
-            result.skipped.append((path, "not a survey file sssbathy reads (.xtf, .npz)"))
-            continue
         try:
             result.lines.append(_facts(path))
         except SssbathyError as error:

@@ -69,6 +69,16 @@ class SparseDepth:
     soundings: Soundings
     image: SparseImage
 
+    @property
+    def has_own_nadir(self) -> bool:
+        """Whether the line has a nadir depth of its own on at least one ping."""
+        return bool(np.isfinite(self.soundings.nadir_depth_m).any())
+
+    @property
+    def has_any(self) -> bool:
+        """Whether the line has sparse depth at all: its own nadir depth or soundings associated into it."""
+        return self.has_own_nadir or self.image.count > 0
+
 
 @dataclass
 class DepthEstimate:

@@ -35,7 +35,7 @@ import numpy as np
 from affine import Affine
 
 from sssbathy.association import associate, concat_soundings
-from sssbathy.estimators.flat import bridge_gaps
+from sssbathy.estimators.flat import own_altitude
 from sssbathy.estimators.sparse_interp import SparseInterpEstimator
 from sssbathy.geometry import place, slant_ranges
 from sssbathy.products import DepthEstimate, FusedGrid, Soundings, SparseDepth, SparseImage
@@ -43,9 +43,6 @@ from sssbathy.stages.base import Estimator, Fuser
 from sssbathy.swath import Swath
 
 log = logging.getLogger(__name__)
-
-MODES = ("blend", "report", "off")
-"""``blend``: measure and move the map; ``report``: measure only; ``off``: no check."""
 
 MIN_CHECK_PIXELS = 100
 FAR_FACTOR = 1.5
@@ -65,7 +62,7 @@ class CheckResult:
     """What the survey check measured and decided.
 
     Attributes:
-        mode: ``blend`` or ``report`` (see :data:`MODES`).
+        mode: ``blend`` (measure and move the map) or ``report`` (measure only).
         pixels: hidden pixels scored (both estimates defined there).
         lines: lines that contributed hidden pixels.
         estimator_mae_m / reference_mae_m: mean absolute error at those pixels, metres (NaN if none).
@@ -146,8 +143,8 @@ def hidden_rounds(swath: Swath, sparse: SparseDepth, others: list[Soundings]) ->
     ``others`` are the soundings of the survey's other lines, one entry per line; ``sparse`` is
     the line's own soundings and the image of all of them associated, as the estimator had it.
     """
-    nadir = bridge_gaps(sparse.soundings.nadir_depth_m - swath.sensor_depth_m, 10**9)
-    if not np.isfinite(nadir).any() or not others:
+    nadir = own_altitude(swath, sparse)
+    if not sparse.has_own_nadir or not others:
         return []
     with np.errstate(invalid="ignore"):
         far = slant_ranges(swath) >= FAR_FACTOR * nadir[:, None]
@@ -238,7 +235,7 @@ class SurveyCheck:
         """Add one line, estimated by the interpolation with all its soundings, to the reference map."""
         if self.reference_fuser is None:
             return
-        if not (np.isfinite(sparse.soundings.nadir_depth_m).any() or sparse.image.count > 0):
+        if not sparse.has_any:
             return  # the interpolation has nothing to give a line without any sparse depth
         self.reference_fuser.add(place(swath, self.reference.estimate(swath, sparse)))
 
@@ -309,8 +306,7 @@ def blend_grids(estimated: FusedGrid | None, reference: FusedGrid | None, weight
         depth, sigma, count = np.full(shape, np.nan), np.full(shape, np.nan), np.zeros(shape)
         has = (grid.count > 0) & np.isfinite(grid.depth_m)
         depth[box] = np.where(has, grid.depth_m, np.nan)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            sigma[box] = np.where(has, 1.0 / np.sqrt(grid.confidence), np.nan)
+        sigma[box] = np.where(has, grid.uncertainty_m, np.nan)
         count[box] = np.where(has, grid.count, 0)
         return depth, sigma, count
 

@@ -115,9 +115,9 @@ def first_return_summary(swath: Swath) -> dict[str, Any]:
 def describe_file(path: Path, **options: Any) -> dict[str, Any]:
     """Summary of the survey file at ``path``, read with reader ``options`` (for XTF, with every
     sidescan channel pair it holds, its time delay and recorded layback)."""
-    reader = make_reader(path, **options) if path.is_file() else None
-    if reader is None:
+    if not path.is_file():
         raise DataFileError(f"{path}: file not found")
+    reader = make_reader(path, **options)
     if not isinstance(reader, XtfReader):
         return describe(reader.read(path))
     # Parsed once, for the swath and for what only the file's channels tell.

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 
 from sssbathy.errors import ConfigError, SssbathyError
-from sssbathy.estimators.flat import bridge_gaps
+from sssbathy.estimators.flat import own_altitude
 from sssbathy.intensity import downsample_bins, downsample_mean_valid, normalize
 from sssbathy.nn.inputs import no_prior, recorded_prior, sparse_prior, to_metres, window_inputs
 from sssbathy.options import StageOptions, option
@@ -107,10 +107,10 @@ class FcnEstimator(Estimator):
     def estimate(self, swath: Swath, sparse: SparseDepth) -> DepthEstimate:
         members = self.members()
         zero_sparse = not self.options.use_sparse or members[0].meta.get("sparse_channel") == "zeroed"
-        if zero_sparse or _has_sparse(sparse, own_nadir_only=True):
+        if zero_sparse or sparse.has_own_nadir:
             return self._estimate_with(members, zero_sparse, swath, sparse)
         fallback = self.options.no_sparse_weights
-        has_other = _has_sparse(sparse)
+        has_other = sparse.has_any
         if has_other and (self.options.without_own_nadir == "main" or fallback == "none"):
             return self._estimate_with(members, False, swath, sparse)
         # Networks trained with a sparse prior have never seen a window without one, nor one
@@ -244,8 +244,8 @@ def water_column(swath: Swath, sparse: SparseDepth | None = None) -> np.ndarray:
     0.425 m against 0.399 m), and the nearer of altitude and path-tracked first return changed the
     100 % rows by less than 0.1 mm (D3 0.34394 -> 0.34397 m), so it is not worth a tracker run.
     """
-    if sparse is not None and np.isfinite(sparse.soundings.nadir_depth_m).any():
-        return bridge_gaps(sparse.soundings.nadir_depth_m - swath.sensor_depth_m, 10**9)
+    if sparse is not None and sparse.has_own_nadir:
+        return own_altitude(swath, sparse)
     track = track_bottom(swath, WATER_COLUMN_TRACKER)
     found = np.count_nonzero(np.isfinite(track.first_return_m))
     if found < swath.n_pings:
@@ -253,8 +253,3 @@ def water_column(swath: Swath, sparse: SparseDepth | None = None) -> np.ndarray:
                     swath.source, swath.n_pings - found, swath.n_pings)
     return track.first_return_m
 
-
-def _has_sparse(sparse: SparseDepth, own_nadir_only: bool = False) -> bool:
-    """Whether the line has sparse depth: its own soundings or ones associated into it (``own_nadir_only``: its own)."""
-    own = bool(np.isfinite(sparse.soundings.nadir_depth_m).any())
-    return own if own_nadir_only else own or sparse.image.count > 0

@@ -76,6 +76,12 @@ def bridge_gaps(values: np.ndarray, max_gap: int) -> np.ndarray:
     return out
 
 
+def own_altitude(swath: Swath, sparse: SparseDepth) -> np.ndarray:
+    """Per ping, the seabed depth below the sonar from the line's own nadir depth, every gap bridged
+    (all NaN for a line without one)."""
+    return bridge_gaps(sparse.soundings.nadir_depth_m - swath.sensor_depth_m, 10**9)
+
+
 def nadir_depth(swath: Swath, sparse: SparseDepth) -> np.ndarray:
     """Per ping, the seabed depth under the sonar: the line's own soundings, or, for a line that
     has none (``fraction`` < 1), the associated sounding nearest to nadir (NaN where neither)."""

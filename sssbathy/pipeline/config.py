@@ -32,7 +32,6 @@ from sssbathy.pipeline.source import Location, PipelineSource
 from sssbathy.readers.paths import expand
 from sssbathy.registry import StageRegistry, default_registry
 from sssbathy.stages.base import ROLE_PREFIX, Stage
-from sssbathy.survey_check import MODES as SURVEY_CHECK_MODES
 
 log = logging.getLogger(__name__)
 
@@ -42,6 +41,8 @@ DEFAULT_TYPES = {"sparse_depth": "sparse.altimeter", "estimator": "estimators.fl
 TOP_KEYS = ("version", "crs", *SINGLE_SLOTS, "grid", "survey_check", "writers")
 GRID_KEYS = ("resolution_m", "aoi")
 DEFAULT_RESOLUTION_M = 0.5
+SURVEY_CHECK_MODES = ("blend", "report", "off")
+"""``survey_check``: measure a learned estimator's map and move it (sssbathy.survey_check), measure only, or not at all."""
 MIN_RESOLUTION_M = 0.01  # a centimetre: finer than any sidescan's footprint
 MAX_RESOLUTION_M = 1000.0
 

@@ -82,13 +82,14 @@ def run_pipeline(pipeline: Pipeline) -> RunSummary:
         fuser: Fuser = pipeline.fuser.cls(pipeline.fuser.options, context)  # type: ignore[assignment]
         check = _survey_check(pipeline, estimator, context)
         kept = [path for path in paths if path not in skipped]
+        line_of = {path: line for line, path in enumerate(kept)}  # position in all_soundings
 
         # Pass 2: estimate, place, fuse and write line by line.
         for index, path in enumerate(progress(paths, desc="lines", total=len(paths), unit="line")):
             if path in skipped:
                 continue
             swath = reader.read(path).to_crs(context.crs)
-            line = kept.index(path)
+            line = line_of[path]
             product = process_line(index, swath, all_soundings[line], survey_soundings, estimator)
             with _step(swath, f"fusion ({pipeline.fuser.cls.name})"):
                 fuser.add(product.points)
