@@ -1,6 +1,6 @@
 """sparse.nadir with a sea-surface echo: sonar depth 0.3-20 m, altitude 2-30 m, several echo strengths.
 
-    python -m benchmarks.surface_echo [--seed 5] [--out docs/results/surface_echo.md] [--quick]
+    python -m benchmarks.surface_echo [--seed 5] [--out docs/results/surface_echo.md] [--quick] [--work DIR [--reuse]]
 
 Each case is one simulated 60 m line (a towed sonar at the given depth over a seabed at the given
 altitude, +-0.5 m of relief, the simulator's surface echo at sea state 2 with a surface-bounced
@@ -12,7 +12,8 @@ true altitude under the sonar and against the recorded altimeter (2 cm noise, 2 
 The sweep: every sonar depth x altitude at echo strength 0.5 (relative to the median seabed
 return, at slant range twice the sonar depth), then strengths 0 (no surface echo), 0.2 and 1.0 on
 the shallow towed cases (sonar 1-3 m, altitude 2-6 m). Prints a markdown table (also written to
-``--out``) and the acceptance summary of the shallow cases.
+``--out``) and the acceptance summary of the shallow cases. ``--work DIR`` keeps the simulated
+lines there and ``--reuse`` tracks the ones already there again (the simulation is most of the time).
 """
 
 from __future__ import annotations
@@ -59,11 +60,14 @@ def score(errors: np.ndarray) -> tuple[float, float, float]:
     return float(ok.mean()), float(np.median(np.abs(errors[ok]))), float(off.mean())
 
 
-def run_case(depth: float, altitude: float, strength: float, seed: int, root: Path) -> dict[str, dict[str, tuple]]:
+def run_case(depth: float, altitude: float, strength: float, seed: int, root: Path, reuse: bool = False) -> dict[str, dict[str, tuple]]:
     """Per tracker: scores against the truth and against the altimeter."""
-    settings = case_settings(depth, altitude, strength, seed)
-    survey = simulate_survey(settings, root / f"d{depth}_a{altitude}_s{strength}", seed)
-    swath, truth = load_swath(survey.lines_npz[0]), load_truth(survey.truth[0])
+    folder = root / f"d{depth}_a{altitude}_s{strength}_seed{seed}"
+    line, truth_file = folder / "lines" / "line_000.npz", folder / "truth" / "line_000.npz"
+    if not (reuse and line.exists() and truth_file.exists()):
+        survey = simulate_survey(case_settings(depth, altitude, strength, seed), folder, seed)
+        line, truth_file = survey.lines_npz[0], survey.truth[0]
+    swath, truth = load_swath(line), load_truth(truth_file)
     true_altitude = truth["nadir_depth_m"] - swath.sensor_depth_m
     out = {}
     for method in TRACKER_METHODS:
@@ -78,6 +82,8 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=5)
     parser.add_argument("--out", type=Path, default=None, help="also write the table here (markdown)")
     parser.add_argument("--quick", action="store_true", help="only the shallow cases at the main strength")
+    parser.add_argument("--work", type=Path, default=None, help="keep the simulated lines here (default: a temporary folder)")
+    parser.add_argument("--reuse", action="store_true", help="with --work: track the lines already there again")
     args = parser.parse_args()
     cases = [(d, a, MAIN_STRENGTH) for d in DEPTHS for a in ALTITUDES]
     cases += [(d, a, s) for s in STRENGTHS for d in SHALLOW_DEPTHS for a in SHALLOW_ALTITUDES]
@@ -88,8 +94,9 @@ def main() -> None:
              "| vs altimeter: median (m) | off > 0.5 m % |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     shallow: dict[tuple[str, bool], list[tuple[float, float]]] = {}
     with tempfile.TemporaryDirectory() as tmp:
+        root = args.work or Path(tmp)
         for depth, altitude, strength in cases:
-            result = run_case(depth, altitude, strength, args.seed, Path(tmp))
+            result = run_case(depth, altitude, strength, args.seed, root, args.reuse)
             for method, r in result.items():
                 tracked, median, off = r["truth"]
                 _, median_alt, off_alt = r["altimeter"]

@@ -37,6 +37,9 @@ from sssbathy.intensity import running_mean
 
 
 MIN_CONTRAST_SIGMAS = 3.0
+# A seabed onset that stands out on its own (clear_step_at): twice the two-class contrast, since it
+# is judged against the few samples just before it rather than the whole ping's dark class.
+CLEAR_STEP_SIGMAS = 8.0
 
 
 def range_smoothing_samples(spacing_m: float, range_smoothing_m: float | None) -> int:
@@ -106,9 +109,9 @@ def two_class_levels(values: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray,
 
 
 def boundary_scores(image: np.ndarray, spacing_m: float, *, blanking_m: float, ping_smoothing: int,
-                    noise_sigmas: float, range_smoothing_m: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Score of a water/seabed boundary at every bin of every ping (module docs), ``z``, and
-    whether each ping has a seabed class at all.
+                    noise_sigmas: float, persist_m: float, range_smoothing_m: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Score of a water/seabed boundary at every bin of every ping (module docs), ``z``,
+    whether each ping has a seabed class at all, and each ping's first valid sample.
 
     Bins inside the ring-down and blanking get ``-inf``. A ping "has seabed" when its bright
     class lies at least ``MIN_CONTRAST_SIGMAS`` spreads of the dark class above it: pure noise,
@@ -123,10 +126,40 @@ def boundary_scores(image: np.ndarray, spacing_m: float, *, blanking_m: float, p
     # Above the noise of the dark class, but never above the middle between the classes.
     threshold = np.nan_to_num(dark) + np.minimum(noise_sigmas * np.nan_to_num(spread), 0.5 * contrast)
     z = np.where(valid, (x - threshold[:, None]) / contrast[:, None], 0.0)
-    cumulative = np.concatenate([np.zeros((pings, 1)), np.cumsum(z, axis=1)[:, :-1]], axis=1)
-    score = np.where(valid, -cumulative, -np.inf)
+    cumulative = np.concatenate([np.zeros((pings, 1)), np.cumsum(z, axis=1)], axis=1)
+    before = cumulative[:, :-1]
+    persist = max(2, int(round(persist_m / spacing_m)))
+    # Range beyond the end of the ping counts as dark: a boundary there has no seabed after it.
+    beyond = np.maximum(np.arange(n) + persist - n, 0)
+    after = cumulative[:, np.minimum(np.arange(n) + persist, n)] - before - beyond
+    score = np.where(valid, np.minimum(after, 0.0) - before, -np.inf)
     has_seabed = np.isfinite(dark) & (bright - dark >= MIN_CONTRAST_SIGMAS * np.maximum(spread, 1e-6))
-    return score, z, has_seabed
+    return score, z, has_seabed, start
+
+
+def clear_step_at(z: np.ndarray, start: np.ndarray, bins: np.ndarray, persist: int) -> np.ndarray:
+    """Whether each ping steps up at ``bins[k]`` by at least ``CLEAR_STEP_SIGMAS`` spreads of what precedes it.
+
+    The mean of the next ``persist`` samples less the mean of the (up to) ``persist`` before, from
+    the ping's first valid sample ``start`` on, against the spread of those before. This catches
+    the pings that the two-class test of :func:`boundary_scores` misses because their darker
+    samples are not only water: in shallow water with a long range, a faint far range and a
+    surface echo join the water column in the dark class and widen it, though the seabed's onset
+    stands out against the water just before it.
+    """
+    pings, n = z.shape
+    rows = np.arange(pings)
+    c1 = np.concatenate([np.zeros((pings, 1)), np.cumsum(z, axis=1)], axis=1)
+    c2 = np.concatenate([np.zeros((pings, 1)), np.cumsum(z * z, axis=1)], axis=1)
+    lo = np.maximum(bins - persist, start)
+    hi = np.minimum(bins + persist, n)
+    count_before = bins - lo
+    ok = (count_before >= 3) & (hi - bins >= 3)
+    before = np.maximum(count_before, 1)
+    mean_before = (c1[rows, bins] - c1[rows, lo]) / before
+    var_before = np.maximum((c2[rows, bins] - c2[rows, lo]) / before - mean_before**2, 0.0)
+    mean_after = (c1[rows, hi] - c1[rows, bins]) / np.maximum(hi - bins, 1)
+    return ok & (mean_after - mean_before >= CLEAR_STEP_SIGMAS * np.sqrt(var_before))
 
 
 def best_path(score: np.ndarray, max_step: int, step_penalty: float) -> np.ndarray:
@@ -176,13 +209,14 @@ def follow_first_return(image: np.ndarray, spacing_m: float, *, blanking_m: floa
     picks = np.full(pings, np.nan)
     if pings == 0 or n < 4:
         return picks
-    score, z, has_seabed = boundary_scores(image, spacing_m, blanking_m=blanking_m, ping_smoothing=ping_smoothing,
-                                           noise_sigmas=noise_sigmas, range_smoothing_m=range_smoothing_m)
+    score, z, has_seabed, start = boundary_scores(image, spacing_m, blanking_m=blanking_m, ping_smoothing=ping_smoothing,
+                                           noise_sigmas=noise_sigmas, persist_m=persist_m, range_smoothing_m=range_smoothing_m)
     path = best_path(score, max(1, int(round(max_step_m / spacing_m))), step_penalty)
     persist = max(2, int(round(persist_m / spacing_m)))
     bright = np.concatenate([np.zeros((pings, 1)), np.cumsum(z > 0, axis=1)], axis=1)
     end = np.minimum(path + persist, n)
     share_bright = (bright[np.arange(pings), end] - bright[np.arange(pings), path]) / np.maximum(end - path, 1)
+    has_seabed = has_seabed | clear_step_at(z, start, path, persist)
     good = has_seabed & np.isfinite(score[np.arange(pings), path]) & (share_bright >= 0.5) & (path + persist <= n)
     picks[good] = (path[good] + 0.5) * spacing_m
     return picks

@@ -92,7 +92,7 @@ def tolerance_m(spacing_m: float) -> float:
     The surface moves with the waves relative to the sonar and the recorded depth has its own
     error, so the echo starts within a few decimetres of the recorded depth.
     """
-    return max(3.0 * spacing_m, 0.15)
+    return max(3.0 * spacing_m, 0.3)
 
 
 def surface_profile(smooth: np.ndarray, water: np.ndarray, start: np.ndarray, rows: np.ndarray, onset_bins: int) -> np.ndarray:
@@ -154,8 +154,10 @@ def explain_surface(image: np.ndarray, ping_smoothed: np.ndarray, at_surface: np
         if hi - lo >= 3:
             water[k] = np.median(smooth[k, lo:hi])
     fallback = np.nanmedian(water) if np.isfinite(water).any() else 0.0
-    # Only a noise-free image has a water level of 0; a tiny floor keeps the division defined there.
-    floor = max(1e-9 * float(np.max(smooth)) if smooth.size else 0.0, 1e-12)
+    # The trackers work on log1p of the intensities, where one unit (one count of integer samples)
+    # is the quietest water that still shows: a water level of 0 (no noise recorded, or near-range
+    # blanking) divided out would drown the seabed behind the band with it.
+    floor = 1.0
     water = np.maximum(np.where(np.isfinite(water), water, fallback), floor)
     out = data.copy()
     everywhere = np.flatnonzero(at_surface)
@@ -209,24 +211,34 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     persist = max(2, int(round(persist_m / spacing)))
     new_bin = _bins(again, spacing_m)  # picks lie inside the ping
     after = level.after(new_bin, persist)
-    before = level.before(new_bin, persist)
+    first_bin = _bins(picks, spacing_m)
+    # The band just before the seabed: the far half of the stretch between the two picks (at most
+    # persist_m), clear of the band's bright onset, which can be as bright as the seabed.
+    valley_start = np.maximum(new_bin - persist, (first_bin + new_bin + 1) // 2)
+    valley = level.mean(np.minimum(valley_start, new_bin - 1), new_bin)
+    surface = np.where(known, surface_m, np.nan)
     # Any first pick from the surface range on may be the band (the echo starts within the waves of
-    # the recorded depth, and a pick can land inside the band): the re-track, which no longer sees
-    # a seabed there, decides.
-    in_band = known & np.isfinite(picks) & (picks >= np.where(known, surface_m, np.inf) - tolerance)
-    take = in_band & np.isfinite(again) & (again > picks + tolerance) & (after - before > np.log(MIN_SEABED_RISE))
-    # Evidence for the line's test of the two readings (reject_surface_echo_on_sides).
-    after_first = level.after(_bins(picks, spacing_m), persist)
+    # the recorded depth, and a pick can land inside the band), and so may a ping the first pass
+    # left empty: the re-track, which no longer sees the band, decides where it finds a seabed that
+    # rises above the band. A first pick that agrees with it stands.
+    candidate = known & (np.isnan(picks) | (picks >= surface - tolerance))
+    # The seabed rises above the band before it, and stays above it for as long as the band lasted:
+    # beyond a seabed at the surface range, the re-track finds only the dim far range, where a
+    # patch that rises above a shadow passes the first test but not the second.
+    stays = level.after(new_bin, np.maximum(persist, new_bin - first_bin))
+    seabed = (np.isfinite(again) & (again > surface + tolerance) & (after - valley > np.log(MIN_SEABED_RISE))
+              & (stays - valley > np.log(MIN_SEABED_RISE)))
+    take = candidate & seabed & ~(np.abs(picks - again) <= tolerance)
     out = np.where(take, again, picks)
     # Where the re-track found the seabed beyond the band in much of the line, the band is the band
     # in the other pings too: their surface picks are dropped, and the along-track cleaning bridges
     # them from their neighbours. Where it found it hardly anywhere, the first picks stand.
-    rejected = in_band & ~take
-    drop = take.any() and take.sum() >= MIN_REPICKED_SHARE * in_band.sum()
+    rejected = candidate & ~take & (np.abs(picks - surface) <= 2.0 * tolerance)
+    drop = take.any() and take.sum() >= MIN_REPICKED_SHARE * (take.sum() + rejected.sum())
     if drop:
         out = np.where(rejected, np.nan, out)
     finding = SurfaceFinding(expected, count, pings, int(take.sum()), int(rejected.sum()) if drop else 0)
-    return out, finding, (after[take], after_first[take])
+    return out, finding, (take, take | rejected)
 
 
 def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surface_m: np.ndarray | None,
@@ -241,9 +253,9 @@ def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str,
     """
     results = {side: reject_surface_echo(images[side], picks[side], surface_m, spacing_m, pick, ping_smoothing, persist_m)
                for side in images}
-    after = np.concatenate([r[2][0] for r in results.values()])
-    after_first = np.concatenate([r[2][1] for r in results.values()])
-    confirmed = after.size > 0 and np.median(after) - np.median(after_first) > np.log(MIN_SEABED_RISE)
+    taken = sum(int(r[2][0].sum()) for r in results.values())
+    candidates = sum(int(r[2][1].sum()) for r in results.values())
+    confirmed = candidates > 0 and taken >= MIN_REPICKED_SHARE * candidates
     out, findings = {}, {}
     for side, (new, finding, _) in results.items():
         # Unconfirmed, a side keeps its first picks (where nothing was checked, they are what it returned).

@@ -100,7 +100,10 @@ def test_on_a_simulated_survey_with_strong_noise(tmp_path: Path) -> None:
         swath, truth = load_swath(npz), load_truth(truth_path)
         true_altitude = truth["nadir_depth_m"] - swath.sensor_depth_m
         for method in errors:
-            errors[method].append(track_bottom(swath, TrackerSettings(method=method)).altitude_m - true_altitude)
+            # The trackers alone: this hull-mounted sonar is 0.5 m deep, and the surface-echo check
+            # re-tracks the per-ping detector's early picks in the water column.
+            settings = TrackerSettings(method=method, surface_echo=False)
+            errors[method].append(track_bottom(swath, settings).altitude_m - true_altitude)
     path, ping = (np.abs(np.concatenate(errors[m])) for m in ("path", "ping"))
     assert np.isfinite(path).mean() > 0.99
     assert np.nanmedian(path) < 0.10 and np.nanpercentile(path, 95) < 0.5
