@@ -1,6 +1,7 @@
 """sparse.nadir with a sea-surface echo: sonar depth 0.3-20 m, altitude 2-30 m, several echo strengths.
 
-    python -m benchmarks.surface_echo [--seed 5] [--out docs/results/surface_echo.md] [--quick] [--work DIR [--reuse]]
+    python -m benchmarks.surface_echo [--seed 5] [--shallow-seeds 6,7] [--out docs/results/surface_echo.md]
+        [--quick] [--work DIR [--reuse]]
 
 Each case is one simulated 60 m line (a towed sonar at the given depth over a seabed at the given
 altitude, +-0.5 m of relief, the simulator's surface echo at sea state 2 with a surface-bounced
@@ -11,8 +12,9 @@ true altitude under the sonar and against the recorded altimeter (2 cm noise, 2 
 
 The sweep: every sonar depth x altitude at echo strength 0.5 (relative to the median seabed
 return, at slant range twice the sonar depth), then strengths 0 (no surface echo), 0.2 and 1.0 on
-the shallow towed cases (sonar 1-3 m, altitude 2-6 m). Prints a markdown table (also written to
-``--out``) and the acceptance summary of the shallow cases. ``--work DIR`` keeps the simulated
+the shallow towed cases (sonar 1-3 m, altitude 2-6 m); ``--shallow-seeds`` repeats the shallow
+cases (every strength) on other seeds, i.e. other seabeds, waves and speckle. Prints a markdown
+table (also written to ``--out``) and the acceptance summary of the shallow cases. ``--work DIR`` keeps the simulated
 lines there and ``--reuse`` tracks the ones already there again (the simulation is most of the time).
 """
 
@@ -77,46 +79,59 @@ def run_case(depth: float, altitude: float, strength: float, seed: int, root: Pa
     return out
 
 
+MEDIAN_TARGET_M = 0.15
+OFF_TARGET = 0.01
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=5)
+    parser.add_argument("--shallow-seeds", default="", help="comma-separated seeds: the shallow towed cases again with each")
     parser.add_argument("--out", type=Path, default=None, help="also write the table here (markdown)")
     parser.add_argument("--quick", action="store_true", help="only the shallow cases at the main strength")
     parser.add_argument("--work", type=Path, default=None, help="keep the simulated lines here (default: a temporary folder)")
     parser.add_argument("--reuse", action="store_true", help="with --work: track the lines already there again")
     args = parser.parse_args()
-    cases = [(d, a, MAIN_STRENGTH) for d in DEPTHS for a in ALTITUDES]
-    cases += [(d, a, s) for s in STRENGTHS for d in SHALLOW_DEPTHS for a in SHALLOW_ALTITUDES]
+    shallow_cases = [(d, a, s) for s in STRENGTHS for d in SHALLOW_DEPTHS for a in SHALLOW_ALTITUDES]
+    cases = [(d, a, MAIN_STRENGTH, args.seed) for d in DEPTHS for a in ALTITUDES]
+    cases += [(d, a, s, args.seed) for d, a, s in shallow_cases]
     if args.quick:
-        cases = [(d, a, MAIN_STRENGTH) for d in SHALLOW_DEPTHS for a in SHALLOW_ALTITUDES]
+        cases = [(d, a, MAIN_STRENGTH, args.seed) for d in SHALLOW_DEPTHS for a in SHALLOW_ALTITUDES]
+    extra = [int(s) for s in args.shallow_seeds.split(",") if s.strip()]
+    cases += [(d, a, s, seed) for seed in extra for d, a, s in shallow_cases + [(d, a, MAIN_STRENGTH) for d in SHALLOW_DEPTHS
+                                                                               for a in SHALLOW_ALTITUDES]]
     started = time.perf_counter()
-    lines = ["| sonar depth (m) | altitude (m) | echo | tracker | tracked % | median abs. error (m) | off > 0.5 m % "
-             "| vs altimeter: median (m) | off > 0.5 m % |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
-    shallow: dict[tuple[str, bool], list[tuple[float, float]]] = {}
+    lines = ["| seed | sonar depth (m) | altitude (m) | echo | tracker | tracked % | median abs. error (m) | off > 0.5 m % "
+             "| vs altimeter: median (m) | off > 0.5 m % |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    shallow: dict[tuple[int, str, bool], list[tuple[float, float]]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         root = args.work or Path(tmp)
-        for depth, altitude, strength in cases:
-            result = run_case(depth, altitude, strength, args.seed, root, args.reuse)
+        for depth, altitude, strength, seed in cases:
+            result = run_case(depth, altitude, strength, seed, root, args.reuse)
             for method, r in result.items():
                 tracked, median, off = r["truth"]
                 _, median_alt, off_alt = r["altimeter"]
-                lines.append(f"| {depth:g} | {r['altitude']:.1f} | {strength:g} | {method} | {100 * tracked:.1f} | {median:.3f} | "
-                             f"{100 * off:.1f} | {median_alt:.3f} | {100 * off_alt:.1f} |")
+                lines.append(f"| {seed} | {depth:g} | {r['altitude']:.1f} | {strength:g} | {method} | {100 * tracked:.1f} | "
+                             f"{median:.3f} | {100 * off:.1f} | {median_alt:.3f} | {100 * off_alt:.1f} |")
                 if depth in SHALLOW_DEPTHS and altitude in SHALLOW_ALTITUDES and strength > 0:
-                    shallow.setdefault((method, depth > altitude), []).append((median, off))
+                    shallow.setdefault((seed, method, depth > altitude), []).append((median, off))
             print(lines[-2], lines[-1], sep="\n", flush=True)
     minutes = (time.perf_counter() - started) / 60
-    summary = [f"", f"{len(cases)} cases in {minutes:.1f} min (seed {args.seed}).", "",
-               "Shallow towed cases (sonar 1-3 m, altitude 2-6 m, with a surface echo), worst case over them:", ""]
-    for (method, after), values in sorted(shallow.items()):
-        where = "surface echo after the seabed (sonar depth > altitude)" if after else "surface echo before the seabed"
+    summary = ["", f"{len(cases)} cases in {minutes:.1f} min.", "",
+               f"Shallow towed cases (sonar 1-3 m, altitude 2-6 m, with a surface echo): cases meeting a median of "
+               f"{MEDIAN_TARGET_M} m and at most {100 * OFF_TARGET:g} % of pings off by more than 0.5 m, and the worst case:", ""]
+    for (seed, method, after), values in sorted(shallow.items()):
+        where = "surface echo after the seabed (sonar depth > altitude)" if after else "surface echo before or at the seabed"
         medians, offs = zip(*values)
-        summary.append(f"- {method}, {where}: {len(values)} cases, worst median {np.nanmax(medians):.3f} m, "
+        met = sum(m <= MEDIAN_TARGET_M and o <= OFF_TARGET for m, o in values)
+        summary.append(f"- seed {seed}, {method}, {where}: {met} of {len(values)} cases; worst median {np.nanmax(medians):.3f} m, "
                        f"worst off > 0.5 m {100 * max(offs):.1f} %")
     print("\n".join(summary))
     if args.out:
-        args.out.write_text("# sparse.nadir with a sea-surface echo\n\n`python -m benchmarks.surface_echo"
-                            + (" --quick" if args.quick else "") + f" --seed {args.seed}`\n\n" + "\n".join(lines + summary) + "\n")
+        command = "python -m benchmarks.surface_echo" + (" --quick" if args.quick else "") + f" --seed {args.seed}"
+        if extra:
+            command += f" --shallow-seeds {','.join(map(str, extra))}"
+        args.out.write_text(f"# sparse.nadir with a sea-surface echo\n\n`{command}`\n\n" + "\n".join(lines + summary) + "\n")
 
 
 if __name__ == "__main__":

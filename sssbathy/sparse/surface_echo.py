@@ -9,9 +9,9 @@ matter.
 
 Both trackers are therefore run twice at most, per side:
 
-1. as usual; the pings whose first return lies within ``tolerance`` of the recorded sensor
-   depth are *at the surface*. Fewer than ``MIN_AT_SURFACE`` of them: nothing is changed (the
-   surface echo, if any, comes after the seabed or is too weak to be picked).
+1. as usual; the pings whose first return lies within ``surface_window_m`` (0.5 m) of the
+   recorded sensor depth are *at the surface*. Fewer than ``MIN_AT_SURFACE`` of them: nothing is
+   changed (the surface echo, if any, comes after the seabed or is too weak to be picked).
 2. The surface band is measured where it was picked: per block of ``BLOCK_PINGS`` pings, the
    median over the at-surface pings of the intensity at ``u`` samples after each ping's surface
    range, less that ping's water level. The surface echo only fades once it has started, so the
@@ -20,16 +20,19 @@ Both trackers are therefore run twice at most, per side:
    needs no model of the surface and no cut: the seabed, brighter than the band, survives it.
 3. Every sample is divided by ``(water + band) / water``: the band becomes water-column level,
    a seabed echo brighter than the band stays above it. The tracker runs again on that image.
-4. A ping whose first pick lies at or beyond the surface range takes the new pick where that lies
-   further out and the original image rises there to at least ``MIN_SEABED_RISE`` times the level
-   before it (the seabed brighter than the band before it). Elsewhere the first
-   pick stands: where the seabed and the surface coincide, the band explains everything and the
-   re-track finds nothing further, so the first pick (the seabed, at the surface range) is kept.
-   Where the re-track found the seabed in at least ``MIN_REPICKED_SHARE`` of those pings, the
-   others' surface picks are dropped and bridged along track from their neighbours.
-5. All of it only where, over the line, what follows the new picks is at least
-   ``MIN_SEABED_RISE`` times as bright as what follows the first ones (the seabed against the
-   band): where the seabed lies at the surface range, both readings see seabed, and nothing changes.
+4. A ping whose first pick lies from the surface window on (or that has none) takes the new pick
+   where it is a seabed beyond the band: further out than the surface range, brighter just after
+   it than the band just before it (the far half of the stretch between the two picks, clear of
+   the band's bright onset, which can be as bright as the seabed), and, over as long a stretch
+   as the band lasted, on average at least ``MIN_SEABED_RISE`` times as bright as that band. The
+   last test is what a seabed *at* the surface range fails: with its echo divided out, the
+   re-track finds only the dim far range, where a patch can rise above a shadow but the seabed
+   beyond it does not stay bright. A first pick that agrees with the new one stands.
+5. The line decides, on both sides' evidence: where the new picks replace at least
+   ``MIN_REPICKED_SHARE`` of the first picks in the surface window, the band is the band in the
+   other pings too, and their surface picks are dropped and bridged along track from their
+   neighbours. Otherwise every first pick stands: where the seabed lies at the surface range,
+   hardly any ping finds a seabed beyond it.
 
 Ping-to-ping continuity comes from the path tracker's dynamic programme (it runs on the whole
 line), and the port/starboard combination keeps the sides' agreement; both see the same surface
@@ -86,12 +89,18 @@ class SurfaceFinding:
                 f"seabed re-tracked beyond it in {self.repicked}, {self.dropped} left to the along-track interpolation")
 
 
-def tolerance_m(spacing_m: float) -> float:
-    """How near the recorded surface range a first return counts as the surface: 3 bins, at least 0.15 m.
+def surface_window_m(spacing_m: float) -> float:
+    """How near the recorded surface range the surface echo may start: 3 bins, at least 0.5 m.
 
-    The surface moves with the waves relative to the sonar and the recorded depth has its own
-    error, so the echo starts within a few decimetres of the recorded depth.
+    The surface moves with the waves relative to the sonar (a swell moves it for many pings at a
+    time), and the recorded depth has its own error and offset from the transducer.
     """
+    return max(3.0 * spacing_m, 0.5)
+
+
+def tolerance_m(spacing_m: float) -> float:
+    """How far apart two readings of the seabed (or a seabed and the surface range) may lie and
+    still count as the same: 3 bins, at least 0.3 m."""
     return max(3.0 * spacing_m, 0.3)
 
 
@@ -181,29 +190,51 @@ def explain_surface(image: np.ndarray, ping_smoothed: np.ndarray, at_surface: np
     return out
 
 
+@dataclass(frozen=True)
+class _SideReading:
+    """One side's first picks, its re-track beyond the band, and which pings it replaces or would drop."""
+
+    picks: np.ndarray
+    again: np.ndarray
+    take: np.ndarray
+    rejected: np.ndarray
+    finding: SurfaceFinding
+
+    @classmethod
+    def unchanged(cls, picks: np.ndarray, finding: SurfaceFinding) -> _SideReading:
+        nothing = np.zeros(picks.size, dtype=bool)
+        return cls(picks, picks, nothing, nothing, finding)
+
+    def resolved(self, band: bool) -> tuple[np.ndarray, SurfaceFinding]:
+        """The picks and the finding once the line has decided whether the band is the band."""
+        if not band:
+            return self.picks, dataclasses.replace(self.finding, repicked=0, dropped=0)
+        out = np.where(self.take, self.again, self.picks)
+        out = np.where(self.rejected, np.nan, out)
+        return out, dataclasses.replace(self.finding, dropped=int(self.rejected.sum()))
+
+
 def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.ndarray,
-                        pick: Callable[[np.ndarray], np.ndarray], ping_smoothing: int,
-                        persist_m: float) -> tuple[np.ndarray, SurfaceFinding, tuple[np.ndarray, np.ndarray]]:
-    """Picks of one side with those at the surface echo replaced by the seabed beyond it (module docs, steps 1-4),
-    and the evidence for step 5: the log level after each new pick and after its first pick.
+                        pick: Callable[[np.ndarray], np.ndarray], ping_smoothing: int, persist_m: float) -> _SideReading:
+    """One side read for the surface echo (module docs, steps 1-4); the line decides (step 5).
 
     ``surface_m``: the recorded sensor depth per ping (None or non-positive where unknown);
     ``pick``: the tracker, image -> slant range per ping.
     """
     pings = picks.size
     known = np.isfinite(surface_m) & (surface_m > 0) if surface_m is not None else np.zeros(pings, bool)
-    nothing = (np.zeros(0), np.zeros(0))
     if not known.any():
-        return picks, SurfaceFinding(None, 0, pings, 0), nothing
+        return _SideReading.unchanged(picks, SurfaceFinding(None, 0, pings, 0))
     expected = (float(np.min(surface_m[known])), float(np.max(surface_m[known])))
     spacing = float(np.median(spacing_m))
     tolerance = tolerance_m(spacing)
-    at_surface = known & np.isfinite(picks) & (np.abs(picks - np.where(known, surface_m, np.nan)) <= tolerance)
+    window = surface_window_m(spacing)
+    at_surface = known & np.isfinite(picks) & (np.abs(picks - np.where(known, surface_m, np.nan)) <= window)
     count = int(at_surface.sum())
     if count < MIN_AT_SURFACE:
-        return picks, SurfaceFinding(expected, count, pings, 0), nothing
+        return _SideReading.unchanged(picks, SurfaceFinding(expected, count, pings, 0))
     surface_bins = _bins(np.where(known, surface_m, 0.0), spacing_m)
-    onset = max(1, int(np.ceil(tolerance / spacing)))
+    onset = max(1, int(np.ceil(window / spacing)))
     ping_smoothed = running_mean(image.astype(np.float64), ping_smoothing, axis=0)
     again = pick(explain_surface(image, ping_smoothed, at_surface, surface_bins, onset))
     # The seabed rises above the band where it starts: compare the original image after and before the new pick.
@@ -221,24 +252,18 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     # the recorded depth, and a pick can land inside the band), and so may a ping the first pass
     # left empty: the re-track, which no longer sees the band, decides where it finds a seabed that
     # rises above the band. A first pick that agrees with it stands.
-    candidate = known & (np.isnan(picks) | (picks >= surface - tolerance))
+    candidate = known & (np.isnan(picks) | (picks >= surface - window))
     # The seabed rises above the band before it, and stays above it for as long as the band lasted:
     # beyond a seabed at the surface range, the re-track finds only the dim far range, where a
     # patch that rises above a shadow passes the first test but not the second.
     stays = level.after(new_bin, np.maximum(persist, new_bin - first_bin))
-    seabed = (np.isfinite(again) & (again > surface + tolerance) & (after - valley > np.log(MIN_SEABED_RISE))
+    seabed = (np.isfinite(again) & (again > surface + tolerance) & (after > valley)
               & (stays - valley > np.log(MIN_SEABED_RISE)))
     take = candidate & seabed & ~(np.abs(picks - again) <= tolerance)
     out = np.where(take, again, picks)
-    # Where the re-track found the seabed beyond the band in much of the line, the band is the band
-    # in the other pings too: their surface picks are dropped, and the along-track cleaning bridges
-    # them from their neighbours. Where it found it hardly anywhere, the first picks stand.
-    rejected = candidate & ~take & (np.abs(picks - surface) <= 2.0 * tolerance)
-    drop = take.any() and take.sum() >= MIN_REPICKED_SHARE * (take.sum() + rejected.sum())
-    if drop:
-        out = np.where(rejected, np.nan, out)
-    finding = SurfaceFinding(expected, count, pings, int(take.sum()), int(rejected.sum()) if drop else 0)
-    return out, finding, (take, take | rejected)
+    # A surface pick that the re-track did not replace: dropped if the line decides for the band (step 5).
+    rejected = candidate & ~take & (np.abs(picks - surface) <= window)
+    return _SideReading(picks, again, take, rejected, SurfaceFinding(expected, count, pings, int(take.sum())))
 
 
 def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surface_m: np.ndarray | None,
@@ -246,21 +271,19 @@ def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str,
                                  persist_m: float) -> tuple[dict[str, np.ndarray], dict[str, SurfaceFinding]]:
     """Both sides' picks with the surface echo rejected, decided for the line (module docs, step 5).
 
-    Both sides hear the same surface at the same range, so the test uses the evidence of both: the
-    new picks are kept only where, over the line, what follows them is at least ``MIN_SEABED_RISE``
-    times as bright as what follows the first picks. Where the seabed lies at the surface range both
-    readings see seabed, and every first pick stands.
+    Both sides hear the same surface at the same range, so the decision uses the evidence of both:
+    the new picks stand only where, over the line, they replace at least ``MIN_REPICKED_SHARE`` of
+    the first picks in the surface window. Where the seabed lies at the surface range, hardly any
+    ping finds a seabed beyond it, and every first pick stands.
     """
-    results = {side: reject_surface_echo(images[side], picks[side], surface_m, spacing_m, pick, ping_smoothing, persist_m)
-               for side in images}
-    taken = sum(int(r[2][0].sum()) for r in results.values())
-    candidates = sum(int(r[2][1].sum()) for r in results.values())
-    confirmed = candidates > 0 and taken >= MIN_REPICKED_SHARE * candidates
+    readings = {side: reject_surface_echo(images[side], picks[side], surface_m, spacing_m, pick, ping_smoothing, persist_m)
+                for side in images}
+    taken = sum(int(r.take.sum()) for r in readings.values())
+    at_surface = taken + sum(int(r.rejected.sum()) for r in readings.values())
+    band = taken > 0 and taken >= MIN_REPICKED_SHARE * at_surface
     out, findings = {}, {}
-    for side, (new, finding, _) in results.items():
-        # Unconfirmed, a side keeps its first picks (where nothing was checked, they are what it returned).
-        out[side] = new if confirmed else picks[side]
-        findings[side] = finding if confirmed else dataclasses.replace(finding, repicked=0, dropped=0)
+    for side, reading in readings.items():
+        out[side], findings[side] = reading.resolved(band)
     return out, findings
 
 

@@ -148,3 +148,17 @@ def test_a_longer_range_smoothing_reaches_the_tracker() -> None:
     smooth = follow_first_return(image, 0.004, range_smoothing_m=0.2, **common)
     assert np.nanmedian(sharp) == pytest.approx(60.5 * 0.004, abs=2 * 0.004)
     assert np.nanmedian(sharp) - np.nanmedian(smooth) == pytest.approx(0.1, abs=0.03)
+
+
+def test_clear_step_at_the_onset_and_not_in_noise() -> None:
+    from sssbathy.sparse.seabed_path import clear_step_at
+
+    rng = np.random.default_rng(2)
+    z = rng.normal(0.0, 0.1, size=(3, 200))
+    z[0, 100:] += 2.0  # a step of 20 spreads of what precedes it
+    z[1, 100:] += 0.3  # 3 spreads: a two-class contrast, not a clear step
+    start = np.zeros(3, dtype=np.int64)
+    at = np.full(3, 100)
+    assert clear_step_at(z, start, at, persist=30).tolist() == [True, False, False]
+    # The window before must be recorded: from the first valid sample on, at least three samples.
+    assert not clear_step_at(z, np.full(3, 99), at, persist=30)[0]

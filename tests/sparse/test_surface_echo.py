@@ -102,3 +102,54 @@ def test_real_iver2_line_is_unchanged() -> None:
 def test_finding_lines_name_what_happened() -> None:
     assert "rejected as the surface" in SurfaceFinding((2.0, 2.1), 300, 500, 250, 50).describe()
     assert "kept" in SurfaceFinding((2.0, 2.1), 300, 500, 0).describe()
+
+
+def test_a_band_as_bright_as_the_seabed_is_rejected(tmp_path: Path) -> None:
+    # Echo strength 1: the band's onset is about as bright as the seabed's first echo, so only
+    # the band's fade before the seabed tells them apart (measured: 0.030 m, 0.0 % off).
+    swath, true_altitude = _towed_line(tmp_path, 2.0, 6.0, surface_echo=1.0)
+    median, off = _errors(swath, true_altitude, surface_echo=False)
+    assert median > 3.0
+    median, off = _errors(swath, true_altitude)
+    assert median < 0.1 and off <= 0.01
+
+
+def test_seabed_at_the_surface_range_keeps_its_picks(tmp_path: Path) -> None:
+    # Sonar 2 m deep, 2 m above the seabed: the surface echo lies on the seabed's onset. No ping
+    # finds a seabed beyond it that stays bright, so nothing is rejected (measured: 0.017 m, 0.1 %).
+    swath, true_altitude = _towed_line(tmp_path, 2.0, 2.0)
+    track = track_bottom(swath)
+    assert not any(finding.rejected for finding in track.surface.values())
+    assert all(finding.at_surface >= MIN_AT_SURFACE for finding in track.surface.values())
+    median, off = _errors(swath, true_altitude)
+    assert median < 0.05 and off < 0.01
+
+
+def test_surface_echo_off_the_recorded_depth_is_still_found(before) -> None:
+    # The echo starts up to half a metre from the recorded depth (a swell, a depth sensor mounted
+    # above the transducer): recorded 0.4 m too deep here.
+    swath, true_altitude = before
+    recorded = swath.sensor_depth_m.copy()
+    swath.sensor_depth_m[:] = recorded + 0.4
+    try:
+        median, off = _errors(swath, true_altitude, surface_echo=False)
+        assert median > 0.8
+        median, off = _errors(swath, true_altitude)
+        assert median < 0.08 and off < 0.02
+    finally:
+        swath.sensor_depth_m[:] = recorded
+
+
+def test_shallow_line_to_long_range_is_tracked(tmp_path: Path) -> None:
+    # Sonar 1 m deep, 2 m above the seabed, 30 m range: the water in front of the seabed is a few
+    # quiet samples, and most of the ping is a seabed that fades. The two-class test alone dropped
+    # every port ping, and the path ran to the end of the ping, where no seabed follows.
+    from sssbathy.sparse.bottom_track import pick_side
+
+    swath, true_altitude = _towed_line(tmp_path, 1.0, 2.0)
+    port = pick_side(swath.port, swath.sample_spacing_m, TrackerSettings(surface_echo=False))
+    assert np.isfinite(port).mean() > 0.5  # measured 54.5 %
+    assert np.nanmedian(np.abs(port - true_altitude)) < 0.05
+    # With the surface check (starboard's first picks are the surface): measured 0.021 m, 0.0 % off.
+    median, off = _errors(swath, true_altitude)
+    assert median < 0.05 and off < 0.01
