@@ -79,6 +79,23 @@ class SimSettings(BaseModel):
     specular_width_deg: float = _f(6.0, "angular width of the specular term", "deg", gt=0)
     tvg_error: float = _f(0.1, "amplitude of the residual time-varying-gain error", "-", ge=0)
     looks: float = _f(4.0, "speckle looks (1: fully developed speckle)", "-", gt=0)
+    # the families of image formation (docs/simulator.md, "Families")
+    scattering_law: Literal["lambert", "lommel_seeliger", "rough_interface", "mixture"] = _f(
+        "lambert", "seabed scattering law: cos^n (scatter_exponent; 2 is Lambert), Lommel-Seeliger, a rough "
+        "interface (facet lobe + small-scale roughness), or a mixture of cos^n and the rough interface")
+    facet_slope_deg: float = _f(8.0, "rough_interface / mixture: RMS facet slope of the Kirchhoff lobe", "deg", gt=0, lt=45)
+    grazing_exponent: float = _f(1.5, "rough_interface / mixture: exponent of sin(grazing) of the small-scale roughness",
+                                 "-", gt=0)
+    mixture_weight: float = _f(0.5, "mixture: share of the rough interface", "-", ge=0, le=1)
+    beam_pattern: Literal["gaussian", "sinc", "cosine"] = _f(
+        "gaussian", "vertical beam pattern: gaussian (no side lobes), sinc (uniform aperture, side lobes 13 dB down), "
+        "cosine (tapered aperture, 23 dB)")
+    tvg_law: Literal["matched", "20log", "40log", "agc"] = _f(
+        "matched", "time-varying gain: matched to spreading and absorption, 20log (image darkens with range), 40log "
+        "(brightens), or matched then automatic gain control per ping")
+    speckle: Literal["rayleigh", "k_distributed"] = _f(
+        "rayleigh", "speckle: gamma with `looks` looks, or that times a gamma texture (K-distributed, k_shape)")
+    k_shape: float = _f(2.0, "k_distributed: shape of the texture (small: heavy-tailed, bright outliers)", "-", gt=0)
     noise_level: float = _f(0.02, "electronic noise relative to the median seabed return", "-", ge=0)
     # the sea surface (sssbathy.sim.surface)
     surface_echo: float = _f(
@@ -128,8 +145,21 @@ RANDOM_RANGES: dict[str, tuple[float, float, str]] = {
     "multipath": (0.0, 0.3, "uniform"),
     "near_blanking_m": (0.0, 1.5, "uniform"),
 }
-# The platform is drawn last, from these (hull-mounted, towed and AUV surveys alike).
+# The platform is drawn after those, from these (hull-mounted, towed and AUV surveys alike).
 RANDOM_PLATFORMS = ("hull", "towed", "auv")
+# Then the families of image formation, each family equally likely, and their own parameters.
+RANDOM_FAMILIES: dict[str, tuple[str, ...]] = {
+    "scattering_law": ("lambert", "lommel_seeliger", "rough_interface", "mixture"),
+    "beam_pattern": ("gaussian", "sinc", "cosine"),
+    "tvg_law": ("matched", "20log", "40log", "agc"),
+    "speckle": ("rayleigh", "k_distributed"),
+}
+RANDOM_FAMILY_RANGES: dict[str, tuple[float, float, str]] = {
+    "facet_slope_deg": (3.0, 15.0, "uniform"),
+    "grazing_exponent": (0.5, 4.0, "uniform"),
+    "mixture_weight": (0.2, 0.8, "uniform"),
+    "k_shape": (0.5, 10.0, "log"),
+}
 
 
 def resolve_settings(preset: str | None, overrides: dict[str, Any], seed: int) -> tuple[SimSettings, dict[str, Any]]:
@@ -160,5 +190,13 @@ def resolve_settings(preset: str | None, overrides: dict[str, Any], seed: int) -
             drawn[name] = value
         if "platform" not in overrides:
             drawn["platform"] = RANDOM_PLATFORMS[int(rng.integers(len(RANDOM_PLATFORMS)))]
+        for name, choices in RANDOM_FAMILIES.items():
+            pick = choices[int(rng.integers(len(choices)))]  # drawn whether or not overridden: the stream stays the same
+            if name not in overrides:
+                drawn[name] = pick
+        for name, (lo, hi, kind) in RANDOM_FAMILY_RANGES.items():
+            value = float(np.exp(rng.uniform(np.log(lo), np.log(hi)))) if kind == "log" else float(rng.uniform(lo, hi))
+            if name not in overrides:
+                drawn[name] = value
         settings = settings.model_copy(update=drawn)
     return settings, drawn

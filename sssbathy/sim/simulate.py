@@ -23,6 +23,7 @@ from sssbathy.formats.xtf_write import write_xtf
 from sssbathy.progress import progress
 from sssbathy.sim.settings import SimSettings
 from sssbathy.sim.sonar import SonarSpec, TerrainSampler, form_line
+from sssbathy.sim.scattering import ScatteringLaw
 from sssbathy.sim.surface import SurfaceSpec
 from sssbathy.sim.survey import MotionSpec, Track, lawnmower_waypoints, line_track
 from sssbathy.sim.terrain import Terrain, TerrainSpec, generate_terrain
@@ -53,10 +54,13 @@ def sonar_spec(s: SimSettings) -> SonarSpec:
     """The image-formation parameters of ``s``."""
     return SonarSpec(
         range_m=s.range_m, samples=s.samples, frequency_hz=s.frequency_hz, beam_tilt_deg=s.beam_tilt_deg,
-        beam_width_deg=s.beam_width_deg, scatter_exponent=s.scatter_exponent, specular_strength=s.specular_strength,
+        beam_width_deg=s.beam_width_deg, specular_strength=s.specular_strength,
         specular_width_deg=s.specular_width_deg, tvg_error=s.tvg_error, looks=s.looks, noise_level=s.noise_level,
         surface=SurfaceSpec(level=s.surface_echo, sea_state=s.sea_state, looks=s.surface_looks, multipath=s.multipath,
                             blanking_m=s.near_blanking_m),
+        scattering=ScatteringLaw(s.scattering_law, exponent=s.scatter_exponent, facet_slope_deg=s.facet_slope_deg,
+                                 grazing_exponent=s.grazing_exponent, mixture_weight=s.mixture_weight),
+        beam_pattern=s.beam_pattern, tvg_law=s.tvg_law, speckle=s.speckle, k_shape=s.k_shape,
     )
 
 

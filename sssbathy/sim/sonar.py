@@ -9,19 +9,22 @@ distance ``a_j``:
 - occlusion: the sample is lit only if its depression angle ``atan(dz_j / a_j)`` is not above the
   smallest depression angle of any nearer sample (a nearer sample standing higher blocks it);
 - local incidence angle ``theta`` between the ray and the 3-D terrain normal; backscatter
-  ``BS = m (cos^n theta + s exp(-theta^2 / 2 w^2))`` with the material strength ``m``, the
-  scattering-law exponent ``n`` (2 is Lambert's law) and a specular term of strength ``s`` and
-  width ``w`` that brightens the near-nadir return;
-- the vertical beam pattern ``b(beta) = 2^(-((beta - tilt - roll) / (width / 2))^2)`` at depression
-  ``beta`` (two-way: ``b^2``), roll moving the starboard beam down and the port beam up;
+  ``BS = m (L(theta) + s exp(-theta^2 / 2 w^2))`` with the material strength ``m``, the
+  scattering law ``L`` (:mod:`sssbathy.sim.scattering`; by default ``cos^n theta``, ``n = 2`` is
+  Lambert's law) and a specular term of strength ``s`` and width ``w`` that brightens the
+  near-nadir return;
+- the vertical beam pattern ``b(beta - tilt - roll)`` at depression ``beta``
+  (:mod:`sssbathy.sim.beam_pattern`; by default ``2^(-(x / (width / 2))^2)``; two-way: ``b^2``),
+  roll moving the starboard beam down and the port beam up;
 - two-way spreading ``r^-4`` times the along-track footprint ``~ r`` (so ``r^-3``), two-way
   absorption ``10^(-2 alpha r / 10)`` with ``alpha(f)`` from Ainslie and McColm (1998), and the
   ground area of the sample ``a_{j+1} - a_j``.
 
 The energy of all lit samples whose range falls in a range bin is summed into that bin, so a bin
 that covers more ground (near nadir, slopes facing the sonar) is brighter. A time-varying gain
-``r^3 10^(2 alpha r / 10)`` with a residual error then compensates spreading and absorption,
-followed by multiplicative speckle (gamma, ``looks`` looks), additive electronic noise and
+``r^3 10^(2 alpha r / 10)`` with a residual error then compensates spreading and absorption
+(or another gain law, :mod:`sssbathy.sim.receiver`), followed by multiplicative speckle (gamma,
+``looks`` looks, or K-distributed), additive electronic noise and
 quantisation to uint16 (saturating at the top). Bins before the first bottom return get only
 noise (the water-column gap).
 
@@ -35,6 +38,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sssbathy.sim.beam_pattern import beam_intensity
+from sssbathy.sim.receiver import apply_agc, speckle, tvg_gain
+from sssbathy.sim.scattering import ScatteringLaw
 from sssbathy.sim.surface import SurfaceSpec, blank_near_range, multipath_range, surface_echo
 from sssbathy.sim.survey import Track
 from sssbathy.sim.terrain import Terrain
@@ -53,7 +59,6 @@ class SonarSpec:
     sound_speed_mps: float = 1500.0
     beam_tilt_deg: float = 15.0
     beam_width_deg: float = 50.0
-    scatter_exponent: float = 2.0
     specular_strength: float = 0.5
     specular_width_deg: float = 6.0
     tvg_error: float = 0.1
@@ -61,6 +66,13 @@ class SonarSpec:
     noise_level: float = 0.02
     gain: float = 6000.0
     surface: SurfaceSpec = SurfaceSpec()
+    # The families of image formation (sssbathy.sim.scattering, beam_pattern, receiver); the
+    # defaults are the simulator's models from before the families existed.
+    scattering: ScatteringLaw = ScatteringLaw()
+    beam_pattern: str = "gaussian"
+    tvg_law: str = "matched"
+    speckle: str = "rayleigh"
+    k_shape: float = 2.0
 
 
 def absorption_db_per_m(frequency_hz: float, temperature_c: float = 10.0, salinity: float = 35.0,
@@ -137,7 +149,7 @@ def form_line(sampler: TerrainSampler, track: Track, sensor_depth_m: np.ndarray,
     # Residual TVG error: a smooth random gain error over range, per line.
     u = r_bins / sonar.range_m
     tvg_residual = 1.0 + sonar.tvg_error * (rng.normal() * (u - 0.5) + rng.normal() * (u**2 - 1 / 3))
-    tvg = r_bins**3 * 10 ** (2 * alpha * r_bins / 10.0) * np.clip(tvg_residual, 0.2, None)
+    tvg = tvg_gain(sonar.tvg_law, r_bins, alpha, sonar.range_m) * np.clip(tvg_residual, 0.2, None)
 
     images = {side: np.zeros((n_pings, n)) for side in ("port", "starboard")}
     truth = {key: {side: np.full((n_pings, n), np.nan) for side in ("port", "starboard")} for key in ("depth", "x", "y")}
@@ -154,7 +166,9 @@ def form_line(sampler: TerrainSampler, track: Track, sensor_depth_m: np.ndarray,
     surface_rng = surface_rng if surface_rng is not None else np.random.default_rng(0)
     for side_name in ("port", "starboard"):
         image = images[side_name] * tvg[None, :] / dr
-        image *= rng.gamma(sonar.looks, 1.0 / sonar.looks, image.shape)
+        if sonar.tvg_law == "agc":
+            image = apply_agc(image)
+        image *= speckle(sonar.speckle, sonar.looks, sonar.k_shape, image.shape, rng)
         image *= sonar.gain
         if reference is None:
             seabed = image[codes[side_name] == SEABED]
@@ -204,10 +218,10 @@ def _form_chunk(sampler, track, sensor_depth, sonar, sl, side, ground, da, dr, a
     lit &= cos_inc > 0
     theta = np.arccos(cos_inc)
     strength = sampler.backscatter(gx, gy)
-    bs = strength * (cos_inc**sonar.scatter_exponent
+    bs = strength * (sonar.scattering(cos_inc)
                      + sonar.specular_strength * np.exp(-0.5 * (theta / np.radians(sonar.specular_width_deg)) ** 2))
     beta = depression - (np.radians(sonar.beam_tilt_deg) + side * roll)
-    beam = 2.0 ** (-((beta / np.radians(sonar.beam_width_deg / 2)) ** 2))
+    beam = beam_intensity(sonar.beam_pattern, beta, np.radians(sonar.beam_width_deg))
     energy = bs * beam**2 * 10 ** (-2 * alpha * r / 10.0) * da / np.maximum(r, 1e-3) ** 3
 
     n = image.shape[1]

@@ -31,10 +31,12 @@ FAST = dict(steps_per_epoch=4, batch=2, crop_pings=32, width=4, blocks=1, val_wi
 @pytest.fixture(scope="module")
 def data(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     root = tmp_path_factory.mktemp("train")
-    # Hull-mounted and without the sea surface: the randomised survey this test's thresholds were set on
-    # (the training mechanics are under test here, not the domain).
+    # Hull-mounted, without the sea surface, with the original image-formation models: the randomised
+    # survey this test's thresholds were set on (the training mechanics are under test here, not the domain).
     settings, _ = resolve_settings("tiny", {"lines": 2, "crossing_lines": 1, "randomize": True, "platform": "hull",
-                                            "surface_echo": 0.0, "multipath": 0.0, "near_blanking_m": 0.0}, seed=12)
+                                            "surface_echo": 0.0, "multipath": 0.0, "near_blanking_m": 0.0,
+                                            "scattering_law": "lambert", "beam_pattern": "gaussian", "tvg_law": "matched",
+                                            "speckle": "rayleigh"}, seed=12)
     simulate_survey(settings, root / "survey", seed=12)
     result = CliRunner().invoke(cli, ["-q", "dataset", "--survey", str(root / "survey"), "--out", str(root / "data"),
                                       "--bins", "64", "--window", "64", "--split", "2,1,0"])

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from sssbathy.sim.scattering import ScatteringLaw
 from sssbathy.sim.sonar import SEABED, SHADOW, WATER_COLUMN, SonarSpec, TerrainSampler, absorption_db_per_m, form_line
 from sssbathy.sim.survey import Track
 from sssbathy.sim.terrain import SAND, Terrain
@@ -47,7 +48,8 @@ def test_flat_seabed_intensity_follows_the_scattering_law() -> None:
     # removing spreading and absorption: a bin at slant range r collects ground dr * r / a, so
     # I(r) = gain * cos^n(theta) * r / a with cos(theta) = h / r, a = sqrt(r^2 - h^2).
     for exponent in (1.0, 2.0, 3.0):
-        sonar = SonarSpec(range_m=30.0, samples=300, beam_width_deg=1e5, scatter_exponent=exponent, gain=1000.0, **QUIET)
+        sonar = SonarSpec(range_m=30.0, samples=300, beam_width_deg=1e5, scattering=ScatteringLaw(exponent=exponent),
+                          gain=1000.0, **QUIET)
         line = form_line(TerrainSampler(_flat()), _track(), np.full(40, DRAFT), sonar, np.random.default_rng(0))
         r = (np.arange(300) + 0.5) * 0.1
         far = r > ALTITUDE + 3.0  # away from the first-return bins where a bin holds few samples

@@ -87,15 +87,17 @@ def test_drape_agrees_with_simulator_truth(survey) -> None:
 
 
 def test_randomisation_draws_documented_ranges() -> None:
-    from sssbathy.sim.settings import RANDOM_PLATFORMS, RANDOM_RANGES
+    from sssbathy.sim.settings import RANDOM_FAMILIES, RANDOM_FAMILY_RANGES, RANDOM_PLATFORMS, RANDOM_RANGES
 
     settings, drawn = resolve_settings("tiny", {"randomize": True, "looks": 3.0}, seed=9)
     assert "looks" not in drawn and settings.looks == 3.0  # explicit settings are kept
     _, drawn_again = resolve_settings("tiny", {"randomize": True, "looks": 3.0}, seed=9)
     assert drawn_again == drawn
     assert drawn.pop("platform") in RANDOM_PLATFORMS and settings.platform in RANDOM_PLATFORMS
+    for name, choices in RANDOM_FAMILIES.items():
+        assert drawn.pop(name) in choices
     for name, value in drawn.items():
-        lo, hi, _ = RANDOM_RANGES[name]
+        lo, hi, _ = {**RANDOM_RANGES, **RANDOM_FAMILY_RANGES}[name]
         assert lo <= value <= hi and getattr(settings, name) == value
 
 
