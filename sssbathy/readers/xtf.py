@@ -19,6 +19,8 @@ from sssbathy.stages.base import Reader, RunContext
 from sssbathy.swath import Swath, interpolate_held_positions
 
 log = logging.getLogger(__name__)
+# How far a ping's sample count may be off its channel's median before it counts as corrupt (odd_sample_counts).
+SAMPLE_COUNT_FACTOR = 8.0
 
 # XTF NavUnits: 0 = projected metres, 3 = longitude/latitude degrees.
 NAV_UNITS_PROJECTED = 0
@@ -132,6 +134,13 @@ class XtfReader(Reader):
             self._note(logging.WARNING, path, "dropped %d of %d pings with zero or invalid navigation or time", dropped, n_pings)
         if not keep.any():
             raise DataFileError(f"{path}: no ping has valid navigation ({n_pings} pings read)")
+        odd = odd_sample_counts(port, starboard, keep)
+        if odd.any():
+            self._note(logging.WARNING, path, "dropped %d of %d pings whose sample count is more than %g times off the "
+                       "line's (a corrupt NumSamples)", int(odd.sum()), n_pings, SAMPLE_COUNT_FACTOR)
+            keep &= ~odd
+            if not keep.any():
+                raise DataFileError(f"{path}: no ping has a usable sample count ({n_pings} pings read)")
 
         half_speed = self._half_sound_speed(f["SoundVelocity"])
         # Any recorded delay, including an invalid one (negative, NaN), goes through the checks of _undelay.
@@ -146,8 +155,8 @@ class XtfReader(Reader):
         if np.any(slant[keep] <= 0):
             raise DataFileError(f"{path}: pings with neither SlantRange nor TimeDuration recorded")
 
-        port_img, port_range = _stack(port_samples, reverse=self.options.port_order == "far-first")
-        stbd_img, stbd_range = _stack(starboard_samples, reverse=False)
+        port_img, port_range = _stack(port_samples, keep, reverse=self.options.port_order == "far-first")
+        stbd_img, stbd_range = _stack(starboard_samples, keep, reverse=False)
         if port_img.shape != stbd_img.shape:
             width = max(port_img.shape[1], stbd_img.shape[1])
             port_img = _pad(port_img, width)
@@ -334,13 +343,35 @@ def sidescan_pairs(sonar: XtfSonar) -> list[tuple[XtfChannel, XtfChannel]]:
     return pairs
 
 
-def _stack(samples: list[np.ndarray], reverse: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Stack per-ping sample vectors into an image, nadir first, padding short pings at far range."""
+def odd_sample_counts(port: XtfChannel, starboard: XtfChannel, keep: np.ndarray) -> np.ndarray:
+    """Pings whose sample count on either channel is more than ``SAMPLE_COUNT_FACTOR`` times off
+    that channel's median over the kept pings.
+
+    A sonar changes its sample count with its range setting by a factor of 2-4 at most between
+    neighbouring settings, and the slant range is scaled to each ping's own count; a count of 2
+    (or 60,000) among pings of 1,024 is a corrupt field, which would otherwise stretch the ping's
+    slant range hundreds of times or allocate an image that wide for every ping.
+    """
+    odd = np.zeros(keep.size, dtype=bool)
+    for channel in (port, starboard):
+        counts = np.array([s.size for s in channel.samples], dtype=np.float64)
+        typical = float(np.median(counts[keep])) if keep.any() else 0.0
+        if typical > 0:
+            odd |= (counts * SAMPLE_COUNT_FACTOR < typical) | (counts > SAMPLE_COUNT_FACTOR * typical)
+    return odd
+
+
+def _stack(samples: list[np.ndarray], keep: np.ndarray, reverse: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Stack per-ping sample vectors into an image, nadir first, padding short pings at far range.
+
+    The width is that of the widest kept ping; pings not kept (dropped later) are left empty.
+    """
     lengths = np.array([s.size for s in samples])
-    width = int(lengths.max()) if lengths.size else 0
+    width = int(lengths[keep].max()) if keep.any() else 0
     image = np.zeros((len(samples), width), dtype=samples[0].dtype if samples else np.uint16)
     for k, row in enumerate(samples):
-        image[k, : row.size] = row[::-1] if reverse else row
+        if keep[k]:
+            image[k, : row.size] = row[::-1] if reverse else row
     return image, lengths
 
 

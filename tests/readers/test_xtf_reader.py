@@ -11,7 +11,7 @@ import pyxtf
 from pyproj import CRS, Transformer
 
 from sssbathy.errors import DataFileError
-from sssbathy.readers.xtf import XtfOptions, XtfReader
+from sssbathy.readers.xtf import XtfOptions, XtfReader, sidescan_pairs
 from sssbathy.stages.base import RunContext
 
 
@@ -238,3 +238,21 @@ def test_a_corrupt_time_delay_is_refused_before_padding(scotsman_xtf: Path, tmp_
     path.write_bytes(data.replace(written, struct.pack("<f", np.float32(bad))))
     with pytest.raises(DataFileError, match=r"delayed.xtf: channel \d, ping \d+: TimeDelay .* is not a delay"):
         _reader().read(path)
+
+
+def test_a_corrupt_sample_count_drops_that_ping_only(scotsman_xtf: Path, caplog: pytest.LogCaptureFixture) -> None:
+    """NumSamples = 2 on one starboard ping (or 60,000 on a port ping) would stretch that ping's slant
+    range 512 times, or make the image that wide for every ping; those pings are dropped and logged."""
+    from sssbathy.formats.xtf import read_sonar
+
+    sonar = read_sonar(scotsman_xtf)
+    before = _reader().to_swath(sonar)
+    port, starboard = sidescan_pairs(sonar)[0]
+    starboard.samples[100] = starboard.samples[100][:2]
+    port.samples[200] = np.zeros(60_000, dtype=port.samples[200].dtype)
+    with caplog.at_level("WARNING"):
+        after = _reader().to_swath(sonar)
+    assert after.n_pings == before.n_pings - 2
+    assert after.port.shape[1] == before.port.shape[1]
+    assert after.slant_range_m.max() == pytest.approx(before.slant_range_m.max())
+    assert "dropped 2 of" in caplog.text and "corrupt NumSamples" in caplog.text
