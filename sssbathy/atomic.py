@@ -1,20 +1,25 @@
-"""Writing outputs atomically: to a temporary name beside the target, renamed when complete."""
+"""Writing outputs atomically: to a temporary name beside the target, checked, renamed when complete."""
 
 from __future__ import annotations
 
 import contextlib
 import os
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
+
+from sssbathy.errors import DataError
 
 
 @contextlib.contextmanager
-def atomic_path(target: Path) -> Iterator[Path]:
+def atomic_path(target: Path, verify: Callable[[Path], None] | None = None) -> Iterator[Path]:
     """Yield a temporary path (same folder, same suffix) that replaces ``target`` on success.
 
     On any exception the temporary file is removed and ``target`` is left as it was, so a
-    failed run never leaves a half-written output.
+    failed run never leaves a half-written output. Before the rename the temporary file is
+    flushed to disk and, with ``verify``, read back: a library that meets a full disk does not
+    always raise (GDAL logs the error and closes a truncated file), and a file that does not
+    read back must not replace a good one. ``verify`` raises when the file is not what was written.
     """
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, name = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=f".part{target.suffix}", dir=target.parent)
@@ -26,6 +31,25 @@ def atomic_path(target: Path) -> Iterator[Path]:
     os.chmod(tmp, 0o666 & ~umask)
     try:
         yield tmp
+        _flush(tmp, target)
+        if verify is not None:
+            try:
+                verify(tmp)
+            except Exception as error:  # whatever the reading library raises: the file is not usable
+                raise DataError(f"{target}: the file written does not read back ({error}); is the disk full? "
+                                f"{'the previous file is kept' if target.exists() else 'nothing was written'}") from error
         os.replace(tmp, target)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def _flush(tmp: Path, target: Path) -> None:
+    """fsync the written file, so that a full disk shows here and not after the rename."""
+    try:
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+    except OSError as error:
+        raise DataError(f"{target}: could not write the file ({error.strerror or error})") from error

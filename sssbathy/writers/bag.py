@@ -13,6 +13,7 @@ from pyproj.enums import WktVersion
 
 from sssbathy import __version__
 from sssbathy.atomic import atomic_path
+from sssbathy.readback import raster_reads_back
 from sssbathy.crs import horizontal_crs
 from sssbathy.options import OutputPath, StageOptions, option
 from sssbathy.products import FusedGrid, RunSummary
@@ -68,7 +69,7 @@ class BagWriter(Writer):
             "VAR_VERT_WKT": CRS.from_epsg(INSTANTANEOUS_WATER_LEVEL_HEIGHT).to_wkt(WktVersion.WKT1_GDAL),
             "VAR_PROCESS_STEP_DESCRIPTION": f"sssbathy {__version__}: sidescan sonar to depth, fused per cell",
         }
-        with atomic_path(o.path) as tmp:
+        with atomic_path(o.path, raster_reads_back(grid.shape, 2)) as tmp:
             with rasterio.open(tmp, "w", **profile) as dst:
                 dst.write(elevation, 1)
                 dst.write(uncertainty, 2)

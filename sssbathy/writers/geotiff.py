@@ -13,6 +13,7 @@ from rasterio.enums import ColorInterp
 
 from sssbathy import __version__
 from sssbathy.atomic import atomic_path
+from sssbathy.readback import raster_reads_back
 from sssbathy.options import OutputPath, StageOptions, option
 from sssbathy.products import FusedGrid, RunSummary
 from sssbathy.stages.base import Writer
@@ -124,7 +125,7 @@ def write_raster(path: Path, data: np.ndarray, grid: FusedGrid, kind: str, setti
             profile.pop("blockxsize")
             profile.pop("blockysize")
     profile.update(height=data.shape[0], width=data.shape[1], crs=grid.crs, transform=grid.transform)
-    with atomic_path(path) as tmp:
+    with atomic_path(path, raster_reads_back(data.shape, 1)) as tmp:
         with rasterio.open(tmp, "w", **profile) as dst:
             dst.write(data, 1)
             dst.set_band_description(1, description)

@@ -9,6 +9,7 @@ import numpy as np
 from pyproj import CRS
 
 from sssbathy.atomic import atomic_path
+from sssbathy.readback import points_read_back
 from sssbathy.errors import DataError
 from sssbathy.options import OutputPath, StageOptions, option
 from sssbathy.products import FusedGrid, LineProduct, RunSummary
@@ -78,7 +79,7 @@ class PointCloudWriter(Writer):
             log.warning("writers.pointcloud: no points placed; %s not written", path)
             return []
         z = -data[:, 2] if self.options.z_positive_up else data[:, 2]
-        with atomic_path(path) as tmp:
+        with atomic_path(path, points_read_back(len(data))) as tmp:
             if path.suffix.lower() in LAS_SUFFIXES:
                 write_las(tmp, data, z, grid.crs if grid is not None else self.context.crs, compressed=path.suffix.lower() == ".laz")
             else:
