@@ -27,17 +27,27 @@ from sssbathy.nn.train import TrainSettings, train
 @click.option("--zero-sparse", is_flag=True, help="Zero the sparse-depth channel: the sidescan-only variant.")
 @click.option("--max-minutes", type=float, default=None, help="Stop each member after the epoch that passes this time.")
 @click.option("--device", default="auto", show_default=True, help="auto, cpu, cuda, cuda:1 ...")
-@click.option("--init", type=click.Path(path_type=Path, dir_okay=False, exists=True), default=None,
-              help="Start from this checkpoint (widened to --width, keeping what it computes, when narrower).")
+@click.option("--init", default=None, metavar="FILE|NAME",
+              help="Start from this checkpoint, or from the shipped weights NAME ('builtin': member k starts from shipped "
+              "member k); widened to --width, keeping what it computes, when narrower. Fine-tuning on a user's own "
+              "dataset: docs/network.md, 'Fine-tuning on your own survey'.")
 @click.option("--warmup", "warmup_steps", default=0, show_default=True, help="Steps of linear learning-rate warm-up (useful with --init).")
 @click.option("--resume", is_flag=True, help="Continue from last.pt in each member's folder.")
 def command(datasets: tuple[Path, ...], out_dir: Path, ensemble: int, resume: bool, **options) -> None:
     """Train on DATASETS (folders from `sssbathy dataset`, used together), keeping the best validation NLL per member."""
+    from sssbathy.errors import ConfigError
+    from sssbathy.weights import initial_checkpoints
+
     base_seed = options.pop("seed")
-    options["init"] = str(options["init"]) if options["init"] else None
+    try:
+        starts = initial_checkpoints(options.pop("init"), ensemble)
+    except ConfigError as error:
+        raise click.BadParameter(str(error).removeprefix("--init "), param_hint="--init") from error
     for member in range(ensemble):
-        settings = TrainSettings(seed=base_seed + member, **options)
+        start = starts[member]
+        settings = TrainSettings(seed=base_seed + member, init=str(start) if start else None, **options)
         folder = out_dir / f"member_{member}" if ensemble > 1 else out_dir
         result = train(list(datasets), folder, settings, resume=resume)
         click.echo(f"{folder}: best validation NLL {result['best_val_nll']:.4f} after {result['epochs']} epochs")
-    (out_dir / "train_command.json").write_text(json.dumps({"datasets": [str(d) for d in datasets], "ensemble": ensemble, **options}, indent=1))
+    record = {"datasets": [str(d) for d in datasets], "ensemble": ensemble, "init": [str(s) if s else None for s in starts], **options}
+    (out_dir / "train_command.json").write_text(json.dumps(record, indent=1))

@@ -41,3 +41,23 @@ def verify_builtin(name: str) -> None:
         digest = hashlib.sha256(path.read_bytes()).hexdigest()
         if digest != expected:
             raise DataFileError(f"{path}: weights sha256 {digest[:12]}... does not match the registered {expected[:12]}...")
+
+
+def initial_checkpoints(init: str | None, members: int) -> list[Path | None]:
+    """What each of ``members`` trainings starts from: nothing, one checkpoint file for all, or,
+    for the name of shipped weights (``builtin``), member ``k`` of those for member ``k`` (cycling
+    when the ensemble is larger), checked against their sha256 first.
+
+    Raises :class:`ConfigError` for a value that is neither a file nor a shipped name.
+    """
+    if init is None:
+        return [None] * members
+    if init in registry():
+        verify_builtin(init)
+        files = [path for path, _ in builtin_members(init)]
+        return [files[k % len(files)] for k in range(members)]
+    path = Path(init)
+    if not path.is_file():
+        known = ", ".join(sorted(registry())) or "none"
+        raise ConfigError(f"--init {init}: no such checkpoint file, and no shipped weights of that name (shipped: {known})")
+    return [path] * members
