@@ -7,7 +7,9 @@ from pathlib import Path
 
 import click
 
+from sssbathy.errors import ConfigError
 from sssbathy.nn.train import TrainSettings, train
+from sssbathy.weights import initial_checkpoints
 
 
 @click.command("train")
@@ -35,9 +37,6 @@ from sssbathy.nn.train import TrainSettings, train
 @click.option("--resume", is_flag=True, help="Continue from last.pt in each member's folder.")
 def command(datasets: tuple[Path, ...], out_dir: Path, ensemble: int, resume: bool, **options) -> None:
     """Train on DATASETS (folders from `sssbathy dataset`, used together), keeping the best validation NLL per member."""
-    from sssbathy.errors import ConfigError
-    from sssbathy.weights import initial_checkpoints
-
     base_seed = options.pop("seed")
     try:
         starts = initial_checkpoints(options.pop("init"), ensemble)

@@ -19,12 +19,16 @@ Boundary score
     counts against it. The maximum is at the first sustained crossing of the threshold: a short
     blip in the water column (a fish, the surface echo) adds little before the score falls again,
     and an acoustic shadow further out cannot win, since reaching it means passing all the bright
-    seabed before it.
+    seabed before it. The boundary also loses what is dark in the ``persist_m`` after it (range
+    beyond the end of the ping counts as dark), so that a long faint far range, which in shallow
+    water recorded to a long range outweighs the seabed before it, cannot draw the path to the end
+    of the ping; what is bright after it adds nothing, so a clean onset scores as before.
 
 Path
     ``score[k, b] - step_penalty * |b - b_prev|`` summed over pings, with ``|b - b_prev|`` at
     most ``max_step_m`` per ping. A ping gets NaN when its samples do not fall into two clearly
-    different classes (no seabed in view), or when its pick is not followed by mostly bright
+    different classes (no seabed in view) and its pick is no clear step either
+    (:func:`clear_step_at`), or when its pick is not followed by mostly bright
     samples (less than half of the next ``persist_m`` above the threshold), so that a ping
     without seabed does not get a made-up pick.
 """
@@ -37,8 +41,9 @@ from sssbathy.intensity import running_mean
 
 
 MIN_CONTRAST_SIGMAS = 3.0
-# A seabed onset that stands out on its own (clear_step_at): twice the two-class contrast, since it
-# is judged against the few samples just before it rather than the whole ping's dark class.
+# A seabed onset that stands out on its own (clear_step_at): well above the two-class contrast
+# (MIN_CONTRAST_SIGMAS), since it is judged against the few samples just before it rather than the
+# whole ping's dark class, and a weak onset let through this way is picked late.
 CLEAR_STEP_SIGMAS = 8.0
 
 

@@ -229,7 +229,8 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     spacing = float(np.median(spacing_m))
     tolerance = tolerance_m(spacing)
     window = surface_window_m(spacing)
-    at_surface = known & np.isfinite(picks) & (np.abs(picks - np.where(known, surface_m, np.nan)) <= window)
+    surface = np.where(known, surface_m, np.nan)
+    at_surface = known & np.isfinite(picks) & (np.abs(picks - surface) <= window)
     count = int(at_surface.sum())
     if count < MIN_AT_SURFACE:
         return _SideReading.unchanged(picks, SurfaceFinding(expected, count, pings, 0))
@@ -247,7 +248,6 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     # persist_m), clear of the band's bright onset, which can be as bright as the seabed.
     valley_start = np.maximum(new_bin - persist, (first_bin + new_bin + 1) // 2)
     valley = level.mean(np.minimum(valley_start, new_bin - 1), new_bin)
-    surface = np.where(known, surface_m, np.nan)
     # Any first pick from the surface range on may be the band (the echo starts within the waves of
     # the recorded depth, and a pick can land inside the band), and so may a ping the first pass
     # left empty: the re-track, which no longer sees the band, decides where it finds a seabed that
@@ -260,7 +260,6 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     seabed = (np.isfinite(again) & (again > surface + tolerance) & (after > valley)
               & (stays - valley > np.log(MIN_SEABED_RISE)))
     take = candidate & seabed & ~(np.abs(picks - again) <= tolerance)
-    out = np.where(take, again, picks)
     # A surface pick that the re-track did not replace: dropped if the line decides for the band (step 5).
     rejected = candidate & ~take & (np.abs(picks - surface) <= window)
     return _SideReading(picks, again, take, rejected, SurfaceFinding(expected, count, pings, int(take.sum())))
@@ -309,6 +308,3 @@ class _WindowMeans:
         """Mean over the ``width`` samples from ``index`` on (fewer at the end of the ping)."""
         return self.mean(index, np.minimum(index + width, self.n))
 
-    def before(self, index: np.ndarray, width: int) -> np.ndarray:
-        """Mean over the ``width`` samples before ``index`` (fewer at the start of the ping)."""
-        return self.mean(np.maximum(index - width, 0), index)
