@@ -23,7 +23,8 @@ import numpy as np
 from sssbathy.association import associate, concat_soundings
 from sssbathy.estimators.fcn import FcnEstimator, FcnOptions
 from sssbathy.estimators.flat import FlatEstimator, FlatOptions
-from sssbathy.estimators.sparse_interp import SparseInterpEstimator, SparseInterpOptions, sparse_surface
+from sssbathy.estimators.sparse_interp import SparseInterpEstimator, SparseInterpOptions
+from sssbathy.interpolation import sparse_surface
 from sssbathy.formats.npz import load_swath
 from sssbathy.geometry import slant_ranges
 from sssbathy.products import SparseDepth

@@ -35,9 +35,9 @@ import numpy as np
 from affine import Affine
 
 from sssbathy.association import associate, concat_soundings
-from sssbathy.estimators.flat import own_altitude
 from sssbathy.estimators.sparse_interp import SparseInterpEstimator
 from sssbathy.geometry import place, slant_ranges
+from sssbathy.interpolation import own_altitude
 from sssbathy.products import DepthEstimate, FusedGrid, Soundings, SparseDepth, SparseImage
 from sssbathy.stages.base import Estimator, Fuser
 from sssbathy.swath import Swath

@@ -5,7 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pytest
 import rasterio
 
 from sssbathy.nn.checkpoint import load_checkpoint, sha256_of

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 
 from sssbathy.errors import ConfigError, SssbathyError
-from sssbathy.estimators.flat import own_altitude
+from sssbathy.interpolation import own_altitude
 from sssbathy.intensity import downsample_bins, downsample_mean_valid, normalize
 from sssbathy.nn.inputs import no_prior, recorded_prior, sparse_prior, to_metres, window_inputs
 from sssbathy.options import StageOptions, option

@@ -6,8 +6,9 @@ import numpy as np
 
 from sssbathy.errors import DataError
 from sssbathy.geometry import slant_ranges
+from sssbathy.interpolation import bridge_gaps, nadir_depth
 from sssbathy.options import StageOptions, option
-from sssbathy.products import DepthEstimate, SparseDepth, SparseImage
+from sssbathy.products import DepthEstimate, SparseDepth
 from sssbathy.stages.base import Estimator
 from sssbathy.swath import Swath
 
@@ -57,45 +58,3 @@ class FlatEstimator(Estimator):
         sigma = np.where(np.isfinite(depth), sigma, np.nan)
         depth32, sigma32 = depth.astype(np.float32), sigma.astype(np.float32)
         return DepthEstimate(depth32, depth32.copy(), sigma32, sigma32.copy())
-
-
-def bridge_gaps(values: np.ndarray, max_gap: int) -> np.ndarray:
-    """Linearly interpolate NaN runs of at most ``max_gap`` samples between finite values."""
-    out = np.asarray(values, dtype=np.float64).copy()
-    finite = np.flatnonzero(np.isfinite(out))
-    if finite.size < 2 or max_gap <= 0:
-        return out
-    missing = np.flatnonzero(~np.isfinite(out))
-    missing = missing[(missing > finite[0]) & (missing < finite[-1])]
-    if missing.size == 0:
-        return out
-    right = np.searchsorted(finite, missing)
-    gap = finite[right] - finite[right - 1] - 1
-    fill = missing[gap <= max_gap]
-    out[fill] = np.interp(fill, finite, out[finite])
-    return out
-
-
-def own_altitude(swath: Swath, sparse: SparseDepth) -> np.ndarray:
-    """Per ping, the seabed depth below the sonar from the line's own nadir depth, every gap bridged
-    (all NaN for a line without one)."""
-    return bridge_gaps(sparse.soundings.nadir_depth_m - swath.sensor_depth_m, 10**9)
-
-
-def nadir_depth(swath: Swath, sparse: SparseDepth) -> np.ndarray:
-    """Per ping, the seabed depth under the sonar: the line's own soundings, or, for a line that
-    has none (``fraction`` < 1), the associated sounding nearest to nadir (NaN where neither)."""
-    own = sparse.soundings.nadir_depth_m
-    return own if np.isfinite(own).any() else nadir_from_image(swath, sparse.image)
-
-
-def nadir_from_image(swath: Swath, image: SparseImage) -> np.ndarray:
-    """Per ping, the seabed depth of the associated sounding nearest to nadir (NaN where none)."""
-    out = np.full(swath.n_pings, np.nan)
-    for values, mask in ((image.port, image.port_mask), (image.starboard, image.starboard_mask)):
-        has = mask.any(axis=1)
-        first = np.argmax(mask, axis=1)
-        depth = values[np.arange(swath.n_pings), first] + swath.sensor_depth_m
-        better = has & ~(np.isfinite(out) & (out <= depth))
-        out = np.where(better, depth, out)
-    return out

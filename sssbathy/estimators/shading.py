@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from sssbathy.errors import DataError
-from sssbathy.estimators.flat import bridge_gaps, nadir_depth
+from sssbathy.interpolation import bridge_gaps, nadir_depth
 from sssbathy.intensity import downsample_bins, normalize, running_mean
 from sssbathy.options import StageOptions, option
 from sssbathy.products import DepthEstimate, SparseDepth

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from sssbathy.errors import DataError
-from sssbathy.estimators.flat import bridge_gaps, nadir_depth
 from sssbathy.geometry import slant_ranges
+from sssbathy.interpolation import sparse_surface
 from sssbathy.options import StageOptions, option
 from sssbathy.products import DepthEstimate, SparseDepth
 from sssbathy.stages.base import Estimator
@@ -53,87 +52,3 @@ class SparseInterpEstimator(Estimator):
         r = (samples + 0.5) * swath.sample_spacing_m[pings]
         dz, _ = sparse_surface(swath, sparse, side, r, anchored=self.options.nadir_anchored, pings=pings)
         return np.where((dz > 0) & (dz < r), dz + swath.sensor_depth_m[pings], np.nan)
-
-
-# The nadir-anchored interpolation (see sparse_surface); fixed, because networks are trained on it.
-NADIR_TREND_WINDOW_M = 10.0  # along-track running median that separates the nadir depth's trend from local relief
-NADIR_DECAY_M = 2.0  # how far beyond the first return a ping's local nadir relief still counts
-
-
-def sparse_surface(swath: Swath, sparse: SparseDepth, side: str, r_s: np.ndarray,
-                   anchored: bool = True, pings: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Depth below the sonar interpolated from the sparse depths over ``r_s`` ``(pings, n)``, and the distance (m) to the nearest sounding.
-
-    With ``pings``, ``r_s`` is instead one slant range per entry of ``pings`` (points, not a grid).
-
-    Known points: the line's own nadir depth at the first return and every sounding associated
-    into ``side`` of the waterfall. The interpolation is anchored on each ping's own nadir depth
-    ``h_k``, split into its along-track trend ``t_k`` (running median over
-    :data:`NADIR_TREND_WINDOW_M`) and the local relief ``n_k = h_k - t_k`` (a boulder under the
-    track). At slant range ``r`` of ping ``k``, with ``u = r - h_k`` the range beyond its first
-    return, the prior is ``t_k + n_k exp(-u / NADIR_DECAY_M) + e(along, u)``, where ``e`` is
-    interpolated linearly over (along-track distance, ``u``) from 0 at every first return and from
-    what each associated sounding leaves over, nearest value outside their hull. So every first
-    return gets exactly its ping's nadir depth; the trend carries across the swath; the local
-    relief fades within a few metres; and a line with nothing associated is flat per ping near
-    the track and follows the trend further out.
-
-    Why not interpolate the depth itself over (along track, slant range) (``anchored=False``,
-    what checkpoints whose metadata names no prior were trained with): the first returns lie on
-    the curve ``r = h(along)``, which boulders and roughness make jagged, and a pixel just beyond
-    one ping's first return is interpolated from the first returns of its neighbours at other
-    ranges: on the hilly held-out survey D1 the near-track depths came out 0.25 m too deep on
-    average, against 0.02 m for a flat seabed at the same nadir depths. Why not simply add ``h_k``
-    everywhere: a boulder's height under the track would then be carried to the far end of the
-    swath (worse by 10 % on the flat held-out survey D2).
-
-    ``r_s`` may be at the line's samples or at coarser range bins. The distance is measured in the
-    same plane as the interpolation.
-    """
-    # scipy is imported here, not at the top: it takes a third of a second, and listing or
-    # validating stages should not pay it.
-    from scipy.interpolate import LinearNDInterpolator, NearestNDInterpolator  # noqa: PLC0415
-    from scipy.ndimage import median_filter  # noqa: PLC0415
-    from scipy.spatial import cKDTree  # noqa: PLC0415
-
-    along = np.r_[0.0, np.cumsum(np.hypot(np.diff(swath.x), np.diff(swath.y)))]
-    nadir = bridge_gaps(nadir_depth(swath, sparse) - swath.sensor_depth_m, 10**9)
-    has = np.isfinite(nadir)
-    mask = getattr(sparse.image, f"{side}_mask")
-    k, i = np.nonzero(mask)
-    native_r = (i + 0.5) * swath.sample_spacing_m[k]
-    associated = getattr(sparse.image, side)[k, i].astype(np.float64)
-    if anchored and has.any():
-        h = np.interp(np.arange(swath.n_pings), np.flatnonzero(has), nadir[has])  # ends extended
-        spacing = float(np.median(np.diff(along))) if swath.n_pings > 1 else 1.0
-        size = max(1, int(round(NADIR_TREND_WINDOW_M / max(spacing, 1e-6))) | 1)
-        trend = median_filter(h, size=size, mode="nearest")
-
-        def model(ping: np.ndarray, u: np.ndarray) -> np.ndarray:
-            """The part of the prior that is not interpolated: trend plus fading local relief."""
-            return trend[ping] + (h - trend)[ping] * np.exp(-np.maximum(u, 0.0) / NADIR_DECAY_M)
-
-        u_assoc = native_r - h[k]
-        points = np.concatenate([np.c_[along[k], u_assoc], np.c_[along[has], np.zeros(int(has.sum()))]])
-        values = np.concatenate([associated - model(k, u_assoc), np.zeros(int(has.sum()))])
-        u_query = r_s - (h[:, None] if pings is None else h[pings])
-        added = model(np.arange(swath.n_pings)[:, None] if pings is None else pings, u_query)
-    else:  # the depths themselves over slant range
-        points = np.concatenate([np.c_[along[k], native_r], np.c_[along[has], nadir[has]]])
-        values = np.concatenate([associated, nadir[has]])
-        u_query = r_s
-        added = np.zeros(r_s.shape)
-    if values.size == 0:
-        raise DataError(f"{swath.source}: no sparse depth to interpolate")
-    query_along = np.repeat(along, r_s.shape[1]) if pings is None else along[pings]
-    query = np.c_[query_along, u_query.ravel()]
-    dz = np.full(len(query), np.nan)
-    if values.size >= 3 and np.ptp(points[:, 0]) > 0 and np.ptp(points[:, 1]) > 0:
-        try:
-            dz = LinearNDInterpolator(points, values)(query)
-        except Exception:  # degenerate (collinear) layouts: nearest only
-            pass
-    nearest = NearestNDInterpolator(points, values)(query)
-    dz = np.where(np.isfinite(dz), dz, nearest).reshape(r_s.shape) + added
-    distance, _ = cKDTree(points).query(query, k=1)
-    return dz, distance.reshape(r_s.shape)

@@ -6,7 +6,7 @@ Channels of a window (pings x range bins, one side, nadir first):
 1. sparse depth: the associated soundings' depth below the sonar divided by the slant range of
    the ping, 0 where there is none (the paper's second channel);
 2. sparse prior: the sparse depths (the line's own nadir depth and every associated sounding)
-   interpolated over the whole window (:func:`sssbathy.estimators.sparse_interp.sparse_surface`),
+   interpolated over the whole window (:func:`sssbathy.interpolation.sparse_surface`),
    divided by the slant range; 0 where nothing is known (the sidescan-only variant). Two
    interpolations exist (:data:`PRIORS`): ``nadir-anchored`` (relative to each ping's nadir depth,
    the default since it is unbiased next to the track) and ``slant-range`` (the first one); a
@@ -34,6 +34,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from sssbathy.errors import DataError
+from sssbathy.interpolation import sparse_surface
 from sssbathy.products import SparseDepth
 from sssbathy.swath import Swath
 
@@ -77,9 +79,6 @@ def sparse_prior(swath: Swath, sparse: SparseDepth, side: str, bins: int,
 
     ``prior`` is one of :data:`PRIORS`. Without any sparse depth: :func:`no_prior`.
     """
-    from sssbathy.errors import DataError
-    from sssbathy.estimators.sparse_interp import sparse_surface
-
     r_bins = (np.arange(bins) + 0.5)[None, :] * (swath.slant_range_m / bins)[:, None]
     try:
         dz, distance = sparse_surface(swath, sparse, side, r_bins, anchored=check_prior(prior) == "nadir-anchored")

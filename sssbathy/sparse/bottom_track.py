@@ -16,8 +16,8 @@ side (:mod:`sssbathy.sparse.seabed_path`). Then, for both methods:
 3. where the recorded sensor depth puts the sea-surface echo in front of the seabed and the
    tracker took it, the surface band is divided out and the side re-tracked
    (:mod:`sssbathy.sparse.surface_echo`; ``surface_echo=False`` turns this off);
-4. the port and starboard picks are combined (their mean where they agree, otherwise the
-   nearer, since the first return is the nearest seabed), then along track a running median
+4. the port and starboard picks are combined (their mean where both have one, otherwise the
+   one there is), then along track a running median
    rejects gross outliers (beyond 3 robust sigmas, 3 bins and 3 % of the range), short gaps are interpolated and a short
    running median smooths the result.
 
@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sssbathy.interpolation import bridge_gaps
 from sssbathy.sparse.seabed_path import (first_recorded, follow_first_return, range_smoothing_samples, ring_down_end,
                                          smoothed_log)
 from sssbathy.sparse.surface_echo import SurfaceFinding, reject_surface_echo_on_sides
@@ -204,11 +205,10 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
     port, port_mad = _clean(port_raw, spacing, s)
     starboard, starboard_mad = _clean(starboard_raw, spacing, s)
     # Where both sides have a pick use their mean (the first return is the same nadir seabed seen
-    # from both sides); where one side failed, the other.
+    # from both sides); where one side failed, the other. Taking the nearer where they disagree
+    # by more than 0.3 m was tried and made more pings worse than better (docs/lab.md).
     combined = np.where(np.isfinite(port) & np.isfinite(starboard), 0.5 * (port + starboard), np.fmin(port, starboard))
     combined, mad = _clean(combined, spacing, s)
-    from sssbathy.estimators.flat import bridge_gaps
-
     filled = bridge_gaps(combined, s.max_gap_pings)
     first_return = np.where(np.isfinite(filled), _running(filled, 5, np.nanmedian), np.nan)
     altitude = first_return * np.cos(np.radians(swath.pitch_deg)) * np.sin(np.radians(beam_edge_depression_deg))

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from sssbathy.errors import DataError
-from sssbathy.estimators.flat import FlatEstimator, FlatOptions, bridge_gaps
+from sssbathy.estimators.flat import FlatEstimator, FlatOptions
+from sssbathy.interpolation import bridge_gaps
 from sssbathy.sparse.altimeter import AltimeterOptions, AltimeterSource
 from sssbathy.association import associate
 from sssbathy.products import SparseDepth

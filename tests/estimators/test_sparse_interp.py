@@ -7,7 +7,8 @@ import pytest
 
 from sssbathy.association import associate, concat_soundings
 from sssbathy.errors import DataError
-from sssbathy.estimators.sparse_interp import SparseInterpEstimator, SparseInterpOptions, sparse_surface
+from sssbathy.estimators.sparse_interp import SparseInterpEstimator, SparseInterpOptions
+from sssbathy.interpolation import sparse_surface
 from sssbathy.geometry import slant_ranges
 from sssbathy.products import SparseDepth
 from sssbathy.sparse.altimeter import AltimeterOptions, AltimeterSource
