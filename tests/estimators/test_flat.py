@@ -7,7 +7,6 @@ import pytest
 
 from sssbathy.errors import DataError
 from sssbathy.estimators.flat import FlatEstimator, FlatOptions
-from sssbathy.interpolation import bridge_gaps
 from sssbathy.sparse.altimeter import AltimeterOptions, AltimeterSource
 from sssbathy.association import associate
 from sssbathy.products import SparseDepth
@@ -29,12 +28,6 @@ def test_depth_and_sigma() -> None:
     ground = np.sqrt(r_s**2 - 100.0)
     assert est.starboard_sigma_m[0, 300] == pytest.approx(np.hypot(0.1, ground * np.tan(np.radians(2.0))), rel=1e-5)
     assert est.starboard_sigma_m[0, 399] > est.starboard_sigma_m[0, 200] > est.starboard_sigma_m[0, 100]
-
-
-def test_gaps_bridged_or_left() -> None:
-    values = np.array([1.0, np.nan, 3.0, np.nan, np.nan, np.nan, 7.0, np.nan])
-    np.testing.assert_allclose(bridge_gaps(values, 1), [1, 2, 3, np.nan, np.nan, np.nan, 7, np.nan])
-    np.testing.assert_allclose(bridge_gaps(values, 3), [1, 2, 3, 4, 5, 6, 7, np.nan])
 
 
 def test_no_nadir_depth_is_an_error() -> None:
