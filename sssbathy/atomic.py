@@ -1,4 +1,8 @@
-"""Writing outputs atomically: to a temporary name beside the target, checked, renamed when complete."""
+"""Writing outputs atomically: to a temporary name beside the target, checked, renamed when complete.
+
+A run that is killed outright (SIGKILL, a power cut) cannot remove its temporary file; the next
+write of the same target does (:func:`remove_stale_parts`).
+"""
 
 from __future__ import annotations
 
@@ -22,7 +26,8 @@ def atomic_path(target: Path, verify: Callable[[Path], None] | None = None) -> I
     read back must not replace a good one. ``verify`` raises when the file is not what was written.
     """
     target.parent.mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=f".part{target.suffix}", dir=target.parent)
+    remove_stale_parts(target)
+    fd, name = tempfile.mkstemp(prefix=f".{target.stem}.{os.getpid()}.", suffix=f".part{target.suffix}", dir=target.parent)
     os.close(fd)
     tmp = Path(name)
     # mkstemp creates the file 0600; give the output the permissions a plain open() would.
@@ -41,6 +46,38 @@ def atomic_path(target: Path, verify: Callable[[Path], None] | None = None) -> I
         os.replace(tmp, target)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def remove_stale_parts(target: Path) -> list[Path]:
+    """Remove the temporary files of ``target`` that a killed run left (returns what was removed).
+
+    A temporary name carries the writing process's id (``.<stem>.<pid>.<random>.part<suffix>``);
+    one whose process no longer exists was left by a run that could not clean up (SIGKILL, a
+    power cut). Those of a live process are another run's, still writing, and are kept.
+    """
+    removed = []
+    for part in target.parent.glob(f".{glob_escape(target.stem)}.*.part{glob_escape(target.suffix)}"):
+        pid_text = part.name[len(target.stem) + 2:].split(".", 1)[0]
+        if pid_text.isdigit() and not _process_exists(int(pid_text)):
+            with contextlib.suppress(OSError):
+                part.unlink()
+                removed.append(part)
+    return removed
+
+
+def glob_escape(text: str) -> str:
+    """``text`` with glob wildcards taken literally (a file name may contain ``[`` or ``*``)."""
+    return "".join(f"[{c}]" if c in "*?[" else c for c in text)
+
+
+def _process_exists(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process: it exists
+        return True
+    return True
 
 
 def _flush(tmp: Path, target: Path) -> None:

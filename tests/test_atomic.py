@@ -63,3 +63,49 @@ def test_a_point_cloud_cut_short_is_refused(tmp_path: Path) -> None:
             data = tmp.read_bytes()
             tmp.write_bytes(data[: len(data) // 2])
     assert not (tmp_path / "points.las").exists()
+
+
+def _dead_pid() -> int:
+    """The id of a process that has exited (and been reaped)."""
+    import subprocess
+    import sys
+
+    child = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True, check=True)
+    return int(child.stdout)
+
+
+def test_a_killed_runs_temporary_file_goes_on_the_next_write(tmp_path: Path) -> None:
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    target = tmp_path / "depth.tif"
+    # A writer killed (SIGKILL: no clean-up) while its temporary file exists.
+    code = ("import time, sys; from pathlib import Path; from sssbathy.atomic import atomic_path\n"
+            "with atomic_path(Path(sys.argv[1])) as tmp:\n    tmp.write_bytes(b'half'); print('ready', flush=True); time.sleep(60)\n")
+    child = subprocess.Popen([sys.executable, "-c", code, str(target)], stdout=subprocess.PIPE, text=True)
+    assert child.stdout.readline().strip() == "ready"
+    os.kill(child.pid, signal.SIGKILL)
+    child.wait()
+    left = list(tmp_path.glob(".depth.*.part.tif"))
+    assert len(left) == 1 and f".{child.pid}." in left[0].name
+    # Another run's temporary file, still being written by a live process, is kept.
+    live = tmp_path / f".depth.{os.getpid()}.abc123.part.tif"
+    live.write_bytes(b"busy")
+    with atomic_path(target) as tmp:
+        tmp.write_bytes(b"whole")
+    assert target.read_bytes() == b"whole"
+    assert sorted(tmp_path.glob(".depth.*.part.tif")) == [live]
+
+
+def test_only_this_targets_temporary_files_are_touched(tmp_path: Path) -> None:
+    dead = _dead_pid()
+    other = tmp_path / f".count.{dead}.x.part.tif"  # another output's
+    odd = tmp_path / "[odd]*.tif"
+    stale = tmp_path / f".[odd]*.{dead}.y.part.tif"
+    other.write_bytes(b"")
+    stale.write_bytes(b"")
+    with atomic_path(odd) as tmp:
+        tmp.write_bytes(b"x")
+    assert other.exists() and not stale.exists() and odd.read_bytes() == b"x"
