@@ -83,6 +83,11 @@ MEDIAN_TARGET_M = 0.15
 OFF_TARGET = 0.01
 
 
+def shallow_cases(strengths: tuple[float, ...], seed: int) -> list[tuple[float, float, float, int]]:
+    """The shallow towed cases (sonar depth, altitude, strength, seed) at each of ``strengths``."""
+    return [(d, a, s, seed) for s in strengths for d in SHALLOW_DEPTHS for a in SHALLOW_ALTITUDES]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=5)
@@ -92,14 +97,12 @@ def main() -> None:
     parser.add_argument("--work", type=Path, default=None, help="keep the simulated lines here (default: a temporary folder)")
     parser.add_argument("--reuse", action="store_true", help="with --work: track the lines already there again")
     args = parser.parse_args()
-    shallow_cases = [(d, a, s) for s in STRENGTHS for d in SHALLOW_DEPTHS for a in SHALLOW_ALTITUDES]
     cases = [(d, a, MAIN_STRENGTH, args.seed) for d in DEPTHS for a in ALTITUDES]
-    cases += [(d, a, s, args.seed) for d, a, s in shallow_cases]
+    cases += shallow_cases(STRENGTHS, args.seed)
     if args.quick:
-        cases = [(d, a, MAIN_STRENGTH, args.seed) for d in SHALLOW_DEPTHS for a in SHALLOW_ALTITUDES]
+        cases = shallow_cases((MAIN_STRENGTH,), args.seed)
     extra = [int(s) for s in args.shallow_seeds.split(",") if s.strip()]
-    cases += [(d, a, s, seed) for seed in extra for d, a, s in shallow_cases + [(d, a, MAIN_STRENGTH) for d in SHALLOW_DEPTHS
-                                                                               for a in SHALLOW_ALTITUDES]]
+    cases += [case for seed in extra for case in shallow_cases((*STRENGTHS, MAIN_STRENGTH), seed)]
     started = time.perf_counter()
     lines = ["| seed | sonar depth (m) | altitude (m) | echo | tracker | tracked % | median abs. error (m) | off > 0.5 m % "
              "| vs altimeter: median (m) | off > 0.5 m % |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]

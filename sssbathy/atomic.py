@@ -7,6 +7,7 @@ write of the same target does (:func:`remove_stale_parts`).
 from __future__ import annotations
 
 import contextlib
+import glob
 import os
 import tempfile
 from collections.abc import Callable, Iterator
@@ -56,18 +57,13 @@ def remove_stale_parts(target: Path) -> list[Path]:
     power cut). Those of a live process are another run's, still writing, and are kept.
     """
     removed = []
-    for part in target.parent.glob(f".{glob_escape(target.stem)}.*.part{glob_escape(target.suffix)}"):
+    for part in target.parent.glob(f".{glob.escape(target.stem)}.*.part{glob.escape(target.suffix)}"):
         pid_text = part.name[len(target.stem) + 2:].split(".", 1)[0]
         if pid_text.isdigit() and not _process_exists(int(pid_text)):
             with contextlib.suppress(OSError):
                 part.unlink()
                 removed.append(part)
     return removed
-
-
-def glob_escape(text: str) -> str:
-    """``text`` with glob wildcards taken literally (a file name may contain ``[`` or ``*``)."""
-    return "".join(f"[{c}]" if c in "*?[" else c for c in text)
 
 
 def _process_exists(pid: int) -> bool:

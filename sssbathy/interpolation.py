@@ -57,6 +57,12 @@ def nadir_from_image(swath: Swath, image: SparseImage) -> np.ndarray:
     return out
 
 
+def nadir_altitude(swath: Swath, sparse: SparseDepth) -> np.ndarray:
+    """Per ping, the seabed depth below the sonar from :func:`nadir_depth`, every gap bridged
+    (all NaN where there is no nadir depth at all)."""
+    return bridge_gaps(nadir_depth(swath, sparse) - swath.sensor_depth_m, 10**9)
+
+
 # The nadir-anchored interpolation (see sparse_surface); fixed, because networks are trained on it.
 NADIR_TREND_WINDOW_M = 10.0  # along-track running median that separates the nadir depth's trend from local relief
 NADIR_DECAY_M = 2.0  # how far beyond the first return a ping's local nadir relief still counts
@@ -99,7 +105,7 @@ def sparse_surface(swath: Swath, sparse: SparseDepth, side: str, r_s: np.ndarray
     from scipy.spatial import cKDTree  # noqa: PLC0415
 
     along = np.r_[0.0, np.cumsum(np.hypot(np.diff(swath.x), np.diff(swath.y)))]
-    nadir = bridge_gaps(nadir_depth(swath, sparse) - swath.sensor_depth_m, 10**9)
+    nadir = nadir_altitude(swath, sparse)
     has = np.isfinite(nadir)
     mask = getattr(sparse.image, f"{side}_mask")
     k, i = np.nonzero(mask)

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from sssbathy.errors import DataError
-from sssbathy.interpolation import bridge_gaps, nadir_depth
+from sssbathy.interpolation import nadir_altitude
 from sssbathy.intensity import downsample_bins, normalize, running_mean
 from sssbathy.options import StageOptions, option
 from sssbathy.products import DepthEstimate, SparseDepth
@@ -50,7 +50,7 @@ class ShadingEstimator(Estimator):
 
     def estimate(self, swath: Swath, sparse: SparseDepth) -> DepthEstimate:
         o = self.options
-        h = bridge_gaps(nadir_depth(swath, sparse) - swath.sensor_depth_m, 10**9)
+        h = nadir_altitude(swath, sparse)
         if not np.isfinite(h).any():
             raise DataError(f"estimators.shading: {swath.source}: no nadir depth to integrate from")
         h = np.where(np.isfinite(h), h, np.nanmedian(h))

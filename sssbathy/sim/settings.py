@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -147,12 +147,10 @@ RANDOM_RANGES: dict[str, tuple[float, float, str]] = {
 }
 # The platform is drawn after those, from these (hull-mounted, towed and AUV surveys alike).
 RANDOM_PLATFORMS = ("hull", "towed", "auv")
-# Then the families of image formation, each family equally likely, and their own parameters.
+# Then the families of image formation, each family equally likely (the choices are the fields'
+# own, default first), and their own parameters.
 RANDOM_FAMILIES: dict[str, tuple[str, ...]] = {
-    "scattering_law": ("lambert", "lommel_seeliger", "rough_interface", "mixture"),
-    "beam_pattern": ("gaussian", "sinc", "cosine"),
-    "tvg_law": ("matched", "20log", "40log", "agc"),
-    "speckle": ("rayleigh", "k_distributed"),
+    name: get_args(SimSettings.model_fields[name].annotation) for name in ("scattering_law", "beam_pattern", "tvg_law", "speckle")
 }
 RANDOM_FAMILY_RANGES: dict[str, tuple[float, float, str]] = {
     "facet_slope_deg": (3.0, 15.0, "uniform"),

@@ -61,6 +61,11 @@ def range_smoothing_samples(spacing_m: float, range_smoothing_m: float | None) -
     return max(3, int(round(range_smoothing_m / max(spacing_m, 1e-9))) | 1)
 
 
+def persist_bins(persist_m: float, spacing_m: float) -> int:
+    """``persist_m`` in range bins: how far past a boundary the seabed must stay bright (at least two bins)."""
+    return max(2, int(round(persist_m / spacing_m)))
+
+
 def smoothed_log(image: np.ndarray, ping_smoothing: int, range_samples: int = 3) -> np.ndarray:
     """Log-compressed intensities, box-smoothed over ``ping_smoothing`` pings and ``range_samples`` samples."""
     log_image = np.log1p(np.maximum(image.astype(np.float64), 0.0))
@@ -133,7 +138,7 @@ def boundary_scores(image: np.ndarray, spacing_m: float, *, blanking_m: float, p
     z = np.where(valid, (x - threshold[:, None]) / contrast[:, None], 0.0)
     cumulative = np.concatenate([np.zeros((pings, 1)), np.cumsum(z, axis=1)], axis=1)
     before = cumulative[:, :-1]
-    persist = max(2, int(round(persist_m / spacing_m)))
+    persist = persist_bins(persist_m, spacing_m)
     # Range beyond the end of the ping counts as dark: a boundary there has no seabed after it.
     beyond = np.maximum(np.arange(n) + persist - n, 0)
     after = cumulative[:, np.minimum(np.arange(n) + persist, n)] - before - beyond
@@ -217,7 +222,7 @@ def follow_first_return(image: np.ndarray, spacing_m: float, *, blanking_m: floa
     score, z, has_seabed, start = boundary_scores(image, spacing_m, blanking_m=blanking_m, ping_smoothing=ping_smoothing,
                                            noise_sigmas=noise_sigmas, persist_m=persist_m, range_smoothing_m=range_smoothing_m)
     path = best_path(score, max(1, int(round(max_step_m / spacing_m))), step_penalty)
-    persist = max(2, int(round(persist_m / spacing_m)))
+    persist = persist_bins(persist_m, spacing_m)
     bright = np.concatenate([np.zeros((pings, 1)), np.cumsum(z > 0, axis=1)], axis=1)
     end = np.minimum(path + persist, n)
     share_bright = (bright[np.arange(pings), end] - bright[np.arange(pings), path]) / np.maximum(end - path, 1)

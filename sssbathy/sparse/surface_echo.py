@@ -50,7 +50,7 @@ from typing import Callable
 import numpy as np
 
 from sssbathy.intensity import running_mean
-from sssbathy.sparse.seabed_path import first_recorded, ring_down_end
+from sssbathy.sparse.seabed_path import first_recorded, persist_bins, ring_down_end
 
 BLOCK_PINGS = 64
 MIN_AT_SURFACE = 10
@@ -240,7 +240,7 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     again = pick(explain_surface(image, ping_smoothed, at_surface, surface_bins, onset))
     # The seabed rises above the band where it starts: compare the original image after and before the new pick.
     level = _WindowMeans(np.log1p(ping_smoothed))
-    persist = max(2, int(round(persist_m / spacing)))
+    persist = persist_bins(persist_m, spacing)
     new_bin = _bins(again, spacing_m)  # picks lie inside the ping
     after = level.after(new_bin, persist)
     first_bin = _bins(picks, spacing_m)

@@ -136,3 +136,12 @@ def test_a_survey_with_every_other_family_is_simulated(tmp_path: Path) -> None:
         n = image.shape[1]
         return float(np.mean(image[:, n // 3 : n // 2]) / np.mean(image[:, -n // 6 :]))
     assert near_far(b.port.astype(float)) > 1.3 * near_far(a.port.astype(float))
+
+
+def test_the_settings_offer_every_model_the_simulator_has() -> None:
+    from sssbathy.sim.beam_pattern import BEAM_PATTERNS
+    from sssbathy.sim.receiver import SPECKLE_MODELS, TVG_LAWS
+    from sssbathy.sim.scattering import SCATTERING_LAWS
+
+    assert RANDOM_FAMILIES == {"scattering_law": SCATTERING_LAWS, "beam_pattern": BEAM_PATTERNS, "tvg_law": TVG_LAWS,
+                               "speckle": SPECKLE_MODELS}
