@@ -12,7 +12,7 @@ from sssbathy.errors import DataFileError
 from sssbathy.formats.xtf import read_sonar
 from sssbathy.readers import make_reader
 from sssbathy.readers.xtf import XtfReader, channel_khz, sidescan_pairs
-from sssbathy.swath import Swath
+from sssbathy.swath import Swath, describe_dropped
 from sssbathy.timestamps import iso_utc
 
 
@@ -34,6 +34,7 @@ def describe(swath: Swath) -> dict[str, Any]:
     return {
         "file": str(swath.source),
         "pings": swath.n_pings,
+        "dropped_pings": dict(swath.dropped_pings),
         "samples_per_side": swath.n_samples,
         "sample_type": str(swath.port.dtype),
         "slant_range_m": _range(swath.slant_range_m),
@@ -55,7 +56,8 @@ def describe(swath: Swath) -> dict[str, Any]:
 
 
 LABELS = {
-    "file": ("file", ""), "pings": ("pings", ""), "samples_per_side": ("samples per side", ""),
+    "file": ("file", ""), "pings": ("pings", ""), "dropped_pings": ("pings dropped by the reader", ""),
+    "samples_per_side": ("samples per side", ""),
     "sample_type": ("sample type", ""), "slant_range_m": ("slant range", "m"), "sample_spacing_m": ("sample spacing", "m"),
     "sound_speed_mps": ("sound speed", "m/s"), "frequency_khz": ("frequency", "kHz"), "start_utc": ("start", ""),
     "end_utc": ("end", ""), "duration_s": ("duration", "s"), "navigation_crs": ("navigation crs", ""),
@@ -80,6 +82,8 @@ def as_text(summary: dict[str, Any]) -> list[str]:
             shown = f"{value['min']} - {value['max']} {unit}".rstrip()
         elif value is None:
             shown = "not recorded"
+        elif key == "dropped_pings":
+            shown = describe_dropped(value) or "none"
         elif key == "surface_echo_in_front_share":
             shown = f"{100 * value:.0f} {unit}"
         elif key == "sidescan_pairs":

@@ -16,11 +16,29 @@ Conventions (the same for every reader):
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 from pyproj import CRS, Transformer
+
+NO_FIX_SHARE_TO_WARN = 0.01
+"""Pings without a navigation fix (zero position) are routine at the start of a recording: a reader
+that drops up to this share of a line's pings for that says so at info level (it is in ``sssbathy
+info`` and the run summary), more is a warning."""
+
+
+def dropped_log_level(dropped: int, n_pings: int) -> int:
+    """The logging level for a reader that dropped ``dropped`` of ``n_pings`` pings for having no
+    navigation fix."""
+    return logging.WARNING if dropped > NO_FIX_SHARE_TO_WARN * n_pings else logging.INFO
+
+
+def describe_dropped(dropped_pings: dict[str, int]) -> str:
+    """``{"zero navigation": 2}`` as ``"2 with zero navigation"``, reasons joined by ``; ``."""
+    return "; ".join(f"{count} with {reason}" for reason, count in dropped_pings.items())
+
 
 PER_PING_FIELDS = (
     "time_s",
@@ -54,6 +72,8 @@ class Swath:
         crs: CRS of ``x``/``y``.
         frequency_hz: centre frequency of the channels, Hz (0 if unknown).
         extra: reader-specific per-ping arrays (e.g. DVL ranges), carried along untouched.
+        dropped_pings: pings the reader read but could not use, as reason -> count (e.g. zero
+            navigation before a GPS fix); shown by ``sssbathy info`` and the run summary.
     """
 
     source: Path
@@ -72,6 +92,7 @@ class Swath:
     crs: CRS
     frequency_hz: float = 0.0
     extra: dict[str, np.ndarray] = field(default_factory=dict)
+    dropped_pings: dict[str, int] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         n = self.port.shape[0]

@@ -23,7 +23,9 @@ def command(pipeline: Path, overrides: tuple[str, ...], out_dir: Path | None) ->
     lines = len(summary.lines)
     pings = sum(line["pings"] for line in summary.lines)
     points = sum(line["points"] for line in summary.lines)
-    click.echo(f"{lines} line(s), {pings} pings, {points} points placed")
+    dropped = sum(line["dropped_pings"] for line in summary.lines)
+    click.echo(f"{lines} line(s), {pings} pings, {points} points placed"
+               + (f" ({dropped} more pings dropped by the reader, see `sssbathy info`)" if dropped else ""))
     if summary.skipped_lines:
         click.echo(f"{len(summary.skipped_lines)} line(s) outside the area of interest skipped")
     if summary.grid is not None:

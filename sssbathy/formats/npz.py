@@ -36,7 +36,7 @@ from pyproj import CRS
 
 from sssbathy.atomic import atomic_path
 from sssbathy.errors import DataFileError
-from sssbathy.swath import PER_PING_FIELDS, Swath
+from sssbathy.swath import PER_PING_FIELDS, Swath, describe_dropped
 
 log = logging.getLogger(__name__)
 
@@ -113,19 +113,21 @@ def drop_unusable_pings(swath: Swath, path: Path) -> Swath:
     positive), with their count per reason in one warning, and in time order; DataFileError when no
     ping is left."""
     keep = np.ones(swath.n_pings, bool)
-    reasons = []
+    reasons: dict[str, int] = {}
     for name in NEEDED_FINITE:
         bad = ~np.isfinite(getattr(swath, name))
         if name == "slant_range_m":
             bad |= ~(getattr(swath, name) > 0)
         if bad.any():
-            reasons.append(f"{int(bad.sum())} with {name} not finite" + (" or not positive" if name == "slant_range_m" else ""))
+            reasons[f"{name} not finite" + (" or not positive" if name == "slant_range_m" else "")] = int(bad.sum())
             keep &= ~bad
     if not keep.any():
-        raise DataFileError(f"{path}: no usable ping ({'; '.join(reasons)})")
+        raise DataFileError(f"{path}: no usable ping ({describe_dropped(reasons)})")
     if not keep.all():
-        log.warning("%s: dropped %d of %d pings: %s", path, int((~keep).sum()), swath.n_pings, "; ".join(reasons))
+        dropped = int((~keep).sum())
+        log.warning("%s: dropped %d of %d pings: %s", path, dropped, swath.n_pings, describe_dropped(reasons))
         swath = swath.subset(keep)
+        swath.dropped_pings = reasons
     if np.any(np.diff(swath.time_s) < 0):  # geometry and association assume pings in time order
         log.warning("%s: pings out of time order; sorted by time", path)
         swath = swath.subset(np.argsort(swath.time_s, kind="stable"))

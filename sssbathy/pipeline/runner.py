@@ -103,6 +103,7 @@ def run_pipeline(pipeline: Pipeline) -> RunSummary:
                 {
                     "file": str(path),
                     "pings": swath.n_pings,
+                    "dropped_pings": sum(swath.dropped_pings.values()),
                     "soundings": product.soundings.count,
                     "associated": product.sparse_image.count,
                     "points": product.points.count,

@@ -16,7 +16,7 @@ from sssbathy.formats.xtf import PORT, STARBOARD, XtfChannel, XtfSonar, describe
 from sssbathy.options import InputGlobs, StageOptions, field_suffixes, option
 from sssbathy.readers.paths import expand
 from sssbathy.stages.base import Reader, RunContext
-from sssbathy.swath import Swath, interpolate_held_positions
+from sssbathy.swath import Swath, describe_dropped, dropped_log_level, interpolate_held_positions
 
 log = logging.getLogger(__name__)
 # How far a ping's sample count may be off its channel's median before it counts as corrupt (odd_sample_counts).
@@ -129,18 +129,21 @@ class XtfReader(Reader):
         keep = ~((f["SensorXcoordinate"] == 0) & (f["SensorYcoordinate"] == 0)) & np.isfinite(sonar.time_s)
         if crs.is_geographic:
             keep &= (np.abs(f["SensorYcoordinate"]) <= 90) & (np.abs(f["SensorXcoordinate"]) <= 180)
-        dropped = int(n_pings - keep.sum())
-        if dropped:
-            self._note(logging.WARNING, path, "dropped %d of %d pings with zero or invalid navigation or time", dropped, n_pings)
+        dropped_pings: dict[str, int] = {}
+        if not keep.all():
+            dropped_pings["zero or invalid navigation or time"] = int(n_pings - keep.sum())
         if not keep.any():
             raise DataFileError(f"{path}: no ping has valid navigation ({n_pings} pings read)")
         odd = odd_sample_counts(port, starboard, keep)
         if odd.any():
-            self._note(logging.WARNING, path, "dropped %d of %d pings whose sample count is more than %g times off the "
-                       "line's (a corrupt NumSamples)", int(odd.sum()), n_pings, SAMPLE_COUNT_FACTOR)
+            dropped_pings[f"a sample count more than {SAMPLE_COUNT_FACTOR:g} times off the line's (a corrupt NumSamples)"] = int(odd.sum())
             keep &= ~odd
             if not keep.any():
                 raise DataFileError(f"{path}: no ping has a usable sample count ({n_pings} pings read)")
+        if dropped_pings:
+            level = logging.WARNING if odd.any() else dropped_log_level(n_pings - int(keep.sum()), n_pings)
+            self._note(level, path, "dropped %d of %d pings: %s",
+                       n_pings - int(keep.sum()), n_pings, describe_dropped(dropped_pings))
 
         half_speed = self._half_sound_speed(f["SoundVelocity"])
         # Any recorded delay, including an invalid one (negative, NaN), goes through the checks of _undelay.
@@ -184,6 +187,7 @@ class XtfReader(Reader):
             slant_range_m=slant,
             crs=crs,
             frequency_hz=frequency,
+            dropped_pings=dropped_pings,
         )
         swath = swath.subset(keep)
         if self.options.interpolate_held_nav:

@@ -97,6 +97,7 @@ def test_info_xtf(runner: CliRunner, scotsman_xtf: Path) -> None:
     assert result.exit_code == 0, result.output
     doc = json.loads(result.stdout)
     assert doc["pings"] == 460 and doc["samples_per_side"] == 1024
+    assert doc["dropped_pings"] == {"zero or invalid navigation or time": 1}
     assert doc["slant_range_m"] == {"min": 29.98, "max": 29.98}
     assert 48.44 < doc["latitude_deg"]["min"] < doc["latitude_deg"]["max"] < 48.45
     assert -68.83 < doc["longitude_deg"]["min"] < doc["longitude_deg"]["max"] < -68.82
@@ -106,6 +107,7 @@ def test_info_xtf(runner: CliRunner, scotsman_xtf: Path) -> None:
     assert 25.0 < doc["water_depth_m"]["min"] < doc["water_depth_m"]["max"] < 27.5
     text = runner.invoke(cli, ["info", str(scotsman_xtf)]).stdout
     assert "slant range" in text and "29.98 - 29.98 m" in text and "600 kHz (channels 0/1)" in text
+    assert "pings dropped by the reader" in text and "1 with zero or invalid navigation or time" in text
 
 
 def test_every_command_that_reads_a_file_takes_the_reader_options(runner: CliRunner, tmp_path: Path,

@@ -18,7 +18,7 @@ from sssbathy.sim.simulate import simulate_survey
 OUTPUTS = ["coverage.gpkg", "depth.tif", "quicklook.png", "soundings.gpkg", "uncertainty.tif"]
 
 
-def _init_and_run(folder: Path, work: Path, monkeypatch: pytest.MonkeyPatch) -> tuple[str, Path]:
+def _init_and_run(folder: Path, work: Path, monkeypatch: pytest.MonkeyPatch) -> tuple[str, str, Path]:
     monkeypatch.chdir(work)
     runner = CliRunner()
     made = runner.invoke(cli, ["init", str(folder.relative_to(work)), "-o", "p.yaml"])
@@ -28,7 +28,7 @@ def _init_and_run(folder: Path, work: Path, monkeypatch: pytest.MonkeyPatch) -> 
     assert sorted(p.name for p in (work / "out").iterdir()) == OUTPUTS
     with rasterio.open(work / "out" / "uncertainty.tif") as src:
         assert src.units == ("m",) and src.read(1, masked=True).count() > 1000
-    return made.output, work / "p.yaml"
+    return made.output, ran.output, work / "p.yaml"
 
 
 def test_init_on_a_folder_of_simulated_xtf_lines(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -38,7 +38,7 @@ def test_init_on_a_folder_of_simulated_xtf_lines(tmp_path: Path, monkeypatch: py
     folder.mkdir()
     for xtf in survey.lines_xtf:
         shutil.copy(xtf, folder)
-    output, pipeline = _init_and_run(folder, tmp_path, monkeypatch)
+    output, _, pipeline = _init_and_run(folder, tmp_path, monkeypatch)
     text = pipeline.read_text()
     assert "type: sparse.altimeter" in text and "lines/line_000.xtf" in text and "lines/line_001.xtf" in text
     assert "wrote p.yaml for 2 line(s)" in output
@@ -51,7 +51,8 @@ def test_init_on_the_iver2_line_skips_what_it_cannot_read(tmp_path: Path, monkey
     shutil.copy(scotsman_xtf, folder)
     shutil.copy(r2sonic_xtf, folder)
     (folder / "notes.txt").write_text("log")
-    output, pipeline = _init_and_run(folder, tmp_path, monkeypatch)
+    output, ran, pipeline = _init_and_run(folder, tmp_path, monkeypatch)
+    assert "1 line(s), 460 pings" in ran and "(1 more pings dropped by the reader, see `sssbathy info`)" in ran
     assert f"skipped {folder / r2sonic_xtf.name}: no sidescan channels (port and starboard)" in output
     assert f"skipped {folder / 'notes.txt'}: not a survey file sssbathy reads (.xtf, .npz)" in output
     assert "scotsman-iver2.xtf" in pipeline.read_text() and r2sonic_xtf.name not in pipeline.read_text()

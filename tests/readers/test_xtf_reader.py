@@ -38,12 +38,28 @@ def test_counts_range_and_samples(scotsman_xtf: Path) -> None:
     assert swath.frequency_hz == 600_000.0
 
 
-def test_dropped_ping_is_warned(scotsman_xtf: Path, caplog: pytest.LogCaptureFixture) -> None:
+def test_a_ping_before_the_first_fix_is_counted_at_info_level(scotsman_xtf: Path, caplog: pytest.LogCaptureFixture) -> None:
+    """The Iver2 line's first ping has no navigation: routine, so it is counted on the swath and
+    logged at info level, not warned about on every command."""
     import logging
 
-    with caplog.at_level(logging.WARNING):  # a CLI test earlier may have raised the root level
-        _reader().read(scotsman_xtf)
-    assert "dropped 1 of 461 pings" in caplog.text
+    with caplog.at_level(logging.INFO):  # a CLI test earlier may have raised the root level
+        swath = _reader().read(scotsman_xtf)
+    assert swath.dropped_pings == {"zero or invalid navigation or time": 1}
+    records = [r for r in caplog.records if "dropped 1 of 461 pings" in r.getMessage()]
+    assert [r.levelno for r in records] == [logging.INFO]
+
+
+def test_many_pings_without_a_fix_are_a_warning(scotsman_xtf: Path, caplog: pytest.LogCaptureFixture) -> None:
+    from sssbathy.formats.xtf import read_sonar
+
+    sonar = read_sonar(scotsman_xtf)
+    sonar.fields["SensorXcoordinate"][1:11] = 0
+    sonar.fields["SensorYcoordinate"][1:11] = 0
+    with caplog.at_level("WARNING"):
+        swath = _reader().to_swath(sonar)
+    assert swath.n_pings == 450
+    assert "dropped 11 of 461 pings: 11 with zero or invalid navigation or time" in caplog.text
 
 
 def test_channels_nadir_first_match_pyxtf(scotsman_xtf: Path, pyxtf_pings) -> None:
@@ -255,4 +271,4 @@ def test_a_corrupt_sample_count_drops_that_ping_only(scotsman_xtf: Path, caplog:
     assert after.n_pings == before.n_pings - 2
     assert after.port.shape[1] == before.port.shape[1]
     assert after.slant_range_m.max() == pytest.approx(before.slant_range_m.max())
-    assert "dropped 2 of" in caplog.text and "corrupt NumSamples" in caplog.text
+    assert "dropped 3 of" in caplog.text and "2 with a sample count" in caplog.text and "corrupt NumSamples" in caplog.text
