@@ -25,7 +25,8 @@ def command(pipeline: Path, overrides: tuple[str, ...], out_dir: Path | None) ->
     points = sum(line["points"] for line in summary.lines)
     dropped = sum(line["dropped_pings"] for line in summary.lines)
     click.echo(f"{lines} line(s), {pings} pings, {points} points placed"
-               + (f" ({dropped} more pings dropped by the reader, see `sssbathy info`)" if dropped else ""))
+               + (f" ({dropped} more ping{'s' if dropped != 1 else ''} dropped by the reader, see `sssbathy info`)"
+                  if dropped else ""))
     if summary.skipped_lines:
         click.echo(f"{len(summary.skipped_lines)} line(s) outside the area of interest skipped")
     if summary.grid is not None:

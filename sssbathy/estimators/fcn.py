@@ -14,6 +14,7 @@ from sssbathy.intensity import downsample_bins, downsample_mean_valid, normalize
 from sssbathy.nn.inputs import no_prior, recorded_prior, sparse_prior, to_metres, window_inputs
 from sssbathy.options import StageOptions, option
 from sssbathy.products import DepthEstimate, SparseDepth
+from sssbathy.progress import advance
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
 from sssbathy.stages.base import Estimator, RunContext
 from sssbathy.swath import Swath
@@ -152,7 +153,7 @@ class FcnEstimator(Estimator):
             from sssbathy.nn.infer import predict_side  # noqa: PLC0415 (imports torch)
 
             mean, std = predict_side([m.model for m in members], x, window=window, overlap=self.options.overlap,
-                                     batch=self.options.batch)
+                                     batch=self.options.batch, on_pings=lambda n: advance(n / 2))  # two sides per ping
             dz = to_metres(mean, swath.slant_range_m)
             sd = to_metres(std, swath.slant_range_m)
             # Back to the line's own samples across range.

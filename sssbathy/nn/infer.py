@@ -9,6 +9,8 @@ variance of the mixture, i.e. the mean of the members' variances plus the spread
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import torch
 
@@ -28,8 +30,12 @@ def window_starts(pings: int, window: int, step: int) -> list[int]:
 
 
 def predict_side(models: list[DepthFCN], inputs: np.ndarray, window: int = 256, overlap: float = 0.5,
-                 batch: int = 8) -> tuple[np.ndarray, np.ndarray]:
-    """Mixture mean and standard deviation ``(pings, bins)`` (network units) for inputs ``(C, pings, bins)``."""
+                 batch: int = 8, on_pings: Callable[[int], None] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Mixture mean and standard deviation ``(pings, bins)`` (network units) for inputs ``(C, pings, bins)``.
+
+    ``on_pings``, when given, is called after each batch of windows with the number of pings it
+    finished (they add up to ``pings``), for progress.
+    """
     channels, pings, bins = inputs.shape
     pad = max(0, window - pings)
     data = np.pad(inputs, ((0, 0), (0, pad), (0, 0)), mode="reflect") if pad else inputs
@@ -41,6 +47,7 @@ def predict_side(models: list[DepthFCN], inputs: np.ndarray, window: int = 256, 
     weight = np.zeros((total, 1))
     mean_sum = np.zeros((len(models), total, bins))
     second_sum = np.zeros((len(models), total, bins))
+    reported = 0
     with torch.inference_mode():
         for b in range(0, len(starts), batch):
             chunk = starts[b : b + batch]
@@ -54,6 +61,11 @@ def predict_side(models: list[DepthFCN], inputs: np.ndarray, window: int = 256, 
                     second_sum[m, s : s + window] += taper * (var[j] + mean[j] ** 2)
             for s in chunk:
                 weight[s : s + window] += taper
+            if on_pings is not None:
+                # Windows run in order: pings before the next batch's first window are finished.
+                finished = min(pings, starts[b + batch]) if b + batch < len(starts) else pings
+                on_pings(finished - reported)
+                reported = finished
     mean_m = mean_sum / weight[None]
     second_m = second_sum / weight[None]
     mixture_mean = mean_m.mean(axis=0)

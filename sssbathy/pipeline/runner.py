@@ -27,7 +27,7 @@ from sssbathy.geometry import place
 from sssbathy.pipeline.config import Pipeline
 from sssbathy.association import associate, concat_soundings
 from sssbathy.products import LineProduct, RunSummary, Soundings, SparseDepth
-from sssbathy.progress import progress
+from sssbathy.progress import Meter, progress
 from sssbathy.stages.base import Estimator, Fuser, Reader, RunContext, SparseSource, Writer
 from sssbathy.survey_check import SurveyCheck
 from sssbathy.swath import Swath
@@ -60,8 +60,10 @@ def run_pipeline(pipeline: Pipeline) -> RunSummary:
         sparse.select_lines(paths)
         all_soundings: list[Soundings] = []
         skipped: set[Path] = set()
+        pings_of: dict[Path, int] = {}
         for path in progress(paths, desc="soundings", total=len(paths), unit="line"):
             swath = reader.read(path)
+            pings_of[path] = swath.n_pings
             if context.crs is None:
                 context.crs = auto_crs(swath.x, swath.y, swath.crs)
                 log.info("output CRS: %s (%s)", context.crs.to_string(), context.crs.name)
@@ -84,44 +86,47 @@ def run_pipeline(pipeline: Pipeline) -> RunSummary:
         kept = [path for path in paths if path not in skipped]
         line_of = {path: line for line, path in enumerate(kept)}  # position in all_soundings
 
-        # Pass 2: estimate, place, fuse and write line by line.
-        for index, path in enumerate(progress(paths, desc="lines", total=len(paths), unit="line")):
-            if path in skipped:
-                continue
-            swath = reader.read(path).to_crs(context.crs)
-            line = line_of[path]
-            product = process_line(index, swath, all_soundings[line], survey_soundings, estimator)
-            with _step(swath, f"fusion ({pipeline.fuser.cls.name})"):
-                fuser.add(product.points)
-            if check is not None:
-                others = all_soundings[:line] + all_soundings[line + 1:]
-                with _step(swath, "survey check"):
-                    check.add_line(swath, SparseDepth(product.soundings, product.sparse_image), estimator, others)
-            for writer in writers:
-                writer.write_line(product)
-            summary.lines.append(
-                {
-                    "file": str(path),
-                    "pings": swath.n_pings,
-                    "dropped_pings": sum(swath.dropped_pings.values()),
-                    "soundings": product.soundings.count,
-                    "associated": product.sparse_image.count,
-                    "points": product.points.count,
-                    "footprint_m2": float(product.footprint.area),
-                    "duration_s": swath.duration_s,
-                }
-            )
-            log.info(
-                "%s: %d pings, %d own soundings, %d associated, %d points placed", path, swath.n_pings,
-                product.soundings.count, product.sparse_image.count, product.points.count,
-            )
+        # Pass 2: estimate, place, fuse and write line by line; progress in pings, moved within a
+        # line by the estimator.
+        with Meter("lines", sum(pings_of[path] for path in kept), unit="ping", parts=len(kept)) as meter:
+            for index, path in enumerate(paths):
+                if path in skipped:
+                    continue
+                with meter.part(pings_of[path]):
+                    swath = reader.read(path).to_crs(context.crs)
+                    line = line_of[path]
+                    product = process_line(index, swath, all_soundings[line], survey_soundings, estimator)
+                    with _step(swath, f"fusion ({pipeline.fuser.cls.name})"):
+                        fuser.add(product.points)
+                    if check is not None:
+                        others = all_soundings[:line] + all_soundings[line + 1:]
+                        with _step(swath, "survey check"):
+                            check.add_line(swath, SparseDepth(product.soundings, product.sparse_image), estimator, others)
+                    for writer in writers:
+                        writer.write_line(product)
+                summary.lines.append(
+                    {
+                        "file": str(path),
+                        "pings": swath.n_pings,
+                        "dropped_pings": sum(swath.dropped_pings.values()),
+                        "soundings": product.soundings.count,
+                        "associated": product.sparse_image.count,
+                        "points": product.points.count,
+                        "footprint_m2": float(product.footprint.area),
+                        "duration_s": swath.duration_s,
+                    }
+                )
+                log.info(
+                    "%s: %d pings, %d own soundings, %d associated, %d points placed", path, swath.n_pings,
+                    product.soundings.count, product.sparse_image.count, product.points.count,
+                )
         summary.phase_seconds["lines"] = time.perf_counter() - started - summary.phase_seconds["soundings"]
         summary.grid = fuser.result()
         if check is not None:
             checked = time.perf_counter()
 
             def lines_again() -> Iterator[tuple[Swath, SparseDepth]]:
-                for line, path in enumerate(kept):
+                for line, path in enumerate(progress(kept, desc="survey check", total=len(kept), unit="line")):
                     swath = reader.read(path).to_crs(context.crs)
                     yield swath, SparseDepth(all_soundings[line], associate(swath, survey_soundings))
 

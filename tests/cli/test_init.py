@@ -52,7 +52,7 @@ def test_init_on_the_iver2_line_skips_what_it_cannot_read(tmp_path: Path, monkey
     shutil.copy(r2sonic_xtf, folder)
     (folder / "notes.txt").write_text("log")
     output, ran, pipeline = _init_and_run(folder, tmp_path, monkeypatch)
-    assert "1 line(s), 460 pings" in ran and "(1 more pings dropped by the reader, see `sssbathy info`)" in ran
+    assert "1 line(s), 460 pings" in ran and "(1 more ping dropped by the reader, see `sssbathy info`)" in ran
     assert f"skipped {folder / r2sonic_xtf.name}: no sidescan channels (port and starboard)" in output
     assert f"skipped {folder / 'notes.txt'}: not a survey file sssbathy reads (.xtf, .npz)" in output
     assert "scotsman-iver2.xtf" in pipeline.read_text() and r2sonic_xtf.name not in pipeline.read_text()

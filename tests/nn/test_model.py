@@ -11,7 +11,7 @@ import torch
 
 from sssbathy.errors import DataFileError
 from sssbathy.nn.checkpoint import load_checkpoint, save_checkpoint, sha256_of
-from sssbathy.nn.infer import LAPLACE_STD, predict_side
+from sssbathy.nn.infer import LAPLACE_STD, predict_side, window_starts
 from sssbathy.nn.inputs import IN_CHANNELS
 from sssbathy.nn.model import Architecture, DepthFCN, laplace_nll
 
@@ -105,6 +105,17 @@ def test_tiling_is_seamless_and_deterministic() -> None:
     assert m1.shape == (200, 64) and (s1 > 0).all()
     short, _ = predict_side([model], x[:, :20], window=32)  # shorter than a window: padded
     assert short.shape == (20, 64)
+
+
+def test_progress_reports_add_up_to_the_pings() -> None:
+    """predict_side reports the pings each batch of windows finished: in order, summing to the line."""
+    model = DepthFCN(TINY).eval()
+    x = np.random.default_rng(0).normal(size=(IN_CHANNELS, 200, 64)).astype(np.float32)
+    for pings, batch in ((200, 2), (200, 100), (20, 8)):
+        reports: list[int] = []
+        predict_side([model], x[:, :pings], window=32, overlap=0.5, batch=batch, on_pings=reports.append)
+        assert sum(reports) == pings and all(r >= 0 for r in reports)
+        assert len(reports) == -(-len(window_starts(max(pings, 32), 32, 16)) // batch)
 
 
 def test_ensemble_is_a_mixture() -> None:
