@@ -38,7 +38,7 @@ PAPER = {  # Xie, Bore, Folkesson, IEEE JOE: MAE (m) on their Dataset 1 / Datase
 # Seabed beyond the 200 x 200 m surveyed area, as far as the 50 m range reaches: without it the
 # outer lines' far range sees the simulated seabed end, which no real survey does, and the cells
 # within 15 m of that edge (a fifth of the map) had 1.8 to 3.5 times the error of those 30 m or more inside
-# (docs/results.md, "Before the apron").
+# (docs/lab.md, "The edge of the simulated terrain").
 APRON_M = 50.0
 SURVEYS = {
     "D1": ("gothenburg", 901, {"width_m": 200.0, "height_m": 200.0, "lines": 6, "line_spacing_m": 25.0,

@@ -24,41 +24,19 @@ def printed_table(name: str, title: str, script: str, prose: list[str]) -> list[
     return [f"### {title} (`python {script} --work DIR > docs/results/{name}`)", "", *prose, "", path.read_text(), ""]
 
 
-# Weights trained and measured but not shipped: their ablation figures (written by the same benchmarks)
-# beside the shipped ones, with why they were not shipped. Both were measured before estimators.fcn
-# blanked the water column, so the shipped column comes from the ablation run of that code
-# (results_before_water_column_blanking.json), not from the current results.json.
-SHIPPED_THEN = "results_before_water_column_blanking.json"
-NOT_SHIPPED = [
-    {"file": "results_width16.json", "title": "Width 16, not shipped", "labels": ("width 8", "width 16"),
-     # No 30 % row: its lines without sparse depth fall back on the sidescan-only weights, whose
-     # water column was blanked only after the width-16 run, so the two would not compare.
-     "rows": ("fcn 100%", "fcn 50%", "fcn 100%, plain mean", "fcn 100%, thresholded (sigma <= 0.9 m)"),
-     "text": ["The same surveys with the shipped weights (width 8) and with the members widened to width 16 and trained",
-              "100 minutes more (docs/network.md, \"Widening\"; docs/results/results_width16.json, edge_strips_width16.md,",
-              "oracle_width16.json, speed_width16.json, written by the same benchmarks while those weights were registered).",
-              "Not shipped: better on D1, worse on D2, the same on D3, and the whole run falls below 20x real time; on the other",
-              "draws (docs/results/replicates_width16.md) better on the hilly surveys, worse on the flat-lake ones. MAE (m;",
-              "no 30 % row: it was measured before the sidescan-only fallback's water column was blanked):"]},
-    {"file": "results_more_apron.json", "title": "Ten more apron surveys, not shipped", "labels": ("shipped", "fine-tuned"),
-     "rows": ("fcn 100%", "fcn 100%, plain mean"),
-     "text": ["The shipped members fine-tuned 80 minutes more from the shipped files, with ten more surveys simulated",
-              "with the 75 m apron (docs/network.md, \"More apron surveys\"; docs/results/results_more_apron.json).",
-              "5-7 % better on the validation windows, but not shipped: the rule, set before scoring, also asked for",
-              "no held-out survey to get worse, and D1 and D2 did. On the other draws (docs/results/replicates_more_apron.md)",
-              "they are better on five of six, worse on one flat-lake draw. MAE (m):"]},
-]
-
-
-def side_by_side(rows: list[str], sources: dict[str, dict]) -> list[str]:
-    """Markdown table lines: each row's MAE on D1-D3 under every labelled set of results, side by side."""
-    lines = ["| row | " + " | ".join(f"{k} {label}" for k in ("D1", "D2", "D3") for label in sources) + " |",
-             "| --- |" + " --- |" * (3 * len(sources))]
-    for r in rows:
-        cells = [f"{m['mae_m']:.3f}" if (m := source.get(k, {}).get(r)) else "-"
-                 for k in ("D1", "D2", "D3") for source in sources.values()]
-        lines.append(f"| {r} | " + " | ".join(cells) + " |")
-    return lines
+def families_section() -> list[str]:
+    """The shipped network on image-formation families it was not trained on (benchmarks/families.py):
+    the figure closest to what a user's own sonar gives, so it comes first."""
+    path = DOCS / "results" / "families.md"
+    if not path.is_file():
+        return []
+    return ["## Beyond the training family (`python -m benchmarks.families --work DIR --out docs/results/families.md`)", "",
+            "The shipped weights were trained on the simulator's original image-formation models only. One small survey",
+            "per other family (docs/simulator.md, \"Families of image formation\"), the rest at their defaults, through",
+            "the product pipeline: the interpolation of the soundings, the network's map as it is, and the map the survey",
+            "check gives by default. A surveyor's sonar is unlike the training set; this is the closest figure here to",
+            "what it gives. The held-out-family benchmark proper (train with a family left out) needs the network",
+            "retrained on the families, which has not been done.", "", path.read_text(), ""]
 
 
 def main() -> None:
@@ -66,13 +44,14 @@ def main() -> None:
     tables = (DOCS / "results" / "tables.md").read_text()
     parts = ["# Results", "",
              "All figures below were produced by the commands named, on this project's 2-core CPU machine; nothing is typed in.", "",
+             *families_section(),
              "## Ablation on held-out simulated surveys", "",
              "D1: gothenburg-like (9-25 m, hills, boulder fields), seed 901, 6 east-west lines (orthogonal to the north-south",
              "lines of every training survey). D2: flat-lake-like (10-14 m), seed 902, 6 north-south lines. D3: gothenburg-like,",
              "seed 903, 4 lines at 45 deg crossed by 4 at 135 deg, 25 m apart: orthogonal lines, both directions unseen in",
              "training (the issue's acceptance survey read literally; only the rows it needs, '-' elsewhere). All 200 x 200 m",
              "surveyed areas with 50 m of seabed simulated around them (`apron_m`, so that the outer lines' far range sees",
-             "seabed, not the end of the terrain; see \"Before the apron\" below), 50 m range, default (not randomised) sonar parameters, navigation errors on. 0.5 m grid and confidence-weighted",
+             "seabed, not the end of the terrain; docs/lab.md, \"The edge of the simulated terrain\"), 50 m range, default (not randomised) sonar parameters, navigation errors on. 0.5 m grid and confidence-weighted",
              "fusion unless the row says otherwise; MAE over the cells with an estimate, against the simulated terrain averaged",
              "over each cell. The paper's column is its real-data result (different data: it is a reference, not a target",
              "reached). In the 50 % and 30 % rows, a line left with no sparse depth at all (none of its own, none",
@@ -104,7 +83,6 @@ def main() -> None:
                   "any estimator. The second row keeps the FCN's depths but weights them with the sparse interpolation's",
                   "distance-based sigma, to separate the FCN's depth error from its weighting.", "",
                   *metric_table(o, [("mae_m", "MAE (m)", ".3f"), ("rmse_m", "RMSE", ".3f")]), ""]
-    edges_before = DOCS / "results" / "edge_strips_before_apron.md"
     parts += printed_table(
         "edge_strips.md", "Inside the survey and at its edges", "-m benchmarks.edge_strips",
         ["The same fused maps by distance of each cell from the edge of the surveyed area: \"outside\" is the apron,",
@@ -119,11 +97,6 @@ def main() -> None:
         ["The comparison above on the six other draws of `benchmarks/replicates.py` (seeds 911-923, simulated into DIR",
          "with the same settings), which the default was not chosen on."])
     parts += printed_table(
-        "fallback_rule_replicates_path_blanking.md", "The same choice once the water column is blanked with the path tracker",
-        "-m benchmarks.fallback_rule --surveys D1_911,...",
-        ["The table above run again after session 11 blanked the water column of lines without their own altitude with",
-         "the path bottom tracker instead of the strict per-ping one (docs/network.md)."])
-    parts += printed_table(
         "replicates_bottom_track.md", "Bottom-tracked nadir depths on the replicates' seabeds",
         "-m benchmarks.replicates --rows 'fcn 0% (sidescan only);fcn, bottom-tracked nadir (no altimeter);fcn 30%, bottom track on the other lines'",
         ["The bottom-track rows of the ablation (docs/network.md, \"Lines without an altimeter, bottom-tracked\") on the six",
@@ -137,37 +110,6 @@ def main() -> None:
         "replicates.md", "Other draws of the same surveys", "-m benchmarks.replicates",
         ["D1, D2 and D3 with the same settings and line layout but other seeds (so another seabed, sonar noise and",
          "track): how much of the network's lead over the best baseline is one seabed's luck."])
-    before = DOCS / "results" / "results_before_apron.json"
-    if before.is_file() and edges_before.is_file():
-        old = json.loads(before.read_text())["results"]
-        between_file = DOCS / "results" / "results_apron_previous_weights.json"
-        between = json.loads(between_file.read_text())["results"] if between_file.is_file() else {}
-        new = results["results"]
-        rows = [r for r in ("fcn 100%", "sparse interpolation", "sparse interpolation (slant range)", "flat seabed") if r in old.get("D1", {})]
-        parts += ["### Before the apron", "",
-                  "An earlier run of these surveys (same seeds, settings and line layout, the previous weights) had no seabed",
-                  "beyond the 200 x 200 m area: the outer lines' far range ran off the terrain into \"no seabed\", an edge no",
-                  "real survey has, and the cells within 15 m of it had 1.8 to 3.5 times the error of the cells 30 m or more inside (the",
-                  "edge-strip table below). This is not the same seabed with and without an edge: the terrain is now drawn over the",
-                  "larger area, so its random draws, and the seabed under the lines, differ; the runs are two samples of each",
-                  "preset, and the change between them is as much one seabed against another as the edge. The apron also",
-                  "widens the mapped area (the outer strips reach the end of the range), so they cover different cells. The",
-                  "middle column is the previous weights on the surveys with the apron, the last the shipped weights",
-                  "(docs/results/results_before_apron.json, results_apron_previous_weights.json, edge_strips_before_apron.md):", "",
-                  *side_by_side(rows, {"no apron, previous weights": old, "apron, previous weights": between,
-                                       "apron, shipped weights": new}),
-                  "", "Edge strips before the apron (previous weights):", "", edges_before.read_text(), ""]
-    for comparison in NOT_SHIPPED:
-        other_file = DOCS / "results" / comparison["file"]
-        if other_file.is_file():
-            other = json.loads(other_file.read_text())["results"]
-            rows = [r for r in comparison["rows"] if r in other.get("D1", {})]
-            shipped_label, other_label = comparison["labels"]
-            shipped = json.loads((DOCS / "results" / SHIPPED_THEN).read_text())["results"]
-            parts += [f"### {comparison['title']}", "", *comparison["text"], "",
-                      *side_by_side(rows, {shipped_label: shipped, other_label: other}), "",
-                      f"The {shipped_label} column is from docs/results/{SHIPPED_THEN}, the ablation run with the code of",
-                      "that time, before the water column was blanked (the plain means in the first table are lower).", ""]
     speed = DOCS / "results" / "speed.json"
     if speed.is_file():
         s = json.loads(speed.read_text())
