@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -120,6 +120,26 @@ class LineProduct:
     estimate: DepthEstimate
     points: PlacedPoints
     footprint: BaseGeometry
+    points_placed: int = -1
+    """How many points the line placed (``points`` may hold fewer, see :meth:`without_images`)."""
+
+    def __post_init__(self) -> None:
+        if self.points_placed < 0:
+            self.points_placed = self.points.count
+
+    def without_images(self, max_points: int = 0) -> LineProduct:
+        """The product without its per-pixel arrays (waterfall, sparse image, estimate: shape
+        ``(pings, 0)``) and with at most ``max_points`` of its points (evenly decimated), keeping
+        navigation, soundings, footprint and ``points_placed``: what a writer needs of a line,
+        small enough to send from a worker process."""
+        empty = np.zeros((self.swath.n_pings, 0), np.float32)
+        swath = replace(self.swath, port=empty, starboard=empty)
+        p = self.points
+        step = max(1, int(np.ceil(p.count / max_points))) if max_points > 0 else max(1, p.count + 1)
+        points = PlacedPoints(p.x[::step], p.y[::step], p.depth_m[::step], p.sigma_m[::step]) if max_points > 0 \
+            else PlacedPoints(*(np.zeros(0),) * 4)
+        return replace(self, swath=swath, sparse_image=SparseImage.empty(swath), estimate=DepthEstimate(empty, empty, empty, empty),
+                       points=points, points_placed=self.points_placed)
 
 
 @dataclass

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import json
 import logging
-from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -38,7 +37,7 @@ from sssbathy.association import associate, concat_soundings
 from sssbathy.estimators.sparse_interp import SparseInterpEstimator
 from sssbathy.geometry import place, slant_ranges
 from sssbathy.interpolation import own_altitude
-from sssbathy.products import DepthEstimate, FusedGrid, Soundings, SparseDepth, SparseImage
+from sssbathy.products import DepthEstimate, FusedGrid, PlacedPoints, Soundings, SparseDepth, SparseImage
 from sssbathy.stages.base import Estimator, Fuser
 from sssbathy.swath import Swath
 
@@ -174,50 +173,68 @@ def hidden_rounds(swath: Swath, sparse: SparseDepth, others: list[Soundings]) ->
 
 
 @dataclass
-class _Sums:
+class LineCheckSums:
+    """What the check found on one line, or on several added together: hidden pixels, lines with
+    any, and the sums of absolute errors (estimator, interpolation) and of squared error over sigma."""
+
     pixels: int = 0
     lines: int = 0
     abs_estimator: float = 0.0
     abs_reference: float = 0.0
     squared_z: float = 0.0
 
+    def add(self, other: LineCheckSums) -> None:
+        """Add another line's sums (lines are added in line order, so totals do not depend on who computed them)."""
+        self.pixels += other.pixels
+        self.lines += other.lines
+        self.abs_estimator += other.abs_estimator
+        self.abs_reference += other.abs_reference
+        self.squared_z += other.squared_z
+
+
+def check_line(swath: Swath, sparse: SparseDepth, estimator: Estimator, reference: SparseInterpEstimator,
+               others: list[Soundings]) -> LineCheckSums:
+    """Check one line (already estimated with all soundings by the caller): its hidden rounds
+    estimated by ``estimator`` and ``reference``, scored at the hidden pixels.
+
+    ``others``: the soundings of every other line of the survey, one entry per line.
+    """
+    rounds = hidden_rounds(swath, sparse, others)
+    if not rounds:
+        log.info("%s: survey check: no other line's soundings far in its swath, or no nadir depth of its own",
+                 swath.source)
+        return LineCheckSums()
+    parts = [_errors(swath, sparse, masks, estimator.estimate(swath, view), reference, view) for view, masks in rounds]
+    est_err, ref_err, z = (np.concatenate(values) for values in zip(*parts))
+    if est_err.size == 0:
+        return LineCheckSums()
+    log.info("%s: survey check: %d hidden pixels in %d round(s), MAE %.3f m (estimator) against %.3f m (interpolation)",
+             swath.source, est_err.size, len(rounds), np.abs(est_err).mean(), np.abs(ref_err).mean())
+    return LineCheckSums(int(est_err.size), 1, float(np.abs(est_err).sum()), float(np.abs(ref_err).sum()),
+                         float((z**2).sum()))
+
 
 @dataclass
 class SurveyCheck:
     """Collects the check line by line during a run and applies it to the fused grid at the end.
 
-    ``reference`` scores the hidden pixels for the check and, in ``blend`` mode when the weight is
-    below 1, makes the reference map in ``reference_fuser`` from the lines given to :meth:`finish`.
+    ``reference`` scores the hidden pixels for the check; in ``blend`` mode, when the weight is
+    below 1, ``reference_fuser`` holds the interpolation's map of the survey, which the caller
+    fuses (see :meth:`needs_reference_map`) before :meth:`finish`.
     """
 
     mode: str
     reference: SparseInterpEstimator
     reference_fuser: Fuser | None
-    _sums: _Sums = field(default_factory=_Sums)
+    _sums: LineCheckSums = field(default_factory=LineCheckSums)
 
     def add_line(self, swath: Swath, sparse: SparseDepth, estimator: Estimator, others: list[Soundings]) -> None:
-        """Check one line (already estimated with all soundings by the caller).
+        """Check one line here and add its sums (:func:`check_line`)."""
+        self.add_sums(check_line(swath, sparse, estimator, self.reference, others))
 
-        ``others``: the soundings of every other line of the survey, one entry per line.
-        """
-        rounds = hidden_rounds(swath, sparse, others)
-        if not rounds:
-            log.info("%s: survey check: no other line's soundings far in its swath, or no nadir depth of its own",
-                     swath.source)
-            return
-        parts = [_errors(swath, sparse, masks, estimator.estimate(swath, view), self.reference, view)
-                 for view, masks in rounds]
-        est_err, ref_err, z = (np.concatenate(values) for values in zip(*parts))
-        if est_err.size == 0:
-            return
-        s = self._sums
-        s.pixels += est_err.size
-        s.lines += 1
-        s.abs_estimator += float(np.abs(est_err).sum())
-        s.abs_reference += float(np.abs(ref_err).sum())
-        s.squared_z += float((z**2).sum())
-        log.info("%s: survey check: %d hidden pixels in %d round(s), MAE %.3f m (estimator) against %.3f m (interpolation)",
-                 swath.source, est_err.size, len(rounds), np.abs(est_err).mean(), np.abs(ref_err).mean())
+    def add_sums(self, sums: LineCheckSums) -> None:
+        """Add one line's sums, checked wherever the line was processed."""
+        self._sums.add(sums)
 
     def result(self) -> CheckResult:
         """The survey-wide figures and decision so far."""
@@ -231,33 +248,29 @@ class SurveyCheck:
             sigma_ratio=float(np.sqrt(s.squared_z / n)) if s.pixels else nan,
         )
 
-    def add_reference_line(self, swath: Swath, sparse: SparseDepth) -> None:
-        """Add one line, estimated by the interpolation with all its soundings, to the reference map."""
-        if self.reference_fuser is None:
-            return
-        if not sparse.has_any:
-            return  # the interpolation has nothing to give a line without any sparse depth
-        self.reference_fuser.add(place(swath, self.reference.estimate(swath, sparse)))
+    def needs_reference_map(self) -> bool:
+        """Whether the map is to be blended, so the caller must fuse the interpolation's map of
+        every line (:func:`reference_points`) into ``reference_fuser`` before :meth:`finish`; a
+        survey the network fits pays nothing for it."""
+        return self.reference_fuser is not None and self.result().applied_weight < 1.0
 
-    def finish(self, grid: FusedGrid | None,
-               lines: Callable[[], Iterable[tuple[Swath, SparseDepth]]] | None = None) -> tuple[FusedGrid | None, CheckResult]:
-        """The output grid (blended in ``blend`` mode) carrying the check in its notes, and the result.
-
-        ``lines`` gives the survey's lines again (each with all its soundings): the reference map is
-        made from them only when the map is to be blended, so a survey the network fits pays nothing
-        for it.
-        """
+    def finish(self, grid: FusedGrid | None) -> tuple[FusedGrid | None, CheckResult]:
+        """The output grid (blended in ``blend`` mode) carrying the check in its notes, and the result."""
         result = self.result()
         log.log(logging.WARNING if result.checked and result.weight < 1.0 else logging.INFO, "%s", result.describe())
-        if self.reference_fuser is not None and result.applied_weight < 1.0:
-            if lines is not None:
-                log.info("survey check: the lines again, for the interpolation's map")
-                for swath, sparse in lines():
-                    self.add_reference_line(swath, sparse)
-            grid = blend_grids(grid, self.reference_fuser.result(), result.applied_weight)
+        if self.needs_reference_map():
+            grid = blend_grids(grid, self.reference_fuser.result(), result.applied_weight)  # type: ignore[union-attr]
         if grid is not None:
             grid.notes.update(result.tags())
         return grid, result
+
+
+def reference_points(swath: Swath, sparse: SparseDepth, reference: SparseInterpEstimator) -> PlacedPoints | None:
+    """One line estimated by the interpolation with all its soundings and placed, for the reference
+    map (None for a line without any sparse depth: the interpolation has nothing to give it)."""
+    if not sparse.has_any:
+        return None
+    return place(swath, reference.estimate(swath, sparse))
 
 
 def _errors(swath: Swath, sparse: SparseDepth, masks: dict[str, np.ndarray], estimate: DepthEstimate,

@@ -45,8 +45,9 @@ FORMAT_VERSION = 1
 EXTRA_PREFIX = "extra__"
 
 
-def save_swath(swath: Swath, path: Path) -> None:
-    """Write ``swath`` to ``path`` (written to a temporary file, then renamed into place)."""
+def save_swath(swath: Swath, path: Path, compressed: bool = True) -> None:
+    """Write ``swath`` to ``path`` (written to a temporary file, then renamed into place);
+    ``compressed=False`` trades disk for speed (a run's own working copies)."""
     arrays: dict[str, np.ndarray] = {
         "format": np.array(FORMAT_NAME),
         "format_version": np.array(FORMAT_VERSION),
@@ -61,7 +62,7 @@ def save_swath(swath: Swath, path: Path) -> None:
     for name, value in swath.extra.items():
         arrays[EXTRA_PREFIX + name] = value
     with atomic_path(path) as tmp, open(tmp, "wb") as handle:
-        np.savez_compressed(handle, **arrays)
+        (np.savez_compressed if compressed else np.savez)(handle, **arrays)
 
 
 def load_swath(path: Path) -> Swath:

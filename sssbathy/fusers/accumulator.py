@@ -150,6 +150,25 @@ class CellAccumulator:
             tile.sum_wz += np.bincount(cells, weights=weight[idx] * depth[idx], minlength=n)
             tile.sum_inv_var += np.bincount(cells, weights=inv_var[idx], minlength=n)
 
+    def merge(self, other: CellAccumulator) -> None:
+        """Add ``other``'s sums (a line's, from wherever it was processed) into these, tile by tile.
+
+        Lines are fused as one accumulator each and merged in line order, so that a survey gives
+        the same sums to the last bit whichever process summed each line (floating-point addition
+        depends on the order; within a tile each cell is added once per line).
+        """
+        if other.resolution_m != self.resolution_m:
+            raise ValueError(f"cannot merge sums at {other.resolution_m} m into sums at {self.resolution_m} m")
+        for key, tile in other._tiles.items():
+            mine = self._tiles.get(key)
+            if mine is None:
+                self._tiles[key] = _Tile(*(values.copy() for values in (tile.count, tile.sum_w, tile.sum_wz, tile.sum_inv_var)))
+                continue
+            for target, values in zip((mine.count, mine.sum_w, mine.sum_wz, mine.sum_inv_var),
+                                      (tile.count, tile.sum_w, tile.sum_wz, tile.sum_inv_var)):
+                target += values
+        self.points_added += other.points_added
+
     @property
     def memory_bytes(self) -> int:
         """Bytes held by the allocated tiles."""

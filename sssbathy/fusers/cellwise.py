@@ -58,6 +58,12 @@ class _CellFuser(Fuser):
         weight = inv_var if self.weighted else np.ones_like(inv_var)  # the same array: summed once
         self.accumulator.add(points.x[keep], points.y[keep], points.depth_m[keep], weight, inv_var)
 
+    def merge(self, other: Fuser) -> None:
+        if not isinstance(other, _CellFuser):
+            raise TypeError(f"cannot merge a {type(other).__name__} into a {type(self).__name__}")
+        self.accumulator.merge(other.accumulator)
+        self.dropped += other.dropped
+
     def result(self) -> FusedGrid | None:
         if self.context.crs is None:
             raise ConfigError("the output CRS was never resolved")

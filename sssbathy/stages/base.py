@@ -130,13 +130,22 @@ class Estimator(Stage, ABC):
 
 
 class Fuser(Stage, ABC):
-    """Accumulates placed points of all lines into one grid, line by line."""
+    """Accumulates placed points of all lines into one grid, line by line.
+
+    A run fuses each line into a fuser of its own (where the line was processed, perhaps another
+    process) and merges those into the survey's fuser in line order, so a fuser must be picklable
+    and :meth:`merge` must give the same result as adding the lines' points in that order.
+    """
 
     role = "fuser"
 
     @abstractmethod
     def add(self, points: PlacedPoints) -> None:
         """Add the points of one line."""
+
+    def merge(self, other: Fuser) -> None:
+        """Add everything ``other`` (a fuser of the same type and options) has accumulated."""
+        raise NotImplementedError(f"{self.name} cannot merge another fuser's lines")
 
     @abstractmethod
     def result(self) -> FusedGrid | None:
@@ -160,8 +169,14 @@ class Writer(Stage, ABC):
         """
         return None
 
+    def line_record(self, product: LineProduct) -> LineProduct:
+        """What :meth:`write_line` needs of a line, made where the line was processed (perhaps a
+        worker process, so it is pickled to the parent): by default the whole product. Writers
+        that need less return less (:meth:`LineProduct.without_images`)."""
+        return product
+
     def write_line(self, product: LineProduct) -> None:
-        """Receive one finished line (default: nothing)."""
+        """Receive one finished line, as :meth:`line_record` made it, in line order (default: nothing)."""
 
     @abstractmethod
     def finish(self, grid: FusedGrid | None, summary: RunSummary) -> list[Path]:

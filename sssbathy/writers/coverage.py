@@ -41,13 +41,16 @@ class CoverageWriter(Writer):
     def outputs(self) -> list[Path]:
         return layer_paths(self.options.path, [self._footprints.name, self._tracks.name])
 
+    def line_record(self, product: LineProduct) -> LineProduct:
+        return product.without_images()
+
     def write_line(self, product: LineProduct) -> None:
         swath = product.swath
         common = {"line": product.index, "file": str(swath.source), "pings": swath.n_pings,
                   "start": iso_utc(swath.time_s[0]), "end": iso_utc(swath.time_s[-1])}
         footprint = valid_multipolygon(product.footprint)
         if not footprint.is_empty:
-            self._footprints.add(footprint, **common, area_m2=round(float(footprint.area), 1), points=product.points.count)
+            self._footprints.add(footprint, **common, area_m2=round(float(footprint.area), 1), points=product.points_placed)
         if swath.n_pings > 1:
             step = max(1, swath.n_pings // 500)
             self._tracks.add(LineString(list(zip(swath.x[::step], swath.y[::step]))), **common)

@@ -62,9 +62,12 @@ class PointCloudWriter(Writer):
     def outputs(self) -> list[Path]:
         return [self.options.path]
 
+    def line_record(self, product: LineProduct) -> LineProduct:
+        return product.without_images(max_points=self.options.max_points)
+
     def write_line(self, product: LineProduct) -> None:
         p = product.points
-        step = max(1, int(np.ceil(p.count / self.options.max_points)))
+        step = max(1, int(np.ceil(p.count / self.options.max_points)))  # 1 for a record made by line_record
         rows = np.c_[p.x[::step], p.y[::step], p.depth_m[::step], p.sigma_m[::step]]
         self._parts.append(np.c_[rows, np.full(len(rows), product.index, dtype=np.float64)])
 

@@ -37,6 +37,9 @@ class QuicklookWriter(Writer):
     def outputs(self) -> list[Path]:
         return [self.options.path]
 
+    def line_record(self, product: LineProduct) -> LineProduct:
+        return product.without_images()
+
     def write_line(self, product: LineProduct) -> None:
         self._footprints.append(product.footprint)
         swath = product.swath

@@ -44,6 +44,9 @@ class SoundingsWriter(Writer):
     def outputs(self) -> list[Path]:
         return [p for p in (self.options.csv_path, self.options.path) if p is not None]
 
+    def line_record(self, product: LineProduct) -> LineProduct:
+        return product.without_images()
+
     def write_line(self, product: LineProduct) -> None:
         s, swath = product.soundings, product.swath
         for i in range(s.count):

@@ -1,0 +1,190 @@
+"""Where the survey's lines run: in this process, in worker processes, or on a Dask cluster.
+
+Every executor has one method that matters, :meth:`Executor.map`: ``fn(shared, item)`` for each
+item, results yielded **in item order** (the run merges them in that order, which is what makes
+the grid bit-identical whichever executor made it). ``shared`` is sent once to each worker, not
+once per task (the survey's soundings, the stages' options). At most a few tasks per worker are
+in flight, so the results waiting to be merged stay bounded however long the survey.
+
+- ``local``: here, one line after another (the network's progress within a line shows).
+- ``processes``: worker processes on this machine (spawned, so each loads its own network); a
+  worker that dies is replaced and its lines run again, a line that kills two workers is an error.
+- ``dask``: a dask.distributed cluster: the scheduler at ``address``, or a ``LocalCluster`` of
+  ``workers`` processes. Workers read the run's working copies by path, so on a real cluster the
+  work folder must be on storage every worker sees; a worker that dies has its tasks rerun by
+  the scheduler.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from multiprocessing import get_context
+from typing import Any, TypeVar
+
+from sssbathy.errors import ConfigError, DataError
+
+log = logging.getLogger(__name__)
+
+S = TypeVar("S")
+T = TypeVar("T")
+R = TypeVar("R")
+
+EXECUTORS = ("local", "processes", "dask")
+"""The executors ``sssbathy run --executor`` and the pipeline's ``execution.executor`` name."""
+
+IN_FLIGHT_PER_WORKER = 2
+"""Tasks submitted ahead per worker: enough to keep it busy, few enough that finished lines
+waiting for an earlier one to be merged stay few."""
+
+
+class Executor:
+    """Runs ``fn(shared, item)`` for items, yielding the results in item order."""
+
+    name = "local"
+
+    def map(self, fn: Callable[[S, T], R], shared: S, items: Sequence[T]) -> Iterator[R]:
+        for item in items:
+            yield fn(shared, item)
+
+    def close(self) -> None:
+        """Stop the workers (nothing for the local executor)."""
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def default_workers() -> int:
+    """Workers when none are asked for: one per core this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def make_executor(name: str, workers: int | None = None, address: str | None = None) -> Executor:
+    """The executor called ``name`` (one of :data:`EXECUTORS`)."""
+    if name == "local":
+        return Executor()
+    if name == "processes":
+        return ProcessExecutor(workers or default_workers())
+    if name == "dask":
+        return DaskExecutor(address, workers or default_workers())
+    raise ConfigError(f"unknown executor {name!r} (one of {', '.join(EXECUTORS)})")
+
+
+_worker_shared: Any = None
+
+
+def _start_worker(shared: Any, log_level: int) -> None:
+    """Worker-process start: keep ``shared`` for the tasks, one torch thread (the workers share the cores)."""
+    global _worker_shared
+    _worker_shared = shared
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    logging.basicConfig(level=log_level, format="%(levelname)s %(name)s: %(message)s")
+
+
+def _run_in_worker(fn: Callable[[Any, T], R], item: T) -> R:
+    return fn(_worker_shared, item)
+
+
+class ProcessExecutor(Executor):
+    """Worker processes on this machine."""
+
+    name = "processes"
+
+    def __init__(self, workers: int) -> None:
+        self.workers = workers
+        self._pool: ProcessPoolExecutor | None = None
+        self._shared: Any = None
+
+    def _pool_for(self, shared: Any) -> ProcessPoolExecutor:
+        if self._pool is None or shared is not self._shared:
+            self.close()
+            self._shared = shared
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=get_context("spawn"), initializer=_start_worker,
+                                             initargs=(shared, logging.getLogger("sssbathy").getEffectiveLevel()))
+        return self._pool
+
+    def map(self, fn: Callable[[S, T], R], shared: S, items: Sequence[T]) -> Iterator[R]:
+        pending: deque[tuple[int, Future]] = deque()
+        broke: dict[int, int] = {}  # item position -> worker deaths while it was in flight
+        next_item = 0
+        while next_item < len(items) or pending:
+            while next_item < len(items) and len(pending) < IN_FLIGHT_PER_WORKER * self.workers:
+                pending.append((next_item, self._pool_for(shared).submit(_run_in_worker, fn, items[next_item])))
+                next_item += 1
+            position, future = pending.popleft()
+            try:
+                yield future.result()
+            except BrokenProcessPool:
+                # A worker died (killed, out of memory): every task in flight failed with it. Start
+                # new workers and run those tasks again; a task that was in flight at two deaths is
+                # taken to be the cause.
+                again = [position] + [p for p, _ in pending]
+                for p in again:
+                    broke[p] = broke.get(p, 0) + 1
+                if broke[position] >= 2:
+                    raise DataError(f"line {position + 1} of the survey: worker processes died twice while running it "
+                                    "(out of memory, or killed)") from None
+                log.warning("a worker process died; starting new ones and running %d line(s) again", len(again))
+                self.close()
+                self._shared = None
+                pending.clear()
+                for p in again:
+                    pending.append((p, self._pool_for(shared).submit(_run_in_worker, fn, items[p])))
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+
+class DaskExecutor(Executor):
+    """A dask.distributed cluster: an existing scheduler, or a LocalCluster started for the run."""
+
+    name = "dask"
+
+    def __init__(self, address: str | None, workers: int) -> None:
+        from dask.distributed import Client, LocalCluster  # noqa: PLC0415 (only for this executor)
+
+        self.workers = workers
+        self._cluster = None
+        if address:
+            try:
+                self._client = Client(address, timeout="20s")
+            except (OSError, TimeoutError) as error:
+                raise DataError(f"dask scheduler {address}: cannot connect ({error})") from None
+        else:
+            self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                         dashboard_address=None)
+            self._client = Client(self._cluster)
+        self._shared: Any = None
+        self._shared_future: Any = None
+
+    def map(self, fn: Callable[[S, T], R], shared: S, items: Sequence[T]) -> Iterator[R]:
+        if shared is not self._shared:
+            self._shared, self._shared_future = shared, self._client.scatter(shared, broadcast=True, hash=False)
+        workers = max(1, len(self._client.scheduler_info().get("workers", {})) or self.workers)
+        pending: deque[Any] = deque()
+        next_item = 0
+        while next_item < len(items) or pending:
+            while next_item < len(items) and len(pending) < IN_FLIGHT_PER_WORKER * workers:
+                # retries: a task whose worker died is rerun by the scheduler anyway; these cover
+                # a worker lost while sending its result.
+                pending.append(self._client.submit(fn, self._shared_future, items[next_item], pure=False, retries=2))
+                next_item += 1
+            future = pending.popleft()
+            yield future.result()
+
+    def close(self) -> None:
+        self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()

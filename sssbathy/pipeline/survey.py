@@ -1,0 +1,129 @@
+"""The survey phase: every input file read once, into a frozen :class:`Survey` that the line phase maps over.
+
+Each line's soundings are needed by every line it crosses, so all soundings must exist before any
+line is estimated. The survey phase reads each file once: it resolves the output CRS (from the
+first line when it is ``auto``) and the area of interest, drops lines that cannot reach the AOI,
+measures each line's soundings, and keeps the line itself, converted to the output CRS, as an
+uncompressed npz working copy in the run's work folder. The line phase reads those copies, so an
+input file is opened once per run however many passes the run makes, and a worker process (or a
+Dask worker on shared storage) needs nothing but the copy's path.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import shapely
+from pyproj import CRS
+from shapely.geometry import LineString, Point
+from shapely.geometry.base import BaseGeometry
+
+from sssbathy.association import concat_soundings
+from sssbathy.crs import auto_crs
+from sssbathy.formats.npz import load_swath, save_swath
+from sssbathy.products import Soundings
+from sssbathy.pipeline.steps import step
+from sssbathy.progress import progress
+from sssbathy.stages.base import Reader, RunContext, SparseSource
+from sssbathy.swath import Swath
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class SurveyLine:
+    """One line of the survey, as the line phase needs it.
+
+    Attributes:
+        index: position among the survey's input files (outputs and logs number lines by it).
+        path: the input file.
+        copy: the line in the output CRS, written by the survey phase (npz, read by :meth:`load`).
+        pings: pings of the line.
+        dropped_pings: pings the reader dropped (see :attr:`Swath.dropped_pings`).
+        soundings: the line's own soundings (output CRS).
+    """
+
+    index: int
+    path: Path
+    copy: Path
+    pings: int
+    dropped_pings: int
+    soundings: Soundings
+
+    def load(self) -> Swath:
+        """The line in the output CRS, named by its input file."""
+        swath = load_swath(self.copy)
+        return replace(swath, source=self.path)
+
+
+@dataclass(frozen=True)
+class Survey:
+    """Everything survey-wide that the line phase needs, fixed before any line is estimated.
+
+    Attributes:
+        crs: the output CRS (resolved, horizontal).
+        aoi: the area of interest in ``crs``, or None.
+        lines: the lines that may reach the AOI, in input order.
+        skipped: input files outside the AOI.
+        soundings: all lines' soundings together (what each line is associated with).
+    """
+
+    crs: CRS
+    aoi: BaseGeometry | None
+    lines: tuple[SurveyLine, ...]
+    skipped: tuple[Path, ...]
+    soundings: Soundings
+
+    def others(self, line: SurveyLine) -> list[Soundings]:
+        """The soundings of every other line, one entry per line (the survey check hides them by line)."""
+        return [other.soundings for other in self.lines if other.index != line.index]
+
+    @property
+    def pings(self) -> int:
+        """Pings of all lines."""
+        return sum(line.pings for line in self.lines)
+
+
+def build_survey(reader: Reader, sparse: SparseSource, context: RunContext, paths: list[Path], work: Path,
+                 aoi_in: Callable[[CRS], BaseGeometry | None]) -> Survey:
+    """Read every file of ``paths`` once and return the frozen survey; working copies go to ``work``.
+
+    ``context.crs`` None (``crs: auto``) is resolved from the first line; ``aoi_in(crs)`` gives the
+    area of interest in a CRS (None for none). ``context`` is updated with both, for the stages.
+    """
+    sparse.select_lines(paths)
+    work.mkdir(parents=True, exist_ok=True)
+    lines: list[SurveyLine] = []
+    skipped: list[Path] = []
+    for index, path in enumerate(progress(paths, desc="survey", total=len(paths), unit="line")):
+        swath = reader.read(path)
+        if context.crs is None:
+            context.crs = auto_crs(swath.x, swath.y, swath.crs)
+            log.info("output CRS: %s (%s)", context.crs.to_string(), context.crs.name)
+            context.aoi = aoi_in(context.crs)
+        swath = swath.to_crs(context.crs)
+        if context.aoi is not None and not may_touch(swath, context.aoi):
+            log.info("%s: outside the area of interest, skipped", path)
+            skipped.append(path)
+            continue
+        with step(swath, f"soundings ({sparse.name})") as note:
+            soundings = sparse.soundings(swath)
+            note(f"{soundings.count} soundings")
+        copy = work / f"line_{index:05d}.npz"
+        save_swath(swath, copy, compressed=False)
+        lines.append(SurveyLine(index, Path(path), copy, swath.n_pings, sum(swath.dropped_pings.values()), soundings))
+    all_soundings = concat_soundings([line.soundings for line in lines])
+    log.info("%d soundings from %d lines", all_soundings.count, len(lines))
+    if context.crs is None:
+        raise RuntimeError("no line was read")  # paths is never empty here
+    return Survey(context.crs, context.aoi, tuple(lines), tuple(skipped), all_soundings)
+
+
+def may_touch(swath: Swath, aoi: BaseGeometry) -> bool:
+    """Cheap test before processing: does the track, widened by the slant range, reach the AOI?"""
+    track = LineString(list(zip(swath.x, swath.y))) if swath.n_pings > 1 else Point(swath.x[0], swath.y[0])
+    reach = float(swath.slant_range_m.max())
+    return shapely.intersects(track.buffer(reach), aoi)

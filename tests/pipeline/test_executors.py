@@ -1,0 +1,95 @@
+"""Lines as tasks: every executor gives the same grid to the last bit, and each input file is read once."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rasterio
+import yaml
+
+from sssbathy.pipeline import load_pipeline
+from sssbathy.pipeline.runner import Execution, run_pipeline
+from sssbathy.readers.xtf import XtfReader
+from sssbathy.sim.settings import resolve_settings
+from sssbathy.sim.simulate import simulate_survey
+
+RASTERS = ("depth", "uncertainty", "confidence", "count")
+
+
+@pytest.fixture(scope="module")
+def six_lines(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A six-line simulated survey (four parallel lines, two crossing) and a pipeline for the network."""
+    root = tmp_path_factory.mktemp("six_lines")
+    settings, _ = resolve_settings("tiny", {"lines": 4, "crossing_lines": 2, "line_spacing_m": 12.0}, seed=11)
+    simulate_survey(settings, root / "sim", seed=11)
+    pipeline = {
+        "version": 1, "crs": "EPSG:32633",
+        "reader": {"type": "readers.xtf", "options": {"paths": ["sim/lines/*.xtf"]}},
+        "sparse_depth": {"type": "sparse.altimeter"},
+        "estimator": {"type": "estimators.fcn", "options": {"weights": "builtin"}},
+        "fuser": {"type": "fusers.weighted"},
+        "grid": {"resolution_m": 0.5},
+        "writers": [
+            {"type": "writers.geotiff", "options": {f"{name}_path": f"out/{name}.tif" for name in RASTERS}},
+            {"type": "writers.coverage", "options": {"path": "out/coverage.geojson"}},
+            {"type": "writers.pointcloud", "options": {"path": "out/points.las", "max_points": 5000}},
+        ],
+    }
+    (root / "p.yaml").write_text(yaml.safe_dump(pipeline))
+    return root / "p.yaml"
+
+
+def _run(pipeline: Path, out: Path, execution: Execution) -> dict[str, np.ndarray]:
+    summary = run_pipeline(load_pipeline(pipeline, out_dir=out), execution)
+    assert len(summary.lines) == 6 and summary.grid is not None
+    rasters = {}
+    for name in RASTERS:
+        with rasterio.open(out / f"{name}.tif") as src:
+            rasters[name] = src.read(1)
+            rasters[name + " tags"] = src.tags()
+            rasters[name + " transform"] = src.transform
+    rasters["points"] = np.frombuffer((out / "points.las").read_bytes()[400:], dtype=np.uint8)  # past the header's date
+    rasters["coverage"] = (out / "coverage.geojson").read_text()
+    rasters["check"] = summary.survey_check.describe()
+    return rasters
+
+
+def _assert_same(a: dict, b: dict) -> None:
+    assert a.keys() == b.keys()
+    for key in a:
+        if isinstance(a[key], np.ndarray):
+            np.testing.assert_array_equal(a[key], b[key], err_msg=key)  # to the last bit (NaN where NaN)
+        else:
+            assert a[key] == b[key], key
+
+
+@pytest.fixture(scope="module")
+def local_run(six_lines: Path, tmp_path_factory: pytest.TempPathFactory) -> dict:
+    return _run(six_lines, tmp_path_factory.mktemp("local"), Execution("local"))
+
+
+def test_processes_give_the_local_grid_bit_for_bit(six_lines: Path, local_run: dict, tmp_path: Path) -> None:
+    _assert_same(local_run, _run(six_lines, tmp_path, Execution("processes", workers=2)))
+
+
+def test_a_dask_local_cluster_gives_the_local_grid_bit_for_bit(six_lines: Path, local_run: dict, tmp_path: Path) -> None:
+    pytest.importorskip("dask.distributed")
+    _assert_same(local_run, _run(six_lines, tmp_path, Execution("dask", workers=2)))
+
+
+def test_each_input_file_is_read_once(six_lines: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The survey check estimates lines again and, when it blends, makes a second map: from the
+    run's working copies, never from the inputs."""
+    reads: list[Path] = []
+    original = XtfReader.read
+
+    def counted(self: XtfReader, path: Path):  # type: ignore[no-untyped-def]
+        reads.append(Path(path))
+        return original(self, path)
+
+    monkeypatch.setattr(XtfReader, "read", counted)
+    summary = run_pipeline(load_pipeline(six_lines, out_dir=tmp_path, overrides=["survey_check=blend"]), Execution("local"))
+    assert len(reads) == 6 and len(set(reads)) == 6
+    assert summary.survey_check is not None and summary.survey_check.checked
