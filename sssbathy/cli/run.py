@@ -16,10 +16,23 @@ from sssbathy.pipeline import load_pipeline, run_pipeline
               help="Override a pipeline value, e.g. --set estimator.options.slope_prior_deg=3 (repeatable).")
 @click.option("--out", "out_dir", type=click.Path(path_type=Path, file_okay=False), default=None,
               help="Write every output into this folder (under its own file name) instead of where the pipeline says.")
-def command(pipeline: Path, overrides: tuple[str, ...], out_dir: Path | None) -> None:
+@click.option("--executor", type=click.Choice(["local", "processes", "dask"]), default=None,
+              help="Where the lines run: this process, worker processes, or a dask.distributed cluster "
+                   "(default: the pipeline's execution block, else local).")
+@click.option("--workers", type=click.IntRange(1, 1024), default=None,
+              help="Worker processes for processes and a dask LocalCluster (default: one per core).")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="A running dask scheduler (tcp://host:8786); implies --executor dask. Without it dask starts a LocalCluster.")
+@click.option("--work", "work_dir", type=click.Path(path_type=Path, file_okay=False), default=None,
+              help="Keep the lines' working copies in this folder (on a cluster: storage every worker sees).")
+def command(pipeline: Path, overrides: tuple[str, ...], out_dir: Path | None, executor: str | None,
+            workers: int | None, scheduler: str | None, work_dir: Path | None) -> None:
     """Run PIPELINE (a YAML file) and write its outputs."""
     spec = load_pipeline(pipeline, list(overrides), out_dir=out_dir)
-    summary = run_pipeline(spec)
+    chosen = {"executor": "dask" if scheduler and executor is None else executor, "workers": workers,
+              "scheduler": scheduler, "work_dir": work_dir.absolute() if work_dir is not None else None}
+    execution = spec.execution.model_copy(update={k: v for k, v in chosen.items() if v is not None})
+    summary = run_pipeline(spec, execution)
     lines = len(summary.lines)
     pings = sum(line["pings"] for line in summary.lines)
     points = sum(line["points"] for line in summary.lines)

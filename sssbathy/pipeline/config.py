@@ -28,6 +28,7 @@ from shapely.geometry.base import BaseGeometry
 from sssbathy.crs import AUTO, INSTANTANEOUS_WATER_LEVEL, parse_crs, vertical_direction
 from sssbathy.errors import ConfigError
 from sssbathy.options import StageOptions, field_suffixes, path_role
+from sssbathy.pipeline.executors import Execution
 from sssbathy.pipeline.source import Location, PipelineSource
 from sssbathy.readers.paths import expand
 from sssbathy.registry import StageRegistry, default_registry
@@ -38,7 +39,7 @@ log = logging.getLogger(__name__)
 PIPELINE_VERSION = 1
 SINGLE_SLOTS = ("reader", "sparse_depth", "estimator", "fuser")
 DEFAULT_TYPES = {"sparse_depth": "sparse.altimeter", "estimator": "estimators.flat", "fuser": "fusers.weighted"}
-TOP_KEYS = ("version", "crs", *SINGLE_SLOTS, "grid", "survey_check", "writers")
+TOP_KEYS = ("version", "crs", *SINGLE_SLOTS, "grid", "survey_check", "execution", "writers")
 GRID_KEYS = ("resolution_m", "aoi")
 DEFAULT_RESOLUTION_M = 0.5
 SURVEY_CHECK_MODES = ("blend", "report", "off")
@@ -71,6 +72,7 @@ class Pipeline:
     aoi: BaseGeometry | None
     aoi_crs: CRS | None
     survey_check: str = "blend"
+    execution: Execution = field(default_factory=Execution)
     settings: dict[str, Any] = field(default_factory=dict)
     inputs: list[Path] = field(default_factory=list)
 
@@ -195,6 +197,8 @@ def validate(source: PipelineSource, registry: StageRegistry, out_dir: Path | No
     if survey_check not in SURVEY_CHECK_MODES:
         problems.add(("survey_check",), f"must be one of {', '.join(SURVEY_CHECK_MODES)}, got {survey_check!r}")
 
+    execution = _execution(data.get("execution"), problems, base_dir)
+
     inputs: list[Path] = []
     reader = specs.get("reader")
     if reader is not None:
@@ -223,9 +227,33 @@ def validate(source: PipelineSource, registry: StageRegistry, out_dir: Path | No
         aoi=aoi,
         aoi_crs=aoi_crs,
         survey_check=survey_check,
+        execution=execution or Execution(),
         settings=settings,
         inputs=inputs,
     )
+
+
+def _execution(entry: Any, problems: _Problems, base_dir: Path) -> Execution | None:
+    """The ``execution`` block (None when it has problems, which are added); a relative
+    ``work_dir`` is resolved against the pipeline's folder."""
+    if entry is None:
+        return Execution()
+    if not isinstance(entry, dict):
+        problems.add(("execution",), "must be a mapping, e.g. {executor: processes, workers: 2}")
+        return None
+    try:
+        execution = Execution.model_validate(entry)
+    except ValidationError as error:
+        for item in error.errors():
+            name = str(item["loc"][0]) if item["loc"] else ""
+            if item["type"] == "extra_forbidden":
+                problems.add(("execution", name), f"unknown key{_did_you_mean(name, list(Execution.model_fields))}")
+            else:
+                problems.add(("execution", *item["loc"]), f"{item['msg']} (got {item.get('input')!r})")
+        return None
+    if execution.work_dir is not None and not execution.work_dir.is_absolute():
+        execution = execution.model_copy(update={"work_dir": base_dir / execution.work_dir})
+    return execution
 
 
 def _stage(

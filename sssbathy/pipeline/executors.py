@@ -24,9 +24,11 @@ from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from multiprocessing import get_context
-from typing import Any, TypeVar
+from pathlib import Path
+from typing import Any, Literal, TypeVar
 
 from sssbathy.errors import ConfigError, DataError
+from sssbathy.options import StageOptions, option
 
 log = logging.getLogger(__name__)
 
@@ -36,6 +38,23 @@ R = TypeVar("R")
 
 EXECUTORS = ("local", "processes", "dask")
 """The executors ``sssbathy run --executor`` and the pipeline's ``execution.executor`` name."""
+
+class Execution(StageOptions):
+    """Where and how a run's lines run: the pipeline's ``execution`` block (``sssbathy run
+    --executor/--workers/--scheduler/--work`` override it)."""
+
+    executor: Literal["local", "processes", "dask"] = option(
+        "local", description="where the lines run: in this process, in worker processes on this machine, or on a "
+        "dask.distributed cluster")
+    workers: int | None = option(
+        None, description="worker processes for 'processes' and a dask LocalCluster (none: one per core)", unit="workers",
+        ge=1, le=1024)
+    scheduler: str | None = option(
+        None, description="address of a running dask scheduler (tcp://host:8786); none starts a LocalCluster")
+    work_dir: Path | None = option(
+        None, description="folder for the lines' working copies, kept after the run (on a cluster: storage every "
+        "worker sees); none: a temporary folder, removed at the end")
+
 
 IN_FLIGHT_PER_WORKER = 2
 """Tasks submitted ahead per worker: enough to keep it busy, few enough that finished lines
@@ -83,11 +102,16 @@ def make_executor(name: str, workers: int | None = None, address: str | None = N
 _worker_shared: Any = None
 
 
+ONE_THREAD = {name: "1" for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
+"""Each worker computes on one thread (the workers share the cores): torch, OpenBLAS and MKL read
+these when they load, which in a spawned worker is before any initializer runs (unpickling its
+arguments imports numpy), so they are set in the environment the workers start with."""
+
+
 def _start_worker(shared: Any, log_level: int) -> None:
-    """Worker-process start: keep ``shared`` for the tasks, one torch thread (the workers share the cores)."""
+    """Worker-process start: keep ``shared`` for the tasks, log like the parent."""
     global _worker_shared
     _worker_shared = shared
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
     logging.basicConfig(level=log_level, format="%(levelname)s %(name)s: %(message)s")
 
 
@@ -109,8 +133,21 @@ class ProcessExecutor(Executor):
         if self._pool is None or shared is not self._shared:
             self.close()
             self._shared = shared
-            self._pool = ProcessPoolExecutor(self.workers, mp_context=get_context("spawn"), initializer=_start_worker,
-                                             initargs=(shared, logging.getLogger("sssbathy").getEffectiveLevel()))
+            pool = ProcessPoolExecutor(self.workers, mp_context=get_context("spawn"), initializer=_start_worker,
+                                       initargs=(shared, logging.getLogger("sssbathy").getEffectiveLevel()))
+            # The workers inherit the environment when they start (on the first task): one thread
+            # each, unless the user set the variables, and this process's own settings back after.
+            saved = {name: os.environ.get(name) for name in ONE_THREAD}
+            os.environ.update({name: value for name, value in ONE_THREAD.items() if saved[name] is None})
+            try:
+                # Workers start on demand: as many tasks at once as workers start them all now.
+                for started in [pool.submit(int) for _ in range(self.workers)]:
+                    started.result()
+            finally:
+                for name, value in saved.items():
+                    if value is None:
+                        os.environ.pop(name, None)
+            self._pool = pool
         return self._pool
 
     def map(self, fn: Callable[[S, T], R], shared: S, items: Sequence[T]) -> Iterator[R]:

@@ -21,7 +21,6 @@ import tempfile
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
 from pathlib import Path
 
 from pyproj import CRS, Transformer
@@ -31,7 +30,7 @@ from shapely.ops import transform as shapely_transform
 from sssbathy.crs import horizontal_crs
 from sssbathy.errors import DataError
 from sssbathy.pipeline.config import Pipeline
-from sssbathy.pipeline.executors import Executor, make_executor
+from sssbathy.pipeline.executors import Execution, Executor, make_executor
 from sssbathy.pipeline.lines import LineResult, LineStages, reference_line, run_line, takes_lines
 from sssbathy.pipeline.survey import build_survey
 from sssbathy.products import RunSummary
@@ -42,27 +41,10 @@ from sssbathy.survey_check import SurveyCheck
 log = logging.getLogger(__name__)
 
 
-@dataclass(frozen=True)
-class Execution:
-    """Where and how a run's lines run.
-
-    Attributes:
-        executor: ``local``, ``processes`` or ``dask`` (:mod:`sssbathy.pipeline.executors`).
-        workers: worker processes (``processes``, a dask ``LocalCluster``); None: one per core.
-        scheduler: a dask scheduler's address (``tcp://host:8786``); None starts a LocalCluster.
-        work_dir: where the survey phase keeps the lines' working copies (on a cluster: storage
-            every worker sees); None: a temporary folder removed at the end.
-    """
-
-    executor: str = "local"
-    workers: int | None = None
-    scheduler: str | None = None
-    work_dir: Path | None = None
-
-
 def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunSummary:
-    """Run ``pipeline`` and return what it produced; writers clean up if anything fails."""
-    execution = execution or Execution()
+    """Run ``pipeline`` (its lines where ``execution``, else the pipeline's ``execution`` block,
+    says) and return what it produced; writers clean up if anything fails."""
+    execution = execution or pipeline.execution
     context = RunContext(
         crs=horizontal_crs(pipeline.crs),  # positions are computed in the horizontal part of a compound CRS
         resolution_m=pipeline.resolution_m,

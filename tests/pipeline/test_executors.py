@@ -10,10 +10,12 @@ import rasterio
 import yaml
 
 from sssbathy.pipeline import load_pipeline
-from sssbathy.pipeline.runner import Execution, run_pipeline
+from sssbathy.pipeline.executors import Execution
+from sssbathy.pipeline.runner import run_pipeline
 from sssbathy.readers.xtf import XtfReader
 from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import simulate_survey
+from sssbathy.survey_check import SurveyCheck
 
 RASTERS = ("depth", "uncertainty", "confidence", "count")
 
@@ -22,7 +24,8 @@ RASTERS = ("depth", "uncertainty", "confidence", "count")
 def six_lines(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A six-line simulated survey (four parallel lines, two crossing) and a pipeline for the network."""
     root = tmp_path_factory.mktemp("six_lines")
-    settings, _ = resolve_settings("tiny", {"lines": 4, "crossing_lines": 2, "line_spacing_m": 12.0}, seed=11)
+    settings, _ = resolve_settings("tiny", {"lines": 4, "crossing_lines": 2, "line_spacing_m": 12.0, "speed_mps": 3.0,
+                                            "ping_rate_fraction": 0.3}, seed=11)  # about 220 pings a line
     simulate_survey(settings, root / "sim", seed=11)
     pipeline = {
         "version": 1, "crs": "EPSG:32633",
@@ -67,16 +70,16 @@ def _assert_same(a: dict, b: dict) -> None:
 
 @pytest.fixture(scope="module")
 def local_run(six_lines: Path, tmp_path_factory: pytest.TempPathFactory) -> dict:
-    return _run(six_lines, tmp_path_factory.mktemp("local"), Execution("local"))
+    return _run(six_lines, tmp_path_factory.mktemp("local"), Execution(executor="local"))
 
 
 def test_processes_give_the_local_grid_bit_for_bit(six_lines: Path, local_run: dict, tmp_path: Path) -> None:
-    _assert_same(local_run, _run(six_lines, tmp_path, Execution("processes", workers=2)))
+    _assert_same(local_run, _run(six_lines, tmp_path, Execution(executor="processes", workers=2)))
 
 
 def test_a_dask_local_cluster_gives_the_local_grid_bit_for_bit(six_lines: Path, local_run: dict, tmp_path: Path) -> None:
     pytest.importorskip("dask.distributed")
-    _assert_same(local_run, _run(six_lines, tmp_path, Execution("dask", workers=2)))
+    _assert_same(local_run, _run(six_lines, tmp_path, Execution(executor="dask", workers=2)))
 
 
 def test_each_input_file_is_read_once(six_lines: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -90,6 +93,8 @@ def test_each_input_file_is_read_once(six_lines: Path, tmp_path: Path, monkeypat
         return original(self, path)
 
     monkeypatch.setattr(XtfReader, "read", counted)
-    summary = run_pipeline(load_pipeline(six_lines, out_dir=tmp_path, overrides=["survey_check=blend"]), Execution("local"))
+    made_reference = []
+    monkeypatch.setattr(SurveyCheck, "needs_reference_map", lambda self: made_reference.append(1) or True)  # blend always
+    summary = run_pipeline(load_pipeline(six_lines, out_dir=tmp_path), Execution(executor="local"))
     assert len(reads) == 6 and len(set(reads)) == 6
-    assert summary.survey_check is not None and summary.survey_check.checked
+    assert summary.survey_check is not None and summary.survey_check.checked and made_reference
