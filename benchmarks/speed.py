@@ -1,6 +1,7 @@
 """Throughput of each stage, the real-time factor of a whole run, peak memory, and fusion against GMT blockmean.
 
     python -m benchmarks.speed [--lines 8] [--samples 2048] [--weights builtin]
+    python -m benchmarks.speed --campaign docs/results/campaign.json --lines 32 [--samples 1024] [--survey-check off]
 
 Simulates a survey (flat-lake terrain, 50 m range, --samples per side), then in this process:
 XTF read (pings/s), association (soundings/s), FCN inference (windows/s), fusion (points/s),
@@ -54,19 +55,55 @@ def simulate(root: Path, lines: int, samples: int) -> Path:
     return simulate_survey(settings, root, seed=77).out_dir
 
 
-def whole_run(survey: Path, weights: str, out: Path, survey_check: str = "blend") -> dict:
-    """``sssbathy run`` of the survey in a fresh process: seconds, peak memory, real-time factor."""
+WHOLE_RUN = """
+import resource, sys, time
+from pathlib import Path
+from sssbathy.pipeline import load_pipeline, run_pipeline
+from sssbathy.pipeline.executors import Execution
+
+if __name__ == "__main__":  # worker processes import this module again
+    t = time.perf_counter()
+    s = run_pipeline(load_pipeline(Path(sys.argv[1])), Execution(executor=sys.argv[2], workers=int(sys.argv[3]) or None))
+    elapsed = time.perf_counter() - t
+    print(elapsed, sum(l["duration_s"] for l in s.lines), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
+          resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, sum(l["pings"] for l in s.lines), sum(l["points"] for l in s.lines))
+"""
+
+
+def whole_run(survey: Path, weights: str, out: Path, survey_check: str = "blend", executor: str = "local",
+              workers: int = 0) -> dict:
+    """``sssbathy run`` of the survey in a fresh process: seconds, peak memory (the run's process
+    and, with workers, the largest worker), real-time factor."""
     out.mkdir(parents=True, exist_ok=True)
     pipeline = out / "pipeline.yaml"
     pipeline.write_text(PIPELINE.format(lines=survey / "lines", weights=weights, out=out, survey_check=survey_check))
-    code = ("import resource, time, sys; from pathlib import Path; from sssbathy.pipeline import load_pipeline, run_pipeline; "
-            "t=time.perf_counter(); s=run_pipeline(load_pipeline(Path(sys.argv[1]))); el=time.perf_counter()-t; "
-            "dur=sum(l['duration_s'] for l in s.lines); print(el, dur, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, "
-            "sum(l['pings'] for l in s.lines), sum(l['points'] for l in s.lines))")
-    result = subprocess.run([sys.executable, "-c", code, str(pipeline)], capture_output=True, text=True, check=True)
-    seconds, duration, rss_kb, pings, points = result.stdout.split()[-5:]
-    return {"seconds": float(seconds), "survey_s": float(duration), "peak_mb": int(rss_kb) / 1024,
-            "pings": int(pings), "points": int(points), "real_time_factor": float(duration) / float(seconds)}
+    script = out / "whole_run.py"
+    script.write_text(WHOLE_RUN)
+    result = subprocess.run([sys.executable, str(script), str(pipeline), executor, str(workers)], capture_output=True,
+                            text=True, check=True)
+    seconds, duration, rss_kb, worker_rss_kb, pings, points = result.stdout.split()[-6:]
+    report = {"seconds": float(seconds), "survey_s": float(duration), "peak_mb": int(rss_kb) / 1024,
+              "pings": int(pings), "points": int(points), "real_time_factor": float(duration) / float(seconds)}
+    if executor != "local":
+        report.update(executor=executor, workers=workers, worker_peak_mb=int(worker_rss_kb) / 1024)
+    return report
+
+
+def campaign(args: argparse.Namespace) -> None:
+    """The whole run on a survey of ``--lines`` lines with each executor, and with processes on one
+    of twice the lines (memory per worker bounded by a line, not the survey)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        keep = args.work or Path(tmp)
+        survey = keep / "campaign" if (keep / "campaign" / "manifest.json").is_file() else simulate(keep / "campaign", args.lines, args.samples)
+        report: dict = {"lines": args.lines, "samples_per_side": args.samples, "survey_check": args.survey_check, "runs": {}}
+        for executor, workers in (("local", 0), ("processes", 2), ("dask", 2)):
+            label = executor if executor == "local" else f"{executor} ({workers} workers)"
+            report["runs"][label] = whole_run(survey, args.weights, Path(tmp) / executor, args.survey_check, executor, workers)
+            print(label, json.dumps(report["runs"][label]), flush=True)
+        bigger = keep / "campaign2" if (keep / "campaign2" / "manifest.json").is_file() else simulate(keep / "campaign2", 2 * args.lines, args.samples)
+        report["processes, twice the lines"] = whole_run(bigger, args.weights, Path(tmp) / "twice", args.survey_check, "processes", 2)
+    print(json.dumps(report, indent=1))
+    args.campaign.write_text(json.dumps(report, indent=1) + "\n")
 
 
 def main() -> None:
@@ -77,7 +114,14 @@ def main() -> None:
     parser.add_argument("--work", type=Path, default=None, help="keep (and reuse) the simulated surveys here")
     parser.add_argument("--whole-run-only", type=Path, default=None, metavar="JSON",
                         help="only the whole run, with the survey check on (the default) and off, written to JSON")
+    parser.add_argument("--campaign", type=Path, default=None, metavar="JSON",
+                        help="only the whole run with each executor (local, processes, dask) on --lines lines, to JSON")
+    parser.add_argument("--survey-check", default="blend", choices=["blend", "report", "off"],
+                        help="the survey check in --campaign runs")
     args = parser.parse_args()
+    if args.campaign is not None:
+        campaign(args)
+        return
     if args.whole_run_only is not None:
         with tempfile.TemporaryDirectory() as tmp:
             keep = args.work or Path(tmp)

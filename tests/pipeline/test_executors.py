@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -10,12 +11,14 @@ import rasterio
 import yaml
 
 from sssbathy.pipeline import load_pipeline
+from sssbathy.pipeline.config import StageSpec
 from sssbathy.pipeline.executors import Execution
 from sssbathy.pipeline.runner import run_pipeline
 from sssbathy.readers.xtf import XtfReader
 from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import simulate_survey
 from sssbathy.survey_check import SurveyCheck
+from tests.pipeline.dying import DyingEstimator
 
 RASTERS = ("depth", "uncertainty", "confidence", "count")
 
@@ -98,3 +101,19 @@ def test_each_input_file_is_read_once(six_lines: Path, tmp_path: Path, monkeypat
     summary = run_pipeline(load_pipeline(six_lines, out_dir=tmp_path), Execution(executor="local"))
     assert len(reads) == 6 and len(set(reads)) == 6
     assert summary.survey_check is not None and summary.survey_check.checked and made_reference
+
+
+@pytest.mark.parametrize("executor", ["processes", "dask"])
+def test_a_worker_killed_mid_run_gives_the_same_grid(six_lines: Path, tmp_path: Path, executor: str) -> None:
+    """A worker killed while it runs a line (SIGKILL): its lines run again elsewhere, the map is the same."""
+    if executor == "dask":
+        pytest.importorskip("dask.distributed")
+    pipeline = load_pipeline(six_lines, out_dir=tmp_path / "plain", overrides=["estimator.type=estimators.flat"])
+    plain = run_pipeline(pipeline, Execution(executor="local")).grid
+    marker = tmp_path / "died"
+    options = DyingEstimator.Options(marker=marker, line_name="line_002.xtf")
+    dying = replace(pipeline, estimator=StageSpec("estimator", DyingEstimator, options))
+    grid = run_pipeline(dying, Execution(executor=executor, workers=2)).grid
+    assert marker.is_file()  # a worker did die
+    np.testing.assert_array_equal(grid.depth_m, plain.depth_m)
+    np.testing.assert_array_equal(grid.confidence, plain.confidence)

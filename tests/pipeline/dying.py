@@ -1,0 +1,35 @@
+"""An estimator whose process dies the first time it meets a chosen line: for the executors' tests.
+
+It lives in a module of its own so that worker processes can import it by name.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+from pathlib import Path
+
+from sssbathy.estimators.flat import FlatEstimator, FlatOptions
+from sssbathy.options import option
+from sssbathy.products import DepthEstimate, SparseDepth
+from sssbathy.swath import Swath
+
+
+class DyingOptions(FlatOptions):
+    marker: Path = option(..., description="file made just before the process kills itself; it dies only once")
+    line_name: str = option(..., description="file name of the line that kills its process")
+
+
+class DyingEstimator(FlatEstimator):
+    """``estimators.flat``, except that the process running it is killed (SIGKILL, as the kernel's
+    out-of-memory killer or a lost node would) the first time it estimates ``line_name``."""
+
+    name = "estimators.dying"
+    Options = DyingOptions
+    options: DyingOptions
+
+    def estimate(self, swath: Swath, sparse: SparseDepth) -> DepthEstimate:
+        if Path(swath.source).name == self.options.line_name and not self.options.marker.exists():
+            self.options.marker.write_text(str(os.getpid()))
+            os.kill(os.getpid(), signal.SIGKILL)
+        return super().estimate(swath, sparse)
