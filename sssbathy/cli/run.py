@@ -25,12 +25,15 @@ from sssbathy.pipeline import load_pipeline, run_pipeline
               help="A running dask scheduler (tcp://host:8786); implies --executor dask. Without it dask starts a LocalCluster.")
 @click.option("--work", "work_dir", type=click.Path(path_type=Path, file_okay=False), default=None,
               help="Keep the lines' working copies in this folder (on a cluster: storage every worker sees).")
+@click.option("--resume", is_flag=True, default=False,
+              help="Take the lines a stopped run of this pipeline finished from its work folder; run only the rest.")
 def command(pipeline: Path, overrides: tuple[str, ...], out_dir: Path | None, executor: str | None,
-            workers: int | None, scheduler: str | None, work_dir: Path | None) -> None:
+            workers: int | None, scheduler: str | None, work_dir: Path | None, resume: bool) -> None:
     """Run PIPELINE (a YAML file) and write its outputs."""
     spec = load_pipeline(pipeline, list(overrides), out_dir=out_dir)
     chosen = {"executor": "dask" if scheduler and executor is None else executor, "workers": workers,
-              "scheduler": scheduler, "work_dir": work_dir.absolute() if work_dir is not None else None}
+              "scheduler": scheduler, "work_dir": work_dir.absolute() if work_dir is not None else None,
+              "resume": resume or None}
     execution = spec.execution.model_copy(update={k: v for k, v in chosen.items() if v is not None})
     summary = run_pipeline(spec, execution)
     lines = len(summary.lines)

@@ -169,6 +169,26 @@ class CellAccumulator:
                 target += values
         self.points_added += other.points_added
 
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """The sums as plain arrays (tile keys ``(n, 2)``, tiles ``(n, 4, TILE * TILE)``), e.g. for an npz file."""
+        keys = sorted(self._tiles)
+        tiles = np.stack([np.stack([t.count, t.sum_w, t.sum_wz, t.sum_inv_var]) for t in map(self._tiles.get, keys)]) \
+            if keys else np.zeros((0, 4, TILE * TILE))
+        return {"resolution_m": np.array(self.resolution_m), "tile_keys": np.array(keys, dtype=np.int64).reshape(-1, 2),
+                "tiles": tiles, "points_added": np.array(self.points_added)}
+
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray]) -> CellAccumulator:
+        """The accumulator :meth:`to_arrays` described (ValueError when the arrays do not fit together)."""
+        keys, tiles = np.asarray(arrays["tile_keys"]), np.asarray(arrays["tiles"], dtype=np.float64)
+        if keys.ndim != 2 or keys.shape[1] != 2 or tiles.shape != (len(keys), 4, TILE * TILE):
+            raise ValueError(f"tile keys {keys.shape} and tiles {tiles.shape} do not fit together")
+        accumulator = cls(float(arrays["resolution_m"]))
+        for (tx, ty), planes in zip(keys.tolist(), tiles):
+            accumulator._tiles[(int(tx), int(ty))] = _Tile(*(plane.copy() for plane in planes))
+        accumulator.points_added = int(arrays["points_added"])
+        return accumulator
+
     @property
     def memory_bytes(self) -> int:
         """Bytes held by the allocated tiles."""

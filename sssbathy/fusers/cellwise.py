@@ -64,6 +64,15 @@ class _CellFuser(Fuser):
         self.accumulator.merge(other.accumulator)
         self.dropped += other.dropped
 
+    def state(self) -> dict[str, np.ndarray]:
+        state = self.accumulator.to_arrays()
+        state["dropped"] = np.array(self.dropped)
+        return state
+
+    def load_state(self, state: dict[str, np.ndarray]) -> None:
+        self.accumulator = CellAccumulator.from_arrays(state)
+        self.dropped = int(state["dropped"])
+
     def result(self) -> FusedGrid | None:
         if self.context.crs is None:
             raise ConfigError("the output CRS was never resolved")

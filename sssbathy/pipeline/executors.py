@@ -52,8 +52,10 @@ class Execution(StageOptions):
     scheduler: str | None = option(
         None, description="address of a running dask scheduler (tcp://host:8786); none starts a LocalCluster")
     work_dir: Path | None = option(
-        None, description="folder for the lines' working copies, kept after the run (on a cluster: storage every "
-        "worker sees); none: a temporary folder, removed at the end")
+        None, description="folder for the lines' working copies and finished lines, kept after the run (on a cluster: "
+        "storage every worker sees); none: .sssbathy-work beside the pipeline, removed when the run succeeds")
+    resume: bool = option(
+        False, description="take the lines a stopped run finished (same file, same settings) from the work folder")
 
 
 IN_FLIGHT_PER_WORKER = 2

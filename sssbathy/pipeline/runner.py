@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import logging
 import shutil
-import tempfile
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -32,6 +31,7 @@ from sssbathy.errors import DataError
 from sssbathy.pipeline.config import Pipeline
 from sssbathy.pipeline.executors import Execution, Executor, make_executor
 from sssbathy.pipeline.lines import LineResult, LineStages, reference_line, run_line, takes_lines
+from sssbathy.pipeline.resume import WorkFolder
 from sssbathy.pipeline.survey import build_survey
 from sssbathy.products import RunSummary
 from sssbathy.progress import Meter
@@ -39,6 +39,9 @@ from sssbathy.stages.base import Fuser, Reader, RunContext, SparseSource, Writer
 from sssbathy.survey_check import SurveyCheck
 
 log = logging.getLogger(__name__)
+
+WORK_FOLDER = ".sssbathy-work"
+"""Beside the pipeline file: the default work folder (sssbathy.pipeline.resume)."""
 
 
 def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunSummary:
@@ -63,7 +66,8 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
         raise DataError(f"{pipeline.path}: the reader matched no files")
     started = time.perf_counter()
     try:
-        with _work_folder(execution.work_dir) as work:
+        with _work_folder(pipeline, execution) as folder:
+            work = WorkFolder(folder, pipeline.settings, execution.resume)
             survey = build_survey(reader, sparse, context, paths, work, lambda crs: _aoi_in(pipeline, crs))
             summary.skipped_lines.extend(survey.skipped)
             summary.phase_seconds["soundings"] = time.perf_counter() - started
@@ -81,7 +85,7 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
             with make_executor(execution.executor, execution.workers, execution.scheduler) as executor:
                 if executor.name != "local":
                     log.info("lines on %s (%s workers)", executor.name, getattr(executor, "workers", "?"))
-                _run_lines(executor, stages, fuser, check, writers, summary)
+                _run_lines(executor, stages, fuser, check, writers, summary, work)
                 summary.phase_seconds["lines"] = time.perf_counter() - lines_started
                 summary.grid = fuser.result()
                 if check is not None:
@@ -92,12 +96,12 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
                             check.reference_fuser.merge(part)  # type: ignore[union-attr]
                     summary.grid, summary.survey_check = check.finish(summary.grid)
                     summary.phase_seconds["survey check"] = time.perf_counter() - checked
-        if summary.grid is not None and pipeline.crs is not None and pipeline.crs.is_compound:
-            summary.grid.crs = pipeline.crs  # the outputs carry the vertical part too
-        written = time.perf_counter()
-        for writer in writers:
-            summary.outputs.extend(writer.finish(summary.grid, summary))
-        summary.phase_seconds["writing"] = time.perf_counter() - written
+            if summary.grid is not None and pipeline.crs is not None and pipeline.crs.is_compound:
+                summary.grid.crs = pipeline.crs  # the outputs carry the vertical part too
+            written = time.perf_counter()
+            for writer in writers:
+                summary.outputs.extend(writer.finish(summary.grid, summary))
+            summary.phase_seconds["writing"] = time.perf_counter() - written
     except BaseException:
         for writer in writers:
             writer.abort()
@@ -107,15 +111,27 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
 
 
 def _run_lines(executor: Executor, stages: LineStages, fuser: Fuser, check: SurveyCheck | None,
-               writers: list[Writer], summary: RunSummary) -> None:
-    """Every line of the survey on ``executor``, merged in line order; progress in pings, moved
-    within a line by the estimator when the line runs in this process."""
+               writers: list[Writer], summary: RunSummary, work: WorkFolder) -> None:
+    """Every line of the survey on ``executor``, merged in line order (a line the work folder holds
+    a result of, when resuming, is taken from it); progress in pings, moved within a line by the
+    estimator when the line runs in this process. Each result is kept in the work folder as it is
+    merged, so that a run stopped later resumes after it."""
     lines = stages.survey.lines
-    results: Iterator[LineResult] = executor.map(run_line, stages, lines)
+    kept = {line.index for line in lines if work.has_result(line.path)}
+    if kept:
+        log.info("%d of %d lines from the work folder (resumed); %d to run", len(kept), len(lines), len(lines) - len(kept))
+    results: Iterator[LineResult] = executor.map(run_line, stages, [line for line in lines if line.index not in kept])
+    unkept_said = False
     with Meter("lines", stages.survey.pings, unit="ping", parts=len(lines)) as meter:
         for line in lines:
             with meter.part(line.pings):
-                result = next(results)
+                if line.index in kept:
+                    result = work.load_result(line.path, line, stages.new_fuser)
+                else:
+                    result = next(results)
+                    if not work.save_result(line.path, result) and not unkept_said:
+                        log.info("the lines' results are not kept for --resume: the fuser or a writer cannot save them")
+                        unkept_said = True
             fuser.merge(result.fused)
             if check is not None and result.check is not None:
                 check.add_sums(result.check)
@@ -126,17 +142,22 @@ def _run_lines(executor: Executor, stages: LineStages, fuser: Fuser, check: Surv
 
 
 @contextmanager
-def _work_folder(work_dir: Path | None) -> Iterator[Path]:
-    """``work_dir`` (kept), or a temporary folder removed at the end, for the lines' working copies."""
-    if work_dir is not None:
-        work_dir.mkdir(parents=True, exist_ok=True)
-        yield work_dir
+def _work_folder(pipeline: Pipeline, execution: Execution) -> Iterator[Path]:
+    """The run's work folder: ``execution.work_dir`` (kept), else ``.sssbathy-work/<pipeline name>``
+    beside the pipeline, removed when the run succeeds and kept when it stops, for ``--resume``."""
+    if execution.work_dir is not None:
+        execution.work_dir.mkdir(parents=True, exist_ok=True)
+        yield execution.work_dir
         return
-    folder = Path(tempfile.mkdtemp(prefix="sssbathy-run-"))
+    name = pipeline.path.stem if pipeline.path.name not in ("", "-") else "stdin"
+    folder = pipeline.base_dir / WORK_FOLDER / name
+    folder.mkdir(parents=True, exist_ok=True)
+    yield folder
+    shutil.rmtree(folder, ignore_errors=True)
     try:
-        yield folder
-    finally:
-        shutil.rmtree(folder, ignore_errors=True)
+        folder.parent.rmdir()  # when no other pipeline's work is there
+    except OSError:
+        pass
 
 
 def _survey_check(pipeline: Pipeline, stages: LineStages, context: RunContext) -> SurveyCheck:

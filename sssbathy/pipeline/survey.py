@@ -25,6 +25,7 @@ from sssbathy.association import concat_soundings
 from sssbathy.crs import auto_crs
 from sssbathy.formats.npz import load_swath, save_swath
 from sssbathy.products import Soundings
+from sssbathy.pipeline.resume import WorkFolder
 from sssbathy.pipeline.steps import step
 from sssbathy.progress import progress
 from sssbathy.stages.base import Reader, RunContext, SparseSource
@@ -87,18 +88,28 @@ class Survey:
         return sum(line.pings for line in self.lines)
 
 
-def build_survey(reader: Reader, sparse: SparseSource, context: RunContext, paths: list[Path], work: Path,
+def build_survey(reader: Reader, sparse: SparseSource, context: RunContext, paths: list[Path], work: WorkFolder,
                  aoi_in: Callable[[CRS], BaseGeometry | None]) -> Survey:
-    """Read every file of ``paths`` once and return the frozen survey; working copies go to ``work``.
+    """Read every file of ``paths`` once and return the frozen survey; working copies go to ``work``
+    (when it resumes, a line it holds is not read again).
 
     ``context.crs`` None (``crs: auto``) is resolved from the first line; ``aoi_in(crs)`` gives the
     area of interest in a CRS (None for none). ``context`` is updated with both, for the stages.
     """
     sparse.select_lines(paths)
-    work.mkdir(parents=True, exist_ok=True)
+    work.folder.mkdir(parents=True, exist_ok=True)
     lines: list[SurveyLine] = []
     skipped: list[Path] = []
     for index, path in enumerate(progress(paths, desc="survey", total=len(paths), unit="line")):
+        kept = work.load_soundings(Path(path))
+        if kept is not None:
+            soundings, pings, dropped, crs = kept
+            if context.crs is None:
+                context.crs = crs
+                context.aoi = aoi_in(crs)
+            log.info("%s: soundings and working copy from the work folder (resumed)", path)
+            lines.append(SurveyLine(index, Path(path), work.copy_path(Path(path)), pings, dropped, soundings))
+            continue
         swath = reader.read(path)
         if context.crs is None:
             context.crs = auto_crs(swath.x, swath.y, swath.crs)
@@ -112,9 +123,11 @@ def build_survey(reader: Reader, sparse: SparseSource, context: RunContext, path
         with step(swath, f"soundings ({sparse.name})") as note:
             soundings = sparse.soundings(swath)
             note(f"{soundings.count} soundings")
-        copy = work / f"line_{index:05d}.npz"
+        copy = work.copy_path(Path(path))
         save_swath(swath, copy, compressed=False)
-        lines.append(SurveyLine(index, Path(path), copy, swath.n_pings, sum(swath.dropped_pings.values()), soundings))
+        dropped = sum(swath.dropped_pings.values())
+        work.save_soundings(Path(path), soundings, swath.n_pings, dropped, context.crs)
+        lines.append(SurveyLine(index, Path(path), copy, swath.n_pings, dropped, soundings))
     all_soundings = concat_soundings([line.soundings for line in lines])
     log.info("%d soundings from %d lines", all_soundings.count, len(lines))
     if context.crs is None:

@@ -147,6 +147,15 @@ class Fuser(Stage, ABC):
         """Add everything ``other`` (a fuser of the same type and options) has accumulated."""
         raise NotImplementedError(f"{self.name} cannot merge another fuser's lines")
 
+    def state(self) -> dict[str, Any] | None:
+        """What the fuser has accumulated as plain numpy arrays (for a resumable run's cache), or
+        None when it cannot say (then ``run --resume`` recomputes every line)."""
+        return None
+
+    def load_state(self, state: dict[str, Any]) -> None:
+        """Take back what :meth:`state` gave (the fuser is new, of the same type and options)."""
+        raise NotImplementedError(f"{self.name} cannot load a saved state")
+
     @abstractmethod
     def result(self) -> FusedGrid | None:
         """The fused grid (None if no point was added)."""

@@ -33,3 +33,27 @@ class DyingEstimator(FlatEstimator):
             self.options.marker.write_text(str(os.getpid()))
             os.kill(os.getpid(), signal.SIGKILL)
         return super().estimate(swath, sparse)
+
+
+class StoppingOptions(FlatOptions):
+    estimated: Path = option(..., description="file each estimated line's name is appended to")
+    stop_at: str = option(..., description="file name of the line at which the first run stops")
+    marker: Path = option(..., description="file made when the run stops; it stops only once")
+
+
+class StoppingEstimator(FlatEstimator):
+    """``estimators.flat`` that records every line it estimates and stops the run (as Ctrl-C would)
+    the first time it reaches ``stop_at``."""
+
+    name = "estimators.stopping"
+    Options = StoppingOptions
+    options: StoppingOptions
+
+    def estimate(self, swath: Swath, sparse: SparseDepth) -> DepthEstimate:
+        name = Path(swath.source).name
+        if name == self.options.stop_at and not self.options.marker.exists():
+            self.options.marker.write_text("stopped")
+            raise KeyboardInterrupt
+        with open(self.options.estimated, "a") as log:
+            log.write(name + "\n")
+        return super().estimate(swath, sparse)

@@ -18,7 +18,7 @@ from sssbathy.readers.xtf import XtfReader
 from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import simulate_survey
 from sssbathy.survey_check import SurveyCheck
-from tests.pipeline.dying import DyingEstimator
+from tests.pipeline.dying import DyingEstimator, StoppingEstimator
 
 RASTERS = ("depth", "uncertainty", "confidence", "count")
 
@@ -117,3 +117,23 @@ def test_a_worker_killed_mid_run_gives_the_same_grid(six_lines: Path, tmp_path: 
     assert marker.is_file()  # a worker did die
     np.testing.assert_array_equal(grid.depth_m, plain.depth_m)
     np.testing.assert_array_equal(grid.confidence, plain.confidence)
+
+
+def test_a_stopped_run_resumes_without_recomputing_its_finished_lines(six_lines: Path, tmp_path: Path) -> None:
+    pipeline = load_pipeline(six_lines, out_dir=tmp_path / "out", overrides=["estimator.type=estimators.flat"])
+    plain = run_pipeline(pipeline, Execution(executor="local")).grid
+    assert not (six_lines.parent / ".sssbathy-work").exists()  # the default work folder goes after a run that succeeds
+    estimated = tmp_path / "estimated.txt"
+    options = StoppingEstimator.Options(estimated=estimated, stop_at="line_003.xtf", marker=tmp_path / "stopped")
+    stopping = replace(pipeline, estimator=StageSpec("estimator", StoppingEstimator, options))
+    with pytest.raises(KeyboardInterrupt):
+        run_pipeline(stopping, Execution(executor="local"))
+    first = estimated.read_text().split()
+    assert first == ["line_000.xtf", "line_001.xtf", "line_002.xtf"]
+    assert (six_lines.parent / ".sssbathy-work" / "p").is_dir()  # kept for --resume
+    resumed = run_pipeline(stopping, Execution(executor="processes", workers=2, resume=True))
+    assert sorted(estimated.read_text().split()[len(first):]) == ["line_003.xtf", "line_004.xtf", "line_005.xtf"]
+    np.testing.assert_array_equal(resumed.grid.depth_m, plain.depth_m)
+    np.testing.assert_array_equal(resumed.grid.confidence, plain.confidence)
+    assert [line["file"] for line in resumed.lines] == [line["file"] for line in run_pipeline(pipeline).lines]
+    assert not (six_lines.parent / ".sssbathy-work").exists()
