@@ -130,6 +130,22 @@ def main() -> None:
                   f"| {s['lines']} lines, {w1['pings']:,} pings | {w1['survey_s']:.0f} s | {w1['seconds']:.1f} s | {w1['real_time_factor']:.1f}x | {w1['peak_mb']:.0f} MB |",
                   f"| {2 * s['lines']} lines, {w2['pings']:,} pings | {w2['survey_s']:.0f} s | {w2['seconds']:.1f} s | {w2['real_time_factor']:.1f}x | {w2['peak_mb']:.0f} MB |",
                   "", "Target: at least 20x real time; peak memory bounded by the grid and one line, not the survey size.", ""]
+    campaign = DOCS / "results" / "campaign.json"
+    if campaign.is_file():
+        c = json.loads(campaign.read_text())
+        parts += [f"### A campaign on each executor (`python -m benchmarks.speed --campaign docs/results/campaign.json --lines {c['lines']} "
+                  f"--samples {c['samples_per_side']} --survey-check {c['survey_check']}`)", "",
+                  f"The whole run on a simulated survey of {c['lines']} lines (flat-lake terrain, 50 m range, {c['samples_per_side']} samples",
+                  f"per side, survey check {c['survey_check']}), with each executor on this 2-core machine; the same grid from each",
+                  "(tests/pipeline/test_executors.py). Peak memory: the run's own process, and the largest worker.", "",
+                  "| executor | survey | processing | real-time factor | peak memory | largest worker |", "| --- | --- | --- | --- | --- | --- |"]
+        runs = dict(c["runs"])
+        if "processes, twice the lines" in c:
+            runs[f"processes (2 workers), {2 * c['lines']} lines"] = c["processes, twice the lines"]
+        for label, r in runs.items():
+            worker = f"{r['worker_peak_mb']:.0f} MB" if "worker_peak_mb" in r else "-"
+            parts.append(f"| {label} | {r['survey_s']:.0f} s | {r['seconds']:.1f} s | {r['real_time_factor']:.1f}x | {r['peak_mb']:.0f} MB | {worker} |")
+        parts += ["", "Target for `processes`: 45x real time.", ""]
     parts += [f"Ablation run time: {results['seconds'] / 60:.1f} min (`python -m benchmarks.ablation --weights {results['weights']}`)."]
     (DOCS / "results.md").write_text("\n".join(parts) + "\n")
     print("wrote", DOCS / "results.md")

@@ -159,6 +159,7 @@ def pipeline_text(inspection: Inspection, output: Path, out_dir: Path) -> str:
         "  type: estimators.fcn          # the shipped network; estimators.sparse_interp or estimators.flat are the baselines",
         "  options: {weights: builtin}",
         "survey_check: blend             # the network's map is checked against the lines' soundings (docs/network.md)",
+        "# execution: {executor: processes, workers: 2}   # lines in worker processes, or on Dask (docs/pipeline.md)",
         "fuser:",
         "  type: fusers.weighted         # the 1/sigma^2-weighted mean of every estimate in a cell",
         "grid:",

@@ -196,6 +196,8 @@ class RunSummary:
     lines: list[dict[str, Any]] = field(default_factory=list)
     outputs: list[Path] = field(default_factory=list)
     skipped_lines: list[Path] = field(default_factory=list)
+    failed_lines: list[tuple[Path, str]] = field(default_factory=list)
+    """Lines left out for bad data (``on_error: skip``), with the error."""
     phase_seconds: dict[str, float] = field(default_factory=dict)
     """Wall time of each phase: ``soundings`` (every line's soundings), ``lines`` (estimate, place, fuse), ``writing``."""
     survey_check: Any = None

@@ -16,9 +16,10 @@ from sssbathy.pipeline import load_pipeline, run_pipeline
               help="Override a pipeline value, e.g. --set estimator.options.slope_prior_deg=3 (repeatable).")
 @click.option("--out", "out_dir", type=click.Path(path_type=Path, file_okay=False), default=None,
               help="Write every output into this folder (under its own file name) instead of where the pipeline says.")
-@click.option("--executor", type=click.Choice(["local", "processes", "dask"]), default=None,
+@click.option("--executor", type=click.Choice(["auto", "local", "processes", "dask"]), default=None,
               help="Where the lines run: this process, worker processes, or a dask.distributed cluster "
-                   "(default: the pipeline's execution block, else local).")
+                   "(default: the pipeline's execution block, else auto: worker processes for a survey of more "
+                   "than two lines per core).")
 @click.option("--workers", type=click.IntRange(1, 1024), default=None,
               help="Worker processes for processes and a dask LocalCluster (default: one per core).")
 @click.option("--scheduler", default=None, metavar="ADDRESS",
@@ -45,6 +46,17 @@ def command(pipeline: Path, overrides: tuple[str, ...], out_dir: Path | None, ex
                   if dropped else ""))
     if summary.skipped_lines:
         click.echo(f"{len(summary.skipped_lines)} line(s) outside the area of interest skipped")
+    for path, message in summary.failed_lines:
+        click.echo(f"skipped for bad data: {message}")
+    by_worker: dict[str, list[dict]] = {}
+    for line in summary.lines:
+        by_worker.setdefault(line.get("worker", ""), []).append(line)
+    if len(by_worker) > 1:
+        for worker, done in sorted(by_worker.items()):
+            seconds = sum(line["seconds"] for line in done)
+            worker_pings = sum(line["pings"] for line in done)
+            click.echo(f"worker {worker}: {len(done)} line(s), {worker_pings} pings in {seconds:.1f} s"
+                       + (f" ({worker_pings / seconds:.0f} ping/s)" if seconds > 0 else ""))
     if summary.grid is not None:
         g = summary.grid
         has = (g.count > 0) & np.isfinite(g.depth_m)

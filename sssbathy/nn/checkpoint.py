@@ -9,7 +9,6 @@ untrusted checkpoint cannot run code.
 
 from __future__ import annotations
 
-import hashlib
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from sssbathy import __version__
 from sssbathy.atomic import atomic_path
+from sssbathy.digests import sha256_of  # noqa: F401 (also this module's name for it)
 from sssbathy.errors import DataFileError
 from sssbathy.nn.inputs import IN_CHANNELS, OUTPUT_MEANING, PRIORS, recorded_prior
 from sssbathy.nn.model import Architecture, DepthFCN
@@ -58,15 +58,6 @@ class LoadedModel:
     meta: dict[str, Any]
     path: Path
     sha256: str
-
-
-def sha256_of(path: Path) -> str:
-    """Hex sha256 of a file."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def save_checkpoint(model: DepthFCN, path: Path, meta: dict[str, Any]) -> str:

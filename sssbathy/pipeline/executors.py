@@ -7,6 +7,8 @@ once per task (the survey's soundings, the stages' options). At most a few tasks
 in flight, so the results waiting to be merged stay bounded however long the survey.
 
 - ``local``: here, one line after another (the network's progress within a line shows).
+- ``auto`` (the default): ``processes`` with a worker per core on a machine with more than one
+  core when the survey has more than two lines per core, else ``local``.
 - ``processes``: worker processes on this machine (spawned, so each loads its own network); a
   worker that dies is replaced and its lines run again, a line that kills two workers is an error.
 - ``dask``: a dask.distributed cluster: the scheduler at ``address``, or a ``LocalCluster`` of
@@ -36,16 +38,21 @@ S = TypeVar("S")
 T = TypeVar("T")
 R = TypeVar("R")
 
-EXECUTORS = ("local", "processes", "dask")
+EXECUTORS = ("auto", "local", "processes", "dask")
 """The executors ``sssbathy run --executor`` and the pipeline's ``execution.executor`` name."""
+
+AUTO_LINES_PER_WORKER = 2
+"""``auto`` takes worker processes when the survey has more than this many lines per core: below
+that, starting the workers (each loads its own network, a few seconds) costs more than it saves."""
 
 class Execution(StageOptions):
     """Where and how a run's lines run: the pipeline's ``execution`` block (``sssbathy run
     --executor/--workers/--scheduler/--work`` override it)."""
 
-    executor: Literal["local", "processes", "dask"] = option(
-        "local", description="where the lines run: in this process, in worker processes on this machine, or on a "
-        "dask.distributed cluster")
+    executor: Literal["auto", "local", "processes", "dask"] = option(
+        "auto", description="where the lines run: in this process, in worker processes on this machine, or on a "
+        "dask.distributed cluster; auto: worker processes when this machine has more than one core and the survey "
+        "more than two lines per core, else this process")
     workers: int | None = option(
         None, description="worker processes for 'processes' and a dask LocalCluster (none: one per core)", unit="workers",
         ge=1, le=1024)
@@ -54,6 +61,9 @@ class Execution(StageOptions):
     work_dir: Path | None = option(
         None, description="folder for the lines' working copies and finished lines, kept after the run (on a cluster: "
         "storage every worker sees); none: .sssbathy-work beside the pipeline, removed when the run succeeds")
+    on_error: Literal["stop", "skip"] = option(
+        "stop", description="a line whose file or data is bad: stop the run with its error, or skip it (named in the "
+        "log and the summary) and map the others")
     resume: bool = option(
         False, description="take the lines a stopped run finished (same file, same settings) from the work folder")
 
@@ -90,8 +100,16 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def resolve_auto(name: str, workers: int | None, lines: int) -> str:
+    """``auto`` as ``processes`` or ``local`` for a survey of ``lines`` lines; other names as they are."""
+    if name != "auto":
+        return name
+    cores = workers or default_workers()
+    return "processes" if cores > 1 and lines > AUTO_LINES_PER_WORKER * cores else "local"
+
+
 def make_executor(name: str, workers: int | None = None, address: str | None = None) -> Executor:
-    """The executor called ``name`` (one of :data:`EXECUTORS`)."""
+    """The executor called ``name`` (one of :data:`EXECUTORS` but ``auto``: see :func:`resolve_auto`)."""
     if name == "local":
         return Executor()
     if name == "processes":

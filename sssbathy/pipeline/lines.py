@@ -11,12 +11,17 @@ which is what makes every executor give the same grid to the last bit.
 from __future__ import annotations
 
 import logging
+import os
+import socket
+import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from sssbathy.association import associate
+from sssbathy.errors import DataError
 from sssbathy.estimators.sparse_interp import SparseInterpEstimator
 from sssbathy.footprint import line_footprint
 from sssbathy.geometry import place
@@ -95,8 +100,26 @@ class LineResult:
     figures: dict[str, Any]
 
 
+@dataclass
+class LineFailure:
+    """A line whose data was bad (``on_error: skip``): which, and the error's one line."""
+
+    index: int
+    path: Path
+    message: str
+
+
+def run_line_or_failure(stages: LineStages, line: SurveyLine) -> LineResult | LineFailure:
+    """:func:`run_line`, with a data error turned into a :class:`LineFailure` (``on_error: skip``)."""
+    try:
+        return run_line(stages, line)
+    except DataError as error:
+        return LineFailure(line.index, line.path, str(error))
+
+
 def run_line(stages: LineStages, line: SurveyLine) -> LineResult:
     """Estimate, place and fuse one line of the survey (and check it, when the check runs)."""
+    started = time.perf_counter()
     swath = line.load()
     estimator = stages.built_estimator
     product = process_line(line.index, swath, line.soundings, stages.survey.soundings, estimator)
@@ -121,6 +144,8 @@ def run_line(stages: LineStages, line: SurveyLine) -> LineResult:
         "points": product.points.count,
         "footprint_m2": float(product.footprint.area),
         "duration_s": swath.duration_s,
+        "worker": f"{socket.gethostname()}:{os.getpid()}",
+        "seconds": round(time.perf_counter() - started, 3),
     }
     log.info("%s: %d pings, %d own soundings, %d associated, %d points placed", line.path, swath.n_pings,
              product.soundings.count, product.sparse_image.count, product.points.count)

@@ -31,6 +31,7 @@ from pyproj import CRS
 
 from sssbathy import __version__
 from sssbathy.atomic import atomic_path
+from sssbathy.digests import sha256_of
 from sssbathy.products import DepthEstimate, LineProduct, PlacedPoints, Soundings, SparseImage
 from sssbathy.survey_check import LineCheckSums
 
@@ -47,15 +48,6 @@ def settings_digest(settings: dict[str, Any]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def file_digest(path: Path) -> str:
-    """sha256 of a file's bytes."""
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for block in iter(lambda: handle.read(1 << 22), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
 class WorkFolder:
     """The run's work folder: working copies always, and the resume cache."""
 
@@ -68,7 +60,7 @@ class WorkFolder:
     def key(self, path: Path) -> str:
         """The cache key of an input file under this run's settings."""
         if path not in self._keys:
-            self._keys[path] = hashlib.sha256(f"{file_digest(path)}:{self._settings}".encode()).hexdigest()[:32]
+            self._keys[path] = hashlib.sha256(f"{sha256_of(path)}:{self._settings}".encode()).hexdigest()[:32]
         return self._keys[path]
 
     def copy_path(self, path: Path) -> Path:

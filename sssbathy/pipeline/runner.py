@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import logging
 import shutil
+import tempfile
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -29,8 +30,8 @@ from shapely.ops import transform as shapely_transform
 from sssbathy.crs import horizontal_crs
 from sssbathy.errors import DataError
 from sssbathy.pipeline.config import Pipeline
-from sssbathy.pipeline.executors import Execution, Executor, make_executor
-from sssbathy.pipeline.lines import LineResult, LineStages, reference_line, run_line, takes_lines
+from sssbathy.pipeline.executors import Execution, Executor, make_executor, resolve_auto
+from sssbathy.pipeline.lines import LineFailure, LineResult, LineStages, reference_line, run_line, run_line_or_failure, takes_lines
 from sssbathy.pipeline.resume import WorkFolder
 from sssbathy.pipeline.survey import build_survey
 from sssbathy.products import RunSummary
@@ -68,8 +69,10 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
     try:
         with _work_folder(pipeline, execution) as folder:
             work = WorkFolder(folder, pipeline.settings, execution.resume)
-            survey = build_survey(reader, sparse, context, paths, work, lambda crs: _aoi_in(pipeline, crs))
+            survey = build_survey(reader, sparse, context, paths, work, lambda crs: _aoi_in(pipeline, crs),
+                                  skip_bad=execution.on_error == "skip")
             summary.skipped_lines.extend(survey.skipped)
+            summary.failed_lines.extend(survey.failed)
             summary.phase_seconds["soundings"] = time.perf_counter() - started
             check_on = pipeline.survey_check != "off" and bool(getattr(estimator_cls, "learned", False))
             stages = LineStages(
@@ -82,10 +85,11 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
             fuser = stages.new_fuser()
             check = _survey_check(pipeline, stages, context) if check_on else None
             lines_started = time.perf_counter()
-            with make_executor(execution.executor, execution.workers, execution.scheduler) as executor:
+            chosen = resolve_auto(execution.executor, execution.workers, len(survey.lines))
+            with make_executor(chosen, execution.workers, execution.scheduler) as executor:
                 if executor.name != "local":
                     log.info("lines on %s (%s workers)", executor.name, getattr(executor, "workers", "?"))
-                _run_lines(executor, stages, fuser, check, writers, summary, work)
+                _run_lines(executor, stages, fuser, check, writers, summary, work, execution.on_error == "skip")
                 summary.phase_seconds["lines"] = time.perf_counter() - lines_started
                 summary.grid = fuser.result()
                 if check is not None:
@@ -111,7 +115,7 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
 
 
 def _run_lines(executor: Executor, stages: LineStages, fuser: Fuser, check: SurveyCheck | None,
-               writers: list[Writer], summary: RunSummary, work: WorkFolder) -> None:
+               writers: list[Writer], summary: RunSummary, work: WorkFolder, skip_bad: bool) -> None:
     """Every line of the survey on ``executor``, merged in line order (a line the work folder holds
     a result of, when resuming, is taken from it); progress in pings, moved within a line by the
     estimator when the line runs in this process. Each result is kept in the work folder as it is
@@ -120,7 +124,8 @@ def _run_lines(executor: Executor, stages: LineStages, fuser: Fuser, check: Surv
     kept = {line.index for line in lines if work.has_result(line.path)}
     if kept:
         log.info("%d of %d lines from the work folder (resumed); %d to run", len(kept), len(lines), len(lines) - len(kept))
-    results: Iterator[LineResult] = executor.map(run_line, stages, [line for line in lines if line.index not in kept])
+    task = run_line_or_failure if skip_bad else run_line
+    results: Iterator[LineResult | LineFailure] = executor.map(task, stages, [line for line in lines if line.index not in kept])
     unkept_said = False
     with Meter("lines", stages.survey.pings, unit="ping", parts=len(lines)) as meter:
         for line in lines:
@@ -129,6 +134,10 @@ def _run_lines(executor: Executor, stages: LineStages, fuser: Fuser, check: Surv
                     result = work.load_result(line.path, line, stages.new_fuser)
                 else:
                     result = next(results)
+                    if isinstance(result, LineFailure):
+                        log.warning("%s; the line is skipped (on_error: skip)", result.message)
+                        summary.failed_lines.append((result.path, result.message))
+                        continue
                     if not work.save_result(line.path, result) and not unkept_said:
                         log.info("the lines' results are not kept for --resume: the fuser or a writer cannot save them")
                         unkept_said = True
@@ -151,7 +160,16 @@ def _work_folder(pipeline: Pipeline, execution: Execution) -> Iterator[Path]:
         return
     name = pipeline.path.stem if pipeline.path.name not in ("", "-") else "stdin"
     folder = pipeline.base_dir / WORK_FOLDER / name
-    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:  # a read-only pipeline folder: a temporary one, and no --resume
+        folder = Path(tempfile.mkdtemp(prefix="sssbathy-work-"))
+        log.info("work folder %s (%s: %s; a stopped run cannot be resumed)", folder, pipeline.base_dir, error.strerror)
+        try:
+            yield folder
+        finally:
+            shutil.rmtree(folder, ignore_errors=True)
+        return
     yield folder
     shutil.rmtree(folder, ignore_errors=True)
     try:

@@ -23,6 +23,7 @@ from shapely.geometry.base import BaseGeometry
 
 from sssbathy.association import concat_soundings
 from sssbathy.crs import auto_crs
+from sssbathy.errors import DataError
 from sssbathy.formats.npz import load_swath, save_swath
 from sssbathy.products import Soundings
 from sssbathy.pipeline.resume import WorkFolder
@@ -70,6 +71,7 @@ class Survey:
         lines: the lines that may reach the AOI, in input order.
         skipped: input files outside the AOI.
         soundings: all lines' soundings together (what each line is associated with).
+        failed: input files left out for bad data (``on_error: skip``), with the error.
     """
 
     crs: CRS
@@ -77,6 +79,7 @@ class Survey:
     lines: tuple[SurveyLine, ...]
     skipped: tuple[Path, ...]
     soundings: Soundings
+    failed: tuple[tuple[Path, str], ...] = ()
 
     def others(self, line: SurveyLine) -> list[Soundings]:
         """The soundings of every other line, one entry per line (the survey check hides them by line)."""
@@ -89,17 +92,19 @@ class Survey:
 
 
 def build_survey(reader: Reader, sparse: SparseSource, context: RunContext, paths: list[Path], work: WorkFolder,
-                 aoi_in: Callable[[CRS], BaseGeometry | None]) -> Survey:
+                 aoi_in: Callable[[CRS], BaseGeometry | None], skip_bad: bool = False) -> Survey:
     """Read every file of ``paths`` once and return the frozen survey; working copies go to ``work``
     (when it resumes, a line it holds is not read again).
 
     ``context.crs`` None (``crs: auto``) is resolved from the first line; ``aoi_in(crs)`` gives the
     area of interest in a CRS (None for none). ``context`` is updated with both, for the stages.
+    ``skip_bad``: a file with bad data is left out (in :attr:`Survey.failed`) instead of stopping.
     """
     sparse.select_lines(paths)
     work.folder.mkdir(parents=True, exist_ok=True)
     lines: list[SurveyLine] = []
     skipped: list[Path] = []
+    failed: list[tuple[Path, str]] = []
     for index, path in enumerate(progress(paths, desc="survey", total=len(paths), unit="line")):
         kept = work.load_soundings(Path(path))
         if kept is not None:
@@ -110,7 +115,14 @@ def build_survey(reader: Reader, sparse: SparseSource, context: RunContext, path
             log.info("%s: soundings and working copy from the work folder (resumed)", path)
             lines.append(SurveyLine(index, Path(path), work.copy_path(Path(path)), pings, dropped, soundings))
             continue
-        swath = reader.read(path)
+        try:
+            swath = reader.read(path)
+        except DataError as error:
+            if not skip_bad:
+                raise
+            log.warning("%s; the line is skipped (on_error: skip)", error)
+            failed.append((Path(path), str(error)))
+            continue
         if context.crs is None:
             context.crs = auto_crs(swath.x, swath.y, swath.crs)
             log.info("output CRS: %s (%s)", context.crs.to_string(), context.crs.name)
@@ -130,9 +142,9 @@ def build_survey(reader: Reader, sparse: SparseSource, context: RunContext, path
         lines.append(SurveyLine(index, Path(path), copy, swath.n_pings, dropped, soundings))
     all_soundings = concat_soundings([line.soundings for line in lines])
     log.info("%d soundings from %d lines", all_soundings.count, len(lines))
-    if context.crs is None:
-        raise RuntimeError("no line was read")  # paths is never empty here
-    return Survey(context.crs, context.aoi, tuple(lines), tuple(skipped), all_soundings)
+    if context.crs is None:  # every file failed (on_error: skip), so the CRS was never resolved
+        raise DataError(f"no line could be read ({len(failed)} skipped for bad data)")
+    return Survey(context.crs, context.aoi, tuple(lines), tuple(skipped), all_soundings, tuple(failed))
 
 
 def may_touch(swath: Swath, aoi: BaseGeometry) -> bool:

@@ -6,11 +6,11 @@ with a sha256 that is checked on every load, and to how they were trained.
 
 from __future__ import annotations
 
-import hashlib
 import json
 from pathlib import Path
 from typing import Any
 
+from sssbathy.digests import sha256_of
 from sssbathy.errors import ConfigError, DataFileError
 
 WEIGHTS_DIR = Path(__file__).resolve().parent
@@ -38,7 +38,7 @@ def verify_builtin(name: str) -> None:
     for path, expected in builtin_members(name):
         if not path.is_file():
             raise DataFileError(f"{path}: shipped weights file missing (reinstall sssbathy)")
-        digest = hashlib.sha256(path.read_bytes()).hexdigest()
+        digest = sha256_of(path)
         if digest != expected:
             raise DataFileError(f"{path}: weights sha256 {digest[:12]}... does not match the registered {expected[:12]}...")
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 from dataclasses import replace
 from pathlib import Path
 
@@ -10,9 +11,10 @@ import pytest
 import rasterio
 import yaml
 
+from sssbathy.errors import ConfigError, DataError
 from sssbathy.pipeline import load_pipeline
 from sssbathy.pipeline.config import StageSpec
-from sssbathy.pipeline.executors import Execution
+from sssbathy.pipeline.executors import Execution, resolve_auto
 from sssbathy.pipeline.runner import run_pipeline
 from sssbathy.readers.xtf import XtfReader
 from sssbathy.sim.settings import resolve_settings
@@ -137,3 +139,41 @@ def test_a_stopped_run_resumes_without_recomputing_its_finished_lines(six_lines:
     np.testing.assert_array_equal(resumed.grid.confidence, plain.confidence)
     assert [line["file"] for line in resumed.lines] == [line["file"] for line in run_pipeline(pipeline).lines]
     assert not (six_lines.parent / ".sssbathy-work").exists()
+
+
+def test_a_bad_line_stops_the_run_by_default_and_is_skipped_with_on_error_skip(six_lines: Path, tmp_path: Path) -> None:
+    folder = tmp_path / "lines"
+    shutil.copytree(six_lines.parent / "sim" / "lines", folder)
+    bad = folder / "line_002.xtf"
+    bad.write_bytes(bad.read_bytes()[:1000])  # cut short: the header and part of a ping
+    text = six_lines.read_text().replace("sim/lines/*.xtf", str(folder / "*.xtf"))
+    (tmp_path / "p.yaml").write_text(text)
+    pipeline = load_pipeline(tmp_path / "p.yaml", overrides=["estimator.type=estimators.flat"])
+    with pytest.raises(DataError, match="line_002.xtf"):
+        run_pipeline(pipeline, Execution(executor="local"))
+    summary = run_pipeline(pipeline, Execution(executor="processes", workers=2, on_error="skip"))
+    assert [path.name for path, _ in summary.failed_lines] == ["line_002.xtf"]
+    assert len(summary.lines) == 5 and summary.grid is not None
+
+
+def test_auto_takes_worker_processes_only_for_surveys_worth_starting_them() -> None:
+    assert resolve_auto("auto", 2, lines=5) == "processes"
+    assert resolve_auto("auto", 2, lines=4) == "local"  # two lines per core or fewer
+    assert resolve_auto("auto", 1, lines=100) == "local"  # one core
+    assert resolve_auto("dask", 2, lines=1) == "dask"
+
+
+def test_the_execution_block_is_validated_with_the_pipeline(six_lines: Path, tmp_path: Path) -> None:
+    doc = yaml.safe_load(six_lines.read_text())
+    doc["reader"]["options"]["paths"] = [str(six_lines.parent / "sim" / "lines" / "*.xtf")]
+    doc["execution"] = {"executor": "cluster", "workers": 0, "schedular": "tcp://x:1"}
+    (tmp_path / "p.yaml").write_text(yaml.safe_dump(doc))
+    with pytest.raises(ConfigError) as raised:
+        load_pipeline(tmp_path / "p.yaml")
+    text = str(raised.value)
+    assert "execution.executor" in text and "execution.workers" in text
+    assert "execution.schedular: unknown key (did you mean 'scheduler'?)" in text
+    doc["execution"] = {"executor": "processes", "workers": 2, "work_dir": "work"}
+    (tmp_path / "p.yaml").write_text(yaml.safe_dump(doc))
+    execution = load_pipeline(tmp_path / "p.yaml").execution
+    assert execution.executor == "processes" and execution.workers == 2 and execution.work_dir == tmp_path / "work"
