@@ -212,6 +212,10 @@ class DaskExecutor(Executor):
     def __init__(self, address: str | None, workers: int) -> None:
         from dask.distributed import Client, LocalCluster  # noqa: PLC0415 (only for this executor)
 
+        # dask configures its own loggers at info level: here they give warnings and errors (only
+        # errors with -q), and their info lines with -vv.
+        level = logging.getLogger("sssbathy").getEffectiveLevel()
+        logging.getLogger("distributed").setLevel(logging.INFO if level <= logging.DEBUG else max(level, logging.WARNING))
         self.workers = workers
         self._cluster = None
         if address:
