@@ -145,7 +145,8 @@ def main() -> None:
         for label, r in runs.items():
             worker = f"{r['worker_peak_mb']:.0f} MB" if "worker_peak_mb" in r else "-"
             parts.append(f"| {label} | {r['survey_s']:.0f} s | {r['seconds']:.1f} s | {r['real_time_factor']:.1f}x | {r['peak_mb']:.0f} MB | {worker} |")
-        parts += ["", "Target for `processes`: 45x real time.", ""]
+        parts += ["", "Target for `processes`: 45x real time. The run's own peak is the final grid, assembled densely (it",
+                  "grows with the surveyed area); a worker's is one line and the network (the same for twice the lines).", ""]
     parts += [f"Ablation run time: {results['seconds'] / 60:.1f} min (`python -m benchmarks.ablation --weights {results['weights']}`)."]
     (DOCS / "results.md").write_text("\n".join(parts) + "\n")
     print("wrote", DOCS / "results.md")
