@@ -171,32 +171,32 @@ class ProcessExecutor(Executor):
         return self._pool
 
     def map(self, fn: Callable[[S, T], R], shared: S, items: Sequence[T]) -> Iterator[R]:
+        todo: deque[int] = deque(range(len(items)))  # positions not yet submitted, in order
         pending: deque[tuple[int, Future]] = deque()
-        broke: dict[int, int] = {}  # item position -> worker deaths while it was in flight
-        next_item = 0
-        while next_item < len(items) or pending:
-            while next_item < len(items) and len(pending) < IN_FLIGHT_PER_WORKER * self.workers:
-                pending.append((next_item, self._pool_for(shared).submit(_run_in_worker, fn, items[next_item])))
-                next_item += 1
-            position, future = pending.popleft()
+        deaths: dict[int, int] = {}  # item position -> worker deaths while it was in flight
+        while todo or pending:
             try:
-                yield future.result()
+                while todo and len(pending) < IN_FLIGHT_PER_WORKER * self.workers:
+                    pending.append((todo[0], self._pool_for(shared).submit(_run_in_worker, fn, items[todo[0]])))
+                    todo.popleft()
+                result = pending[0][1].result()
             except BrokenProcessPool:
-                # A worker died (killed, out of memory): every task in flight failed with it. Start
-                # new workers and run those tasks again; a task that was in flight at two deaths is
-                # taken to be the cause.
-                again = [position] + [p for p, _ in pending]
-                for p in again:
-                    broke[p] = broke.get(p, 0) + 1
-                if broke[position] >= 2:
-                    raise DataError(f"line {position + 1} of the survey: worker processes died twice while running it "
-                                    "(out of memory, or killed)") from None
+                # A worker died (killed, out of memory): every task in flight failed with it, and
+                # the pool says so on the next result or submission. New workers run those tasks
+                # again; a task that was in flight at two deaths is taken to be the cause.
+                again = [position for position, _ in pending]
+                for position in again:
+                    deaths[position] = deaths.get(position, 0) + 1
+                if again and deaths[again[0]] >= 2:
+                    what = getattr(items[again[0]], "path", f"task {again[0] + 1}")  # a SurveyLine names its file
+                    raise DataError(f"{what}: worker processes died twice while running it (out of memory, or killed)") from None
                 log.warning("a worker process died; starting new ones and running %d line(s) again", len(again))
                 self.close()
-                self._shared = None
                 pending.clear()
-                for p in again:
-                    pending.append((p, self._pool_for(shared).submit(_run_in_worker, fn, items[p])))
+                todo.extendleft(reversed(again))
+                continue
+            pending.popleft()
+            yield result
 
     def close(self) -> None:
         if self._pool is not None:
