@@ -9,6 +9,7 @@ import os
 import signal
 from pathlib import Path
 
+from sssbathy.errors import DataError
 from sssbathy.estimators.flat import FlatEstimator, FlatOptions
 from sssbathy.options import option
 from sssbathy.products import DepthEstimate, SparseDepth
@@ -56,4 +57,21 @@ class StoppingEstimator(FlatEstimator):
             raise KeyboardInterrupt
         with open(self.options.estimated, "a") as log:
             log.write(name + "\n")
+        return super().estimate(swath, sparse)
+
+
+class FailingOptions(FlatOptions):
+    line_name: str = option(..., description="file name of the line whose data is bad")
+
+
+class FailingEstimator(FlatEstimator):
+    """``estimators.flat`` that finds the data of ``line_name`` bad (a DataError, as a corrupt line gives)."""
+
+    name = "estimators.failing"
+    Options = FailingOptions
+    options: FailingOptions
+
+    def estimate(self, swath: Swath, sparse: SparseDepth) -> DepthEstimate:
+        if Path(swath.source).name == self.options.line_name:
+            raise DataError(f"{swath.source}: bad data in ping 7")
         return super().estimate(swath, sparse)

@@ -20,7 +20,7 @@ from sssbathy.readers.xtf import XtfReader
 from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import simulate_survey
 from sssbathy.survey_check import SurveyCheck
-from tests.pipeline.dying import DyingEstimator, StoppingEstimator
+from tests.pipeline.dying import DyingEstimator, FailingEstimator, StoppingEstimator
 
 RASTERS = ("depth", "uncertainty", "confidence", "count")
 
@@ -177,3 +177,13 @@ def test_the_execution_block_is_validated_with_the_pipeline(six_lines: Path, tmp
     (tmp_path / "p.yaml").write_text(yaml.safe_dump(doc))
     execution = load_pipeline(tmp_path / "p.yaml").execution
     assert execution.executor == "processes" and execution.workers == 2 and execution.work_dir == tmp_path / "work"
+
+
+def test_a_line_whose_data_fails_in_the_line_phase_is_skipped_with_on_error_skip(six_lines: Path, tmp_path: Path) -> None:
+    pipeline = load_pipeline(six_lines, out_dir=tmp_path, overrides=["estimator.type=estimators.flat"])
+    failing = replace(pipeline, estimator=StageSpec("estimator", FailingEstimator, FailingEstimator.Options(line_name="line_004.xtf")))
+    with pytest.raises(DataError, match="line_004.xtf: bad data in ping 7"):
+        run_pipeline(failing, Execution(executor="local"))
+    summary = run_pipeline(failing, Execution(executor="local", on_error="skip"))
+    assert [(path.name, message.endswith("bad data in ping 7")) for path, message in summary.failed_lines] == [("line_004.xtf", True)]
+    assert [Path(line["file"]).name for line in summary.lines] == [f"line_00{i}.xtf" for i in (0, 1, 2, 3, 5)]
