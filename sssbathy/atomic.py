@@ -59,14 +59,15 @@ def remove_stale_parts(target: Path) -> list[Path]:
     removed = []
     for part in target.parent.glob(f".{glob.escape(target.stem)}.*.part{glob.escape(target.suffix)}"):
         pid_text = part.name[len(target.stem) + 2:].split(".", 1)[0]
-        if pid_text.isdigit() and not _process_exists(int(pid_text)):
+        if pid_text.isdigit() and not process_exists(int(pid_text)):
             with contextlib.suppress(OSError):
                 part.unlink()
                 removed.append(part)
     return removed
 
 
-def _process_exists(pid: int) -> bool:
+def process_exists(pid: int) -> bool:
+    """Whether a process with this id is running (ours or anyone's)."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:

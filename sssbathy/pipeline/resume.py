@@ -21,6 +21,9 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
+import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -30,8 +33,9 @@ import shapely
 from pyproj import CRS
 
 from sssbathy import __version__
-from sssbathy.atomic import atomic_path
+from sssbathy.atomic import atomic_path, process_exists
 from sssbathy.digests import sha256_of
+from sssbathy.errors import DataError
 from sssbathy.products import DepthEstimate, LineProduct, PlacedPoints, Soundings, SparseImage
 from sssbathy.survey_check import LineCheckSums
 
@@ -46,6 +50,35 @@ def settings_digest(settings: dict[str, Any]) -> str:
     relevant = {key: value for key, value in settings.items() if key != "execution"}
     text = json.dumps({"settings": relevant, "sssbathy": __version__, "cache": CACHE_VERSION}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+LOCK_NAME = "run.lock"
+
+
+@contextmanager
+def one_run_at_a_time(folder: Path) -> Iterator[None]:
+    """Hold ``folder`` for this run: a second run with the same work folder (the same pipeline
+    started twice) would overwrite the working copies the first reads and write the same outputs,
+    so it is refused, naming the process that holds it. A lock left by a process that no longer
+    exists (killed) is taken over."""
+    lock = folder / LOCK_NAME
+    for _ in range(2):
+        try:
+            descriptor = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            holder = lock.read_text().strip() if lock.is_file() else ""
+            if holder.isdigit() and int(holder) != os.getpid() and process_exists(int(holder)):
+                raise DataError(f"{folder}: another sssbathy run (process {holder}) is using this work folder; wait "
+                                "for it to finish, or give this run its own --work folder") from None
+            lock.unlink(missing_ok=True)  # its run was killed
+            continue
+        with os.fdopen(descriptor, "w") as handle:
+            handle.write(str(os.getpid()))
+        break
+    try:
+        yield
+    finally:
+        lock.unlink(missing_ok=True)
 
 
 class WorkFolder:

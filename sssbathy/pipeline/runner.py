@@ -32,7 +32,7 @@ from sssbathy.errors import DataError
 from sssbathy.pipeline.config import Pipeline
 from sssbathy.pipeline.executors import Execution, Executor, make_executor, resolve_auto
 from sssbathy.pipeline.lines import LineFailure, LineResult, LineStages, reference_line, run_line, run_line_or_failure, takes_lines
-from sssbathy.pipeline.resume import WorkFolder
+from sssbathy.pipeline.resume import WorkFolder, one_run_at_a_time
 from sssbathy.pipeline.survey import build_survey
 from sssbathy.products import RunSummary
 from sssbathy.progress import Meter
@@ -67,7 +67,7 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
         raise DataError(f"{pipeline.path}: the reader matched no files")
     started = time.perf_counter()
     try:
-        with _work_folder(pipeline, execution) as folder:
+        with _work_folder(pipeline, execution) as folder, one_run_at_a_time(folder):
             work = WorkFolder(folder, pipeline.settings, execution.resume)
             survey = build_survey(reader, sparse, context, paths, work, lambda crs: _aoi_in(pipeline, crs),
                                   skip_bad=execution.on_error == "skip")

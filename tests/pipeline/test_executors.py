@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+import subprocess
 from dataclasses import replace
 from pathlib import Path
 
@@ -187,3 +188,21 @@ def test_a_line_whose_data_fails_in_the_line_phase_is_skipped_with_on_error_skip
     summary = run_pipeline(failing, Execution(executor="local", on_error="skip"))
     assert [(path.name, message.endswith("bad data in ping 7")) for path, message in summary.failed_lines] == [("line_004.xtf", True)]
     assert [Path(line["file"]).name for line in summary.lines] == [f"line_00{i}.xtf" for i in (0, 1, 2, 3, 5)]
+
+
+def test_a_second_run_of_the_same_pipeline_is_refused_while_the_first_runs(six_lines: Path, tmp_path: Path) -> None:
+    """Both would share the work folder (the first would remove it under the second) and the outputs."""
+    pipeline = load_pipeline(six_lines, out_dir=tmp_path, overrides=["estimator.type=estimators.flat"])
+    work = tmp_path / "work"
+    work.mkdir()
+    running = subprocess.Popen(["sleep", "60"])  # stands for the first run
+    try:
+        (work / "run.lock").write_text(str(running.pid))
+        with pytest.raises(DataError, match=f"another sssbathy run \\(process {running.pid}\\) is using this work folder"):
+            run_pipeline(pipeline, Execution(executor="local", work_dir=work))
+    finally:
+        running.kill()
+        running.wait()
+    # The first run was killed: its lock is taken over, and released at the end.
+    assert run_pipeline(pipeline, Execution(executor="local", work_dir=work)).grid is not None
+    assert not (work / "run.lock").exists()
