@@ -57,7 +57,8 @@ class Execution(StageOptions):
         None, description="worker processes for 'processes' and a dask LocalCluster (none: one per core)", unit="workers",
         ge=1, le=1024)
     scheduler: str | None = option(
-        None, description="address of a running dask scheduler (tcp://host:8786); none starts a LocalCluster")
+        None, description="address of a running dask scheduler (tcp://host:8786; with executor auto it means dask); "
+        "none starts a LocalCluster")
     work_dir: Path | None = option(
         None, description="folder for the lines' working copies and finished lines, kept after the run (on a cluster: "
         "storage every worker sees); none: .sssbathy-work beside the pipeline, removed when the run succeeds")

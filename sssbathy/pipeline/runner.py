@@ -85,7 +85,8 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
             fuser = stages.new_fuser()
             check = _survey_check(pipeline, stages, context) if check_on else None
             lines_started = time.perf_counter()
-            chosen = resolve_auto(execution.executor, execution.workers, len(survey.lines))
+            chosen = "dask" if execution.scheduler and execution.executor == "auto" else \
+                resolve_auto(execution.executor, execution.workers, len(survey.lines))  # a scheduler means dask
             with make_executor(chosen, execution.workers, execution.scheduler) as executor:
                 if executor.name != "local":
                     log.info("lines on %s (%s workers)", executor.name, getattr(executor, "workers", "?"))
