@@ -127,19 +127,27 @@ class LineProduct:
         if self.points_placed < 0:
             self.points_placed = self.points.count
 
+    @classmethod
+    def record(cls, index: int, swath: Swath, soundings: Soundings, points: PlacedPoints, footprint: BaseGeometry,
+               points_placed: int) -> LineProduct:
+        """A product without per-pixel arrays (the waterfall, sparse image and estimate have shape
+        ``(pings, 0)``): navigation, soundings, the points a writer keeps, footprint and
+        ``points_placed``. What a writer takes of a line, small enough to send from a worker
+        process or keep in a run's work folder."""
+        empty = np.zeros((swath.n_pings, 0), np.float32)
+        navigation = replace(swath, port=empty, starboard=empty)
+        return cls(index, navigation, soundings, SparseImage.empty(navigation), DepthEstimate(empty, empty, empty, empty),
+                   points, footprint, points_placed)
+
     def without_images(self, max_points: int = 0) -> LineProduct:
-        """The product without its per-pixel arrays (waterfall, sparse image, estimate: shape
-        ``(pings, 0)``) and with at most ``max_points`` of its points (evenly decimated), keeping
-        navigation, soundings, footprint and ``points_placed``: what a writer needs of a line,
-        small enough to send from a worker process."""
-        empty = np.zeros((self.swath.n_pings, 0), np.float32)
-        swath = replace(self.swath, port=empty, starboard=empty)
+        """This product as a :meth:`record`, with at most ``max_points`` of its points (evenly decimated)."""
         p = self.points
-        step = max(1, int(np.ceil(p.count / max_points))) if max_points > 0 else max(1, p.count + 1)
-        points = PlacedPoints(p.x[::step], p.y[::step], p.depth_m[::step], p.sigma_m[::step]) if max_points > 0 \
-            else PlacedPoints(*(np.zeros(0),) * 4)
-        return replace(self, swath=swath, sparse_image=SparseImage.empty(swath), estimate=DepthEstimate(empty, empty, empty, empty),
-                       points=points, points_placed=self.points_placed)
+        if max_points > 0:
+            step = max(1, int(np.ceil(p.count / max_points)))
+            points = PlacedPoints(p.x[::step], p.y[::step], p.depth_m[::step], p.sigma_m[::step])
+        else:
+            points = PlacedPoints(*(np.zeros(0),) * 4)
+        return LineProduct.record(self.index, self.swath, self.soundings, points, self.footprint, self.points_placed)
 
 
 @dataclass

@@ -228,10 +228,6 @@ class SurveyCheck:
     reference_fuser: Fuser | None
     _sums: LineCheckSums = field(default_factory=LineCheckSums)
 
-    def add_line(self, swath: Swath, sparse: SparseDepth, estimator: Estimator, others: list[Soundings]) -> None:
-        """Check one line here and add its sums (:func:`check_line`)."""
-        self.add_sums(check_line(swath, sparse, estimator, self.reference, others))
-
     def add_sums(self, sums: LineCheckSums) -> None:
         """Add one line's sums, checked wherever the line was processed."""
         self._sums.add(sums)

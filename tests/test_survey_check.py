@@ -25,7 +25,7 @@ from sssbathy.sparse.altimeter import AltimeterOptions, AltimeterSource
 from sssbathy.stages.base import Estimator, RunContext
 from sssbathy.estimators.sparse_interp import SparseInterpEstimator
 from sssbathy.fusers.cellwise import WeightedFuser, WeightedOptions
-from sssbathy.survey_check import FAR_FACTOR, SurveyCheck, blend_grids, hidden_rounds, reference_points, trust_weight
+from sssbathy.survey_check import FAR_FACTOR, SurveyCheck, blend_grids, check_line, hidden_rounds, reference_points, trust_weight
 from sssbathy.weights import builtin_members
 from tests.helpers import UTM33, crossing_survey, flat_swath
 
@@ -180,5 +180,6 @@ def test_a_line_without_any_sparse_depth_is_left_out_of_the_reference_map() -> N
     check = SurveyCheck("blend", SparseInterpEstimator(SparseInterpEstimator.Options(), context),
                         WeightedFuser(WeightedOptions(), context))
     sparse = SparseDepth(none, associate(swath, none))
-    check.add_line(swath, sparse, SparseInterpEstimator(SparseInterpEstimator.Options(), context), [])
+    check.add_sums(check_line(swath, sparse, SparseInterpEstimator(SparseInterpEstimator.Options(), context),
+                              check.reference, []))
     assert reference_points(swath, sparse, check.reference) is None and check.result().pixels == 0

@@ -24,7 +24,6 @@ import logging
 import os
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -36,7 +35,7 @@ from sssbathy import __version__
 from sssbathy.atomic import atomic_path, process_exists
 from sssbathy.digests import sha256_of
 from sssbathy.errors import DataError
-from sssbathy.products import DepthEstimate, LineProduct, PlacedPoints, Soundings, SparseImage
+from sssbathy.products import LineProduct, PlacedPoints, Soundings
 from sssbathy.survey_check import LineCheckSums
 
 log = logging.getLogger(__name__)
@@ -175,15 +174,12 @@ class WorkFolder:
         kinds = arrays["record_kinds"].tolist()
         if any(kinds):
             swath = line.load()
-            empty = np.zeros((swath.n_pings, 0), np.float32)
-            swath = replace(swath, port=empty, starboard=empty)
             footprint = shapely.from_wkb(arrays["footprint"].tobytes())
         for k, kind in enumerate(kinds):
             if kind == 0:
                 records.append(None)
                 continue
             x, y, depth, sigma = arrays[f"record_{k}_points"]
-            records.append(LineProduct(line.index, swath, line.soundings, SparseImage.empty(swath),
-                                       DepthEstimate(empty, empty, empty, empty), PlacedPoints(x, y, depth, sigma),
-                                       footprint, int(arrays[f"record_{k}_placed"])))
+            records.append(LineProduct.record(line.index, swath, line.soundings, PlacedPoints(x, y, depth, sigma),
+                                              footprint, int(arrays[f"record_{k}_placed"])))
         return LineResult(line.index, fused, check, records, json.loads(str(arrays["figures"])))
