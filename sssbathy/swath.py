@@ -100,8 +100,14 @@ class Swath:
             raise ValueError(
                 f"port {self.port.shape} and starboard {self.starboard.shape} must be equal 2-D arrays"
             )
+        for side in (self.port, self.starboard):
+            if side.dtype.kind not in "biuf":
+                raise ValueError(f"sidescan samples of {side.dtype}, not numbers")
         for name in PER_PING_FIELDS:
-            value = np.asarray(getattr(self, name), dtype=np.float64)
+            raw = np.asarray(getattr(self, name))
+            if raw.dtype.kind not in "biuf":  # text, complex or objects: no number a ping can be placed with
+                raise ValueError(f"{name} holds {raw.dtype} values, not numbers")
+            value = raw.astype(np.float64)
             if value.shape != (n,):
                 raise ValueError(f"{name} has shape {value.shape}, expected ({n},)")
             setattr(self, name, value)

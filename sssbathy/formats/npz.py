@@ -76,7 +76,7 @@ def load_swath(path: Path) -> Swath:
         raise DataFileError(f"{path}: not an sssbathy swath file (no format key {FORMAT_NAME!r})")
     try:
         version = int(arrays["format_version"])
-    except (KeyError, TypeError, ValueError):
+    except (KeyError, TypeError, ValueError, OverflowError):
         raise DataFileError(f"{path}: swath file without a readable format_version") from None
     if version > FORMAT_VERSION:
         raise DataFileError(f"{path}: swath format version {version} is newer than this sssbathy reads ({FORMAT_VERSION})")

@@ -77,6 +77,17 @@ def save_checkpoint(model: DepthFCN, path: Path, meta: dict[str, Any]) -> str:
     return sha256_of(path)
 
 
+def _first_line(error: BaseException) -> str:
+    """The first non-empty line of an error's text (pickle and zip errors run over several)."""
+    return next((line.strip() for line in str(error).splitlines() if line.strip()), type(error).__name__)
+
+
+def _first_problem(error: RuntimeError) -> str:
+    """The first problem torch lists when a state dict does not fit ("Error(s) in loading ...:" then one per line)."""
+    lines = [line.strip() for line in str(error).splitlines() if line.strip()]
+    return lines[1] if len(lines) > 1 else _first_line(error)
+
+
 def load_checkpoint(path: Path, expected_sha256: str | None = None, window: int | None = None,
                     bins: int | None = None) -> LoadedModel:
     """Load a checkpoint safely; DataFileError (one line, naming the file) when it does not fit."""
@@ -90,14 +101,21 @@ def load_checkpoint(path: Path, expected_sha256: str | None = None, window: int 
         meta = json.loads(blob["meta"])
         state = blob["state_dict"]
     except Exception as error:  # pickle, zip and key errors all mean "not our checkpoint"
-        raise DataFileError(f"{path}: not an sssbathy checkpoint ({type(error).__name__}: {error})") from error
+        raise DataFileError(f"{path}: not an sssbathy checkpoint ({type(error).__name__}: {_first_line(error)})") from error
     if not isinstance(meta, dict):
         raise DataFileError(f"{path}: checkpoint metadata is not a mapping")
+    if not isinstance(state, dict):
+        raise DataFileError(f"{path}: checkpoint state_dict is not a mapping")
     if meta.get("format") != FORMAT:
         raise DataFileError(f"{path}: not an sssbathy FCN checkpoint (format {meta.get('format')!r})")
-    if meta.get("format_version", 0) > FORMAT_VERSION:
-        raise DataFileError(f"{path}: checkpoint format {meta['format_version']} is newer than this sssbathy reads")
-    if meta.get("inputs") != INPUTS or meta.get("architecture", {}).get("in_channels") != IN_CHANNELS:
+    version = meta.get("format_version", 0)
+    if type(version) is not int:  # noqa: E721 - bool is an int to isinstance, and true is no version
+        raise DataFileError(f"{path}: checkpoint format_version {version!r} is not a whole number")
+    if version > FORMAT_VERSION:
+        raise DataFileError(f"{path}: checkpoint format {version} is newer than this sssbathy reads")
+    if not isinstance(meta.get("architecture"), dict):
+        raise DataFileError(f"{path}: checkpoint metadata architecture is not a mapping (got {meta.get('architecture')!r})")
+    if meta.get("inputs") != INPUTS or meta["architecture"].get("in_channels") != IN_CHANNELS:
         raise DataFileError(f"{path}: checkpoint expects inputs {meta.get('inputs')!r}, this pipeline makes {INPUTS!r}")
     if meta.get("output") != OUTPUT_MEANING:
         raise DataFileError(f"{path}: checkpoint output is {meta.get('output')!r}, expected {OUTPUT_MEANING!r}")
@@ -117,6 +135,6 @@ def load_checkpoint(path: Path, expected_sha256: str | None = None, window: int 
     try:
         model.load_state_dict(state, strict=True)
     except RuntimeError as error:
-        raise DataFileError(f"{path}: weights do not fit the architecture in their metadata ({error})") from error
+        raise DataFileError(f"{path}: weights do not fit the architecture in their metadata ({_first_problem(error)})") from error
     model.eval()
     return LoadedModel(model, meta, path, digest)

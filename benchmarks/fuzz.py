@@ -1,0 +1,210 @@
+"""The long fuzz run: mutated XTF, npz, pipeline and checkpoint inputs, each in its own process.
+
+    python -m benchmarks.fuzz [--xtf 100000] [--others 10000] [--seed 0] [--workers 2]
+        [--timeout 60] [--out docs/results/fuzz.md] [--found found.json]
+
+Every input is the shipped example (the Iver2 XTF line, that line as an npz, examples/fcn.yaml,
+the first shipped weights) with one to four mutations (tests/fuzz/mutations.py) and goes through
+the code a user's file meets first (tests/fuzz/targets.py). Each runs in a process forked for it,
+so that a crash, a hang (killed after ``--timeout`` s) or a memory blow-up (an address-space limit
+of 6 GB) is counted against that input alone. XTF mutations fall mostly on the packet and channel
+headers, where a changed value still parses. Prints, per target: inputs, accepted, refused with
+one line, bugs (tracebacks, pings lost without a count), hangs, and the largest peak memory of a
+child; the inputs that found bugs are written to ``--found`` as recipes for tests/fuzz/corpus.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import random
+import re
+import resource
+import select
+import signal
+import sys
+import tempfile
+import time
+import traceback
+from pathlib import Path
+
+from tests.fuzz import mutations as m
+from tests.fuzz import targets as t
+
+MEMORY_LIMIT_BYTES = 6 * 1024**3
+
+
+class Inputs:
+    """Makes input ``i`` of each target, deterministically from the seed."""
+
+    def __init__(self, seed: int, work: Path) -> None:
+        self.seed = seed
+        self.xtf = t.EXAMPLE_XTF.read_bytes()
+        self.packets = t.packet_starts(self.xtf)
+        self.npz = t.npz_arrays(t.example_npz(work / "example.npz"))
+        self.pipeline_text = t.EXAMPLE_PIPELINE.read_text()
+        self.pipeline_path = t.pipeline_folder(work / "pipeline")
+        self.meta, self.state = t.checkpoint_parts(t.example_checkpoint())
+
+    def recipe(self, target: str, i: int) -> list:
+        rng = random.Random(f"{self.seed}-{target}-{i}")
+        if target == "xtf":
+            out = []
+            for _ in range(rng.randint(1, 4)):
+                where = rng.random()
+                if where < 0.7:  # a packet's headers: 256-byte ping header and two 64-byte channel headers
+                    position = rng.choice(self.packets) + rng.randrange(256 + 2 * 64)
+                elif where < 0.8:
+                    position = rng.randrange(1024)
+                else:
+                    position = rng.randrange(len(self.xtf))
+                out.append(m.random_mutations(rng, 1, (position / len(self.xtf), (position + 0.5) / len(self.xtf)))[0])
+            return out
+        if target == "npz":
+            return m.random_array_mutations(rng)
+        if target == "pipeline":
+            return m.random_text_mutations(rng)
+        return m.random_meta_mutations(rng)
+
+    def write(self, target: str, recipe: list, folder: Path) -> tuple[Path, object]:
+        """The input file and the function that checks it."""
+        if target == "xtf":
+            path = folder / "input.xtf"
+            path.write_bytes(m.apply_all(self.xtf, recipe))
+            return path, t.read_xtf
+        if target == "npz":
+            arrays = self.npz
+            for mutation in recipe:
+                arrays = mutation.apply(arrays)
+            path = folder / "input.npz"
+            t.write_npz(arrays, path)
+            return path, t.read_npz
+        if target == "pipeline":
+            text = self.pipeline_text
+            for mutation in recipe:
+                text = mutation.apply(text)
+            self.pipeline_path.write_bytes(m.encode_text(text))
+            return self.pipeline_path, t.load_pipeline_file
+        meta, state = self.meta, self.state
+        for mutation in recipe:
+            meta, state = mutation.apply(meta, state)
+        path = folder / "input.pt"
+        t.write_checkpoint(meta, state, path)
+        return path, t.load_weights
+
+
+def child(inputs: Inputs, target: str, i: int, folder: Path, pipe: int) -> None:
+    """Run one input and write its result to ``pipe`` (in the forked process)."""
+    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT_BYTES, MEMORY_LIMIT_BYTES))
+    result: dict = {"target": target, "i": i}
+    try:
+        recipe = inputs.recipe(target, i)
+        result["recipe"] = [dataclasses.asdict(x) | {"type": type(x).__name__} for x in recipe]
+        path, check = inputs.write(target, recipe, folder)
+        outcome = check(path)
+        result.update(status=outcome.status, message=outcome.message)
+    except BaseException as error:  # noqa: BLE001 - every escape is what is being counted
+        result.update(status="bug", message=f"{type(error).__name__}: {str(error)[:300]}",
+                      where=traceback.format_exc().strip().splitlines()[-3:])
+    result["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    os.write(pipe, json.dumps(result).encode())
+    os._exit(0)
+
+
+def run(inputs: Inputs, jobs: list[tuple[str, int]], workers: int, timeout: float, root: Path) -> list[dict]:
+    results, running = [], {}
+    pending = list(reversed(jobs))
+    while pending or running:
+        while pending and len(running) < workers:
+            target, i = pending.pop()
+            folder = root / f"w{len(running)}-{i}"
+            folder.mkdir(exist_ok=True)
+            read, write = os.pipe()
+            pid = os.fork()
+            if pid == 0:
+                os.close(read)
+                child(inputs, target, i, folder, write)
+            os.close(write)
+            running[read] = (pid, target, i, time.monotonic(), folder, bytearray())
+        ready, _, _ = select.select(list(running), [], [], 1.0)
+        now = time.monotonic()
+        for fd in list(running):
+            pid, target, i, started, folder, buffer = running[fd]
+            if fd in ready:
+                chunk = os.read(fd, 1 << 16)
+                if chunk:
+                    buffer.extend(chunk)
+                    continue
+            elif now - started <= timeout:
+                continue
+            else:
+                os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+            os.close(fd)
+            del running[fd]
+            try:
+                result = json.loads(buffer.decode())
+            except ValueError:
+                result = {"target": target, "i": i, "status": "hang" if now - started > timeout else "bug",
+                          "message": "killed after the time limit" if now - started > timeout else "the process died"}
+            result["seconds"] = round(now - started, 3)
+            results.append(result)
+            for leftover in folder.glob("*"):
+                if leftover.is_file() or leftover.is_symlink():
+                    leftover.unlink()
+    return results
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--xtf", type=int, default=100_000)
+    parser.add_argument("--others", type=int, default=10_000, help="inputs of each of npz, pipeline and checkpoint")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--timeout", type=float, default=60.0)
+    parser.add_argument("--out", type=Path, default=None, help="also write the report here (markdown)")
+    parser.add_argument("--found", type=Path, default=None, help="write the inputs that found bugs here (JSON recipes)")
+    args = parser.parse_args()
+    import logging
+
+    logging.disable(logging.CRITICAL)  # the children's warnings about dropped pings are what is being tested, not shown
+    import sssbathy.nn.checkpoint  # noqa: F401 - imported once, before the forks
+    import sssbathy.pipeline  # noqa: F401
+    import sssbathy.readers  # noqa: F401
+
+    started = time.perf_counter()
+    with tempfile.TemporaryDirectory(dir="/dev/shm" if Path("/dev/shm").is_dir() else None) as tmp:
+        inputs = Inputs(args.seed, Path(tmp))
+        jobs = [("xtf", i) for i in range(args.xtf)]
+        jobs += [(target, i) for target in ("npz", "pipeline", "checkpoint") for i in range(args.others)]
+        results = run(inputs, jobs, args.workers, args.timeout, Path(tmp))
+    minutes = (time.perf_counter() - started) / 60
+    lines = ["| target | inputs | accepted | refused (one line) | bugs | hangs | slowest (s) | peak memory (MB) |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for target in ("xtf", "npz", "pipeline", "checkpoint"):
+        mine = [r for r in results if r["target"] == target]
+        if not mine:
+            continue
+        count = {s: sum(r["status"] == s for r in mine) for s in ("ok", "refused", "bug", "hang")}
+        lines.append(f"| {target} | {len(mine)} | {count['ok']} | {count['refused']} | {count['bug']} | {count['hang']} | "
+                     f"{max(r['seconds'] for r in mine):.1f} | {max(r.get('peak_mb', 0) for r in mine):.0f} |")
+    bugs = [r for r in results if r["status"] in ("bug", "hang")]
+    signatures: dict[str, int] = {}
+    for r in bugs:
+        key = f"{r['target']}: {re.sub(r'/[^ :]*/input[.][a-z]+', 'INPUT', r['message'])[:120]}"
+        signatures[key] = signatures.get(key, 0) + 1
+    report = [f"`python -m benchmarks.fuzz --xtf {args.xtf} --others {args.others} --seed {args.seed}`: "
+              f"{len(results)} inputs in {minutes:.1f} min ({args.workers} workers)", "", *lines, ""]
+    report += [f"- {n} x {key}" for key, n in sorted(signatures.items(), key=lambda kv: -kv[1])] or ["No bugs or hangs."]
+    print("\n".join(report))
+    if args.out:
+        args.out.write_text("# The long fuzz run\n\n" + "\n".join(report) + "\n")
+    if args.found:
+        args.found.write_text(json.dumps(bugs, indent=1))
+    sys.exit(1 if bugs else 0)
+
+
+if __name__ == "__main__":
+    main()
