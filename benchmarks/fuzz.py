@@ -1,10 +1,11 @@
 """The long fuzz run: mutated XTF, npz, pipeline and checkpoint inputs, each in its own process.
 
     python -m benchmarks.fuzz [--xtf 100000] [--others 10000] [--seed 0] [--workers 2]
-        [--timeout 60] [--out docs/results/fuzz.md] [--found found.json]
+        [--runs 2000] [--timeout 60] [--out docs/results/fuzz.md] [--found found.json]
 
 Every input is the shipped example (the Iver2 XTF line, that line as an npz, examples/fcn.yaml,
-the first shipped weights) with one to four mutations (tests/fuzz/mutations.py) and goes through
+the first shipped weights) with one to four mutations (``--runs`` of the XTF files also go through a
+whole ``sssbathy run``, flat-seabed estimator and one GeoTIFF) (tests/fuzz/mutations.py) and goes through
 the code a user's file meets first (tests/fuzz/targets.py). Each runs in a process forked for it,
 so that a crash, a hang (killed after ``--timeout`` s) or a memory blow-up (an address-space limit
 of 6 GB) is counted against that input alone. XTF mutations fall mostly on the packet and channel
@@ -50,7 +51,7 @@ class Inputs:
 
     def recipe(self, target: str, i: int) -> list:
         rng = random.Random(f"{self.seed}-{target}-{i}")
-        if target == "xtf":
+        if target in ("xtf", "run"):
             out = []
             for _ in range(rng.randint(1, 4)):
                 where = rng.random()
@@ -70,10 +71,10 @@ class Inputs:
 
     def write(self, target: str, recipe: list, folder: Path) -> tuple[Path, object]:
         """The input file and the function that checks it."""
-        if target == "xtf":
+        if target in ("xtf", "run"):
             path = folder / "input.xtf"
             path.write_bytes(m.apply_all(self.xtf, recipe))
-            return path, t.read_xtf
+            return path, t.read_xtf if target == "xtf" else t.run_xtf
         if target == "npz":
             arrays = self.npz
             for mutation in recipe:
@@ -160,6 +161,7 @@ def run(inputs: Inputs, jobs: list[tuple[str, int]], workers: int, timeout: floa
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--xtf", type=int, default=100_000)
+    parser.add_argument("--runs", type=int, default=2_000, help="mutated XTF files through a whole run")
     parser.add_argument("--others", type=int, default=10_000, help="inputs of each of npz, pipeline and checkpoint")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=2)
@@ -173,17 +175,18 @@ def main() -> None:
     import sssbathy.nn.checkpoint  # noqa: F401 - imported once, before the forks
     import sssbathy.pipeline  # noqa: F401
     import sssbathy.readers  # noqa: F401
+    import sssbathy.pipeline.runner  # noqa: F401
 
     started = time.perf_counter()
     with tempfile.TemporaryDirectory(dir="/dev/shm" if Path("/dev/shm").is_dir() else None) as tmp:
         inputs = Inputs(args.seed, Path(tmp))
-        jobs = [("xtf", i) for i in range(args.xtf)]
+        jobs = [("xtf", i) for i in range(args.xtf)] + [("run", i) for i in range(args.runs)]
         jobs += [(target, i) for target in ("npz", "pipeline", "checkpoint") for i in range(args.others)]
         results = run(inputs, jobs, args.workers, args.timeout, Path(tmp))
     minutes = (time.perf_counter() - started) / 60
     lines = ["| target | inputs | accepted | refused (one line) | bugs | hangs | slowest (s) | peak memory (MB) |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for target in ("xtf", "npz", "pipeline", "checkpoint"):
+    for target in ("xtf", "run", "npz", "pipeline", "checkpoint"):
         mine = [r for r in results if r["target"] == target]
         if not mine:
             continue
@@ -195,7 +198,7 @@ def main() -> None:
     for r in bugs:
         key = f"{r['target']}: {re.sub(r'/[^ :]*/input[.][a-z]+', 'INPUT', r['message'])[:120]}"
         signatures[key] = signatures.get(key, 0) + 1
-    report = [f"`python -m benchmarks.fuzz --xtf {args.xtf} --others {args.others} --seed {args.seed}`: "
+    report = [f"`python -m benchmarks.fuzz --xtf {args.xtf} --runs {args.runs} --others {args.others} --seed {args.seed}`: "
               f"{len(results)} inputs in {minutes:.1f} min ({args.workers} workers)", "", *lines, ""]
     report += [f"- {n} x {key}" for key, n in sorted(signatures.items(), key=lambda kv: -kv[1])] or ["No bugs or hangs."]
     print("\n".join(report))

@@ -23,6 +23,10 @@ from pathlib import Path
 import numpy as np
 from pyproj import CRS, Transformer
 
+from sssbathy.errors import DataFileError
+
+log = logging.getLogger(__name__)
+
 NO_FIX_SHARE_TO_WARN = 0.01
 """Pings without a navigation fix (zero position) are routine at the start of a recording: a reader
 that drops up to this share of a line's pings for that says so at info level (it is in ``sssbathy
@@ -189,3 +193,36 @@ def interpolate_held_positions(time_s: np.ndarray, x: np.ndarray, y: np.ndarray)
     xi[held] = np.interp(time_s[held], time_s[fix_idx], x[fix_idx])
     yi[held] = np.interp(time_s[held], time_s[fix_idx], y[fix_idx])
     return xi, yi, int(held.sum())
+
+
+# Per-ping values a ping cannot be placed without: it is dropped (and counted) when one is not finite.
+NEEDED_FINITE = ("time_s", "x", "y", "heading_deg", "pitch_deg", "sensor_depth_m", "slant_range_m", "sound_speed_mps")
+
+
+def drop_unusable_pings(swath: Swath, path: Path) -> Swath:
+    """``swath`` without the pings whose position, time, attitude or range is not finite (or range not
+    positive), with their count per reason logged and added to ``dropped_pings``, and in time order;
+    DataFileError when no ping is left. Every reader's swath passes through this, so that a line
+    reads the same from its file as from the npz working copy the survey phase keeps of it."""
+    keep = np.ones(swath.n_pings, bool)
+    reasons: dict[str, int] = {}
+    for name in NEEDED_FINITE:
+        bad = ~np.isfinite(getattr(swath, name))
+        if name == "slant_range_m":
+            bad |= ~(getattr(swath, name) > 0)
+        if bad.any():
+            reasons[f"{name} not finite" + (" or not positive" if name == "slant_range_m" else "")] = int(bad.sum())
+            keep &= ~bad
+    if not keep.any():
+        raise DataFileError(f"{path}: no usable ping ({describe_dropped(reasons)})")
+    if not keep.all():
+        dropped = int((~keep).sum())
+        log.log(dropped_log_level(dropped, swath.n_pings), "%s: dropped %d of %d pings: %s", path, dropped, swath.n_pings,
+                describe_dropped(reasons))
+        earlier = dict(swath.dropped_pings)  # what the reader dropped before: both counts are kept
+        swath = swath.subset(keep)
+        swath.dropped_pings = {**earlier, **reasons}
+    if np.any(np.diff(swath.time_s) < 0):  # geometry and association assume pings in time order
+        log.warning("%s: pings out of time order; sorted by time", path)
+        swath = swath.subset(np.argsort(swath.time_s, kind="stable"))
+    return swath

@@ -36,7 +36,7 @@ from pyproj import CRS
 
 from sssbathy.atomic import atomic_path
 from sssbathy.errors import DataFileError
-from sssbathy.swath import PER_PING_FIELDS, Swath, describe_dropped
+from sssbathy.swath import PER_PING_FIELDS, Swath, drop_unusable_pings
 
 log = logging.getLogger(__name__)
 
@@ -103,33 +103,3 @@ def load_swath(path: Path) -> Swath:
     except (ValueError, TypeError) as error:
         raise DataFileError(f"{path}: inconsistent swath file: {error}") from error
     return drop_unusable_pings(swath, path)
-
-
-# Per-ping values a ping cannot be placed without: it is dropped (and counted) when one is not finite.
-NEEDED_FINITE = ("time_s", "x", "y", "heading_deg", "pitch_deg", "sensor_depth_m", "slant_range_m", "sound_speed_mps")
-
-
-def drop_unusable_pings(swath: Swath, path: Path) -> Swath:
-    """``swath`` without the pings whose position, time, attitude or range is not finite (or range not
-    positive), with their count per reason in one warning, and in time order; DataFileError when no
-    ping is left."""
-    keep = np.ones(swath.n_pings, bool)
-    reasons: dict[str, int] = {}
-    for name in NEEDED_FINITE:
-        bad = ~np.isfinite(getattr(swath, name))
-        if name == "slant_range_m":
-            bad |= ~(getattr(swath, name) > 0)
-        if bad.any():
-            reasons[f"{name} not finite" + (" or not positive" if name == "slant_range_m" else "")] = int(bad.sum())
-            keep &= ~bad
-    if not keep.any():
-        raise DataFileError(f"{path}: no usable ping ({describe_dropped(reasons)})")
-    if not keep.all():
-        dropped = int((~keep).sum())
-        log.warning("%s: dropped %d of %d pings: %s", path, dropped, swath.n_pings, describe_dropped(reasons))
-        swath = swath.subset(keep)
-        swath.dropped_pings = reasons
-    if np.any(np.diff(swath.time_s) < 0):  # geometry and association assume pings in time order
-        log.warning("%s: pings out of time order; sorted by time", path)
-        swath = swath.subset(np.argsort(swath.time_s, kind="stable"))
-    return swath

@@ -16,7 +16,7 @@ from sssbathy.formats.xtf import PORT, STARBOARD, XtfChannel, XtfSonar, describe
 from sssbathy.options import InputGlobs, StageOptions, field_suffixes, option
 from sssbathy.readers.paths import expand
 from sssbathy.stages.base import Reader, RunContext
-from sssbathy.swath import Swath, describe_dropped, dropped_log_level, interpolate_held_positions
+from sssbathy.swath import Swath, describe_dropped, drop_unusable_pings, dropped_log_level, interpolate_held_positions
 
 log = logging.getLogger(__name__)
 # How far a ping's sample count may be off its channel's median before it counts as corrupt (odd_sample_counts).
@@ -199,7 +199,7 @@ class XtfReader(Reader):
             swath.x, swath.y = behind_along_track(swath.x, swath.y, layback, crs)
             self._note(logging.INFO, path, "sonar placed %.1f-%.1f m behind the recorded positions along the track (layback)",
                        float(layback.min()), float(layback.max()))
-        return swath
+        return drop_unusable_pings(swath, path)
 
     def _layback(self, recorded: np.ndarray) -> np.ndarray:
         """Per-ping layback (m) that the ``layback`` option asks for."""

@@ -61,6 +61,40 @@ def read_xtf(path: Path) -> Outcome:
     return _guarded(call)
 
 
+RUN_PIPELINE = """version: 1
+crs: auto
+reader: {{type: readers.xtf, options: {{paths: ['{input}']}}}}
+sparse_depth: {{type: sparse.altimeter}}
+estimator: {{type: estimators.flat}}
+fuser: {{type: fusers.weighted}}
+grid: {{resolution_m: 0.5}}
+execution: {{executor: local}}
+writers:
+  - {{type: writers.geotiff, options: {{depth_path: out/depth.tif}}}}
+"""
+
+
+def run_xtf(path: Path) -> Outcome:
+    """A whole ``sssbathy run`` (flat-seabed estimator, one GeoTIFF) of an XTF file, in a folder beside it;
+    the run's pings plus those it counted as dropped are every ping the format layer parsed."""
+
+    def call() -> None:
+        from sssbathy.formats.xtf import read_sonar
+        from sssbathy.pipeline import load_pipeline, run_pipeline
+
+        pipeline = path.parent / "run.yaml"
+        pipeline.write_text(RUN_PIPELINE.format(input=path.resolve()))
+        summary = run_pipeline(load_pipeline(pipeline))
+        parsed = len(read_sonar(path).time_s)
+        counted = sum(line["pings"] + line["dropped_pings"] for line in summary.lines)
+        if counted != parsed:
+            raise SilentLoss(f"{parsed} pings parsed, the run used or counted {counted}")
+        if not (path.parent / "out" / "depth.tif").is_file():
+            raise AssertionError("the run finished without its output")
+
+    return _guarded(call)
+
+
 def read_npz(path: Path) -> Outcome:
     """``read_swath`` on an npz swath file."""
 

@@ -1,4 +1,5 @@
-"""The inputs the fuzzers found bugs with (corpus.json), replayed: each is now read or refused in one line."""
+"""The inputs the fuzzers found bugs with (corpus.json), replayed: each is now refused in one line naming
+the file, or (``expect: ok``) read and run as the valid data it is."""
 
 from __future__ import annotations
 
@@ -16,10 +17,10 @@ CORPUS = json.loads((Path(__file__).parent / "corpus.json").read_text())
 @pytest.mark.parametrize("entry", CORPUS, ids=[entry["signature"][:40] for entry in CORPUS])
 def test_a_found_input_is_refused_in_one_line(entry: dict, tmp_path: Path) -> None:
     recipe = [m.from_record(record) for record in entry["recipe"]]
-    if entry["target"] == "xtf":
+    if entry["target"] in ("xtf", "run"):
         path = tmp_path / "found.xtf"
         path.write_bytes(m.apply_all(t.EXAMPLE_XTF.read_bytes(), recipe))
-        outcome = t.read_xtf(path)
+        outcome = (t.read_xtf if entry["target"] == "xtf" else t.run_xtf)(path)
     elif entry["target"] == "npz":
         arrays = t.npz_arrays(t.example_npz(tmp_path / "example.npz"))
         for mutation in recipe:
@@ -41,5 +42,7 @@ def test_a_found_input_is_refused_in_one_line(entry: dict, tmp_path: Path) -> No
         path = tmp_path / "found.pt"
         t.write_checkpoint(meta, state, path)
         outcome = t.load_weights(path)
-    assert outcome.status == "refused", f"{entry['signature']}: accepted"
-    assert str(path) in outcome.message and "\n" not in outcome.message
+    expected = entry.get("expect", "refused")
+    assert outcome.status == expected, f"{entry['signature']}: {outcome}"
+    if expected == "refused":
+        assert str(path) in outcome.message and "\n" not in outcome.message

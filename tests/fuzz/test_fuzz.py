@@ -11,7 +11,7 @@ import tempfile
 from pathlib import Path
 
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.fuzz import mutations as m
@@ -49,6 +49,17 @@ def test_a_mutated_xtf_is_read_or_refused(work: Path, mutations: list[m.ByteMuta
     path = work / "mutated.xtf"
     path.write_bytes(m.apply_all(XTF, mutations))
     _assert_clean(t.read_xtf(path), path)
+
+
+@settings(max_examples=25)
+@given(mutations=st.lists(xtf_mutation(), min_size=1, max_size=2))
+def test_a_mutated_xtf_runs_or_is_refused(work: Path, mutations: list[m.ByteMutation]) -> None:
+    """A whole run (flat-seabed estimator): the pings it used or counted as dropped are all the file's."""
+    folder = work / "run"
+    folder.mkdir(exist_ok=True)
+    path = folder / "mutated.xtf"
+    path.write_bytes(m.apply_all(XTF, mutations))
+    _assert_clean(t.run_xtf(path), path)
 
 
 @given(mutations=st.lists(st.builds(m.ArrayMutation, st.sampled_from(m.ARRAY_KINDS), st.integers(0, 63),
