@@ -27,6 +27,7 @@ from pyproj import CRS, Transformer
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import transform as shapely_transform
 
+from sssbathy.atomic import finish_interrupted_sets, output_set
 from sssbathy.crs import horizontal_crs
 from sssbathy.errors import DataError
 from sssbathy.pipeline.config import Pipeline
@@ -62,6 +63,9 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
     summary = RunSummary(grid=None)
     if context.crs is not None:
         context.aoi = _aoi_in(pipeline, context.crs)
+    for folder in sorted({path.parent for writer in writers for path in writer.outputs()}):
+        if folder.is_dir():
+            finish_interrupted_sets(folder)  # a run killed while putting its outputs in place
     paths = reader.paths()
     if not paths:
         raise DataError(f"{pipeline.path}: the reader matched no files")
@@ -104,8 +108,9 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
             if summary.grid is not None and pipeline.crs is not None and pipeline.crs.is_compound:
                 summary.grid.crs = pipeline.crs  # the outputs carry the vertical part too
             written = time.perf_counter()
-            for writer in writers:
-                summary.outputs.extend(writer.finish(summary.grid, summary))
+            with output_set():  # the run's outputs replace the previous ones together, or not at all
+                for writer in writers:
+                    summary.outputs.extend(writer.finish(summary.grid, summary))
             summary.phase_seconds["writing"] = time.perf_counter() - written
     except BaseException:
         for writer in writers:
