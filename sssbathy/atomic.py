@@ -194,6 +194,45 @@ def remove_stale_parts(target: Path) -> list[Path]:
     return removed
 
 
+@contextlib.contextmanager
+def pid_lock(lock: Path, busy: Callable[[str], str]) -> Iterator[None]:
+    """Hold ``lock`` (a file holding this process's id) for the block; DataError with ``busy(pid)``
+    when a live process holds it. A lock left by a process that no longer exists (killed) is taken over."""
+    lock.parent.mkdir(parents=True, exist_ok=True)
+    for _ in range(2):
+        try:
+            descriptor = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            try:
+                holder = lock.read_text().strip()
+            except OSError:
+                holder = ""
+            if holder.isdigit() and int(holder) != os.getpid() and process_exists(int(holder)):
+                raise DataError(busy(holder)) from None
+            lock.unlink(missing_ok=True)  # its run was killed
+            continue
+        with os.fdopen(descriptor, "w") as handle:
+            handle.write(str(os.getpid()))
+        break
+    try:
+        yield
+    finally:
+        lock.unlink(missing_ok=True)
+
+
+@contextlib.contextmanager
+def outputs_held(targets: list[Path]) -> Iterator[None]:
+    """Hold every output in ``targets`` for this run (a ``.<name>.sssbathy-lock`` beside each): another
+    run writing any of them, from any pipeline, is refused naming the output and its process."""
+    with contextlib.ExitStack() as stack:
+        for target in sorted(set(targets)):
+            stack.enter_context(pid_lock(
+                target.parent / f".{target.name}.sssbathy-lock",
+                lambda holder, target=target: f"{target}: another sssbathy run (process {holder}) is writing this output; "
+                                              "wait for it to finish, or write this run's outputs elsewhere"))
+        yield
+
+
 def process_exists(pid: int) -> bool:
     """Whether a process with this id is running (ours or anyone's)."""
     try:

@@ -21,7 +21,6 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
-import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -32,9 +31,8 @@ import shapely
 from pyproj import CRS
 
 from sssbathy import __version__
-from sssbathy.atomic import atomic_path, process_exists
+from sssbathy.atomic import atomic_path, pid_lock
 from sssbathy.digests import sha256_of
-from sssbathy.errors import DataError
 from sssbathy.products import LineProduct, PlacedPoints, Soundings
 from sssbathy.survey_check import LineCheckSums
 
@@ -60,24 +58,10 @@ def one_run_at_a_time(folder: Path) -> Iterator[None]:
     started twice) would overwrite the working copies the first reads and write the same outputs,
     so it is refused, naming the process that holds it. A lock left by a process that no longer
     exists (killed) is taken over."""
-    lock = folder / LOCK_NAME
-    for _ in range(2):
-        try:
-            descriptor = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-        except FileExistsError:
-            holder = lock.read_text().strip() if lock.is_file() else ""
-            if holder.isdigit() and int(holder) != os.getpid() and process_exists(int(holder)):
-                raise DataError(f"{folder}: another sssbathy run (process {holder}) is using this work folder; wait "
-                                "for it to finish, or give this run its own --work folder") from None
-            lock.unlink(missing_ok=True)  # its run was killed
-            continue
-        with os.fdopen(descriptor, "w") as handle:
-            handle.write(str(os.getpid()))
-        break
-    try:
+    busy = (f"{folder}: another sssbathy run (process {{}}) is using this work folder; wait for it to finish, "
+            "or give this run its own --work folder")
+    with pid_lock(folder / LOCK_NAME, busy.format):
         yield
-    finally:
-        lock.unlink(missing_ok=True)
 
 
 class WorkFolder:

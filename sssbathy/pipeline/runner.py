@@ -27,7 +27,7 @@ from pyproj import CRS, Transformer
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import transform as shapely_transform
 
-from sssbathy.atomic import finish_interrupted_sets, output_set
+from sssbathy.atomic import finish_interrupted_sets, output_set, outputs_held
 from sssbathy.crs import horizontal_crs
 from sssbathy.errors import DataError
 from sssbathy.pipeline.config import Pipeline
@@ -71,7 +71,8 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
         raise DataError(f"{pipeline.path}: the reader matched no files")
     started = time.perf_counter()
     try:
-        with _work_folder(pipeline, execution) as folder, one_run_at_a_time(folder):
+        outputs = [path for writer in writers for path in writer.outputs()]
+        with outputs_held(outputs), _work_folder(pipeline, execution) as folder, one_run_at_a_time(folder):
             work = WorkFolder(folder, pipeline.settings, execution.resume)
             survey = build_survey(reader, sparse, context, paths, work, lambda crs: _aoi_in(pipeline, crs),
                                   skip_bad=execution.on_error == "skip")

@@ -167,3 +167,27 @@ def test_a_full_disk_keeps_the_previous_outputs_and_says_so_in_one_line(tmp_path
     print(error)
     assert len(error) == 1, error
     assert str(out) in error[0] and ("No space left" in error[0] or "disk" in error[0]), error
+
+
+def test_a_run_writing_the_outputs_of_another_running_pipeline_is_refused(tmp_path: Path) -> None:
+    """Two pipelines (two work folders) with one output in common: the second run is refused at the start."""
+    from sssbathy.pipeline import load_pipeline, run_pipeline
+
+    pipeline = tmp_path / "survey.yaml"
+    pipeline.write_text(PIPELINE.split("  - {type: writers.pointcloud")[0])
+    other = tmp_path / "other.yaml"
+    other.write_text(PIPELINE.replace("uncertainty_path: out/uncertainty.tif, ", "").split("  - {type: writers.pointcloud")[0])
+    lock = tmp_path / "out" / ".depth.tif.sssbathy-lock"
+    lock.parent.mkdir()
+    running = subprocess.Popen(["sleep", "60"])  # stands for the run of survey.yaml
+    try:
+        lock.write_text(str(running.pid))
+        with pytest.raises(DataError, match=f"out/depth.tif: another sssbathy run \\(process {running.pid}\\) is writing this output"):
+            run_pipeline(load_pipeline(other))
+    finally:
+        running.kill()
+        running.wait()
+    assert not (tmp_path / "out" / "count.tif").exists()  # refused before anything was written
+    # That run was killed: its lock is taken over, and released at the end.
+    assert run_pipeline(load_pipeline(other)).grid is not None
+    assert not lock.exists()
