@@ -72,9 +72,30 @@ def save_checkpoint(model: DepthFCN, path: Path, meta: dict[str, Any]) -> str:
         **meta,
     }
     state = {k: v.detach().cpu().contiguous() for k, v in model.state_dict().items()}
+    recorded = digest_path(path)
+    recorded.unlink(missing_ok=True)  # a kill before the new one is written leaves none, not a stale one
     with atomic_path(path) as tmp:
         torch.save({"state_dict": state, "meta": json.dumps(full, sort_keys=True)}, tmp)
-    return sha256_of(path)
+    digest = sha256_of(path)
+    with atomic_path(recorded) as tmp:
+        tmp.write_text(f"{digest}  {path.name}\n")  # the layout of sha256sum, so `sha256sum -c` checks it too
+    return digest
+
+
+def digest_path(path: Path) -> Path:
+    """Where ``save_checkpoint`` records a checkpoint's sha256: ``<name>.sha256`` beside it."""
+    return path.with_name(path.name + ".sha256")
+
+
+def recorded_sha256(path: Path) -> str | None:
+    """The sha256 recorded beside ``path`` when it was saved, or None when there is no record."""
+    recorded = digest_path(path)
+    if not recorded.is_file():
+        return None
+    text = recorded.read_text(errors="replace").split()
+    if not text or len(text[0]) != 64 or any(c not in "0123456789abcdef" for c in text[0].lower()):
+        raise DataFileError(f"{recorded}: not a sha256 record (expected '<64 hex digits>  {path.name}')")
+    return text[0].lower()
 
 
 def _first_line(error: BaseException) -> str:
@@ -90,12 +111,19 @@ def _first_problem(error: RuntimeError) -> str:
 
 def load_checkpoint(path: Path, expected_sha256: str | None = None, window: int | None = None,
                     bins: int | None = None) -> LoadedModel:
-    """Load a checkpoint safely; DataFileError (one line, naming the file) when it does not fit."""
+    """Load a checkpoint safely; DataFileError (one line, naming the file) when it does not fit.
+
+    Its sha256 must be ``expected_sha256`` (shipped weights: the registry's) or, without one, the
+    sha256 recorded beside it by :func:`save_checkpoint` when there is such a record."""
     if not path.is_file():
         raise DataFileError(f"{path}: weights file not found")
     digest = sha256_of(path)
     if expected_sha256 is not None and digest != expected_sha256:
         raise DataFileError(f"{path}: weights sha256 {digest[:12]}... does not match the registered {expected_sha256[:12]}...")
+    recorded = recorded_sha256(path) if expected_sha256 is None else None
+    if recorded is not None and digest != recorded:
+        raise DataFileError(f"{path}: weights sha256 {digest[:12]}... does not match {recorded[:12]}... recorded beside it "
+                            f"({digest_path(path).name}) when it was saved: the file was changed since")
     try:
         blob = torch.load(path, map_location="cpu", weights_only=True)
         meta = json.loads(blob["meta"])

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from sssbathy.atomic import atomic_path
 from sssbathy.errors import ConfigError, DataFileError
 from sssbathy.nn.checkpoint import load_checkpoint, save_checkpoint
 from sssbathy.nn.inputs import no_prior, recorded_prior, window_inputs
@@ -320,9 +321,12 @@ def train(dataset: Path | list[Path], out_dir: Path, settings: TrainSettings, re
             save_checkpoint(model.to("cpu"), out_dir / "best.pt", {**ck_meta, "best_epoch": epoch + 1, "best_val_nll": best})
             model.to(device)
         progress_state = json.dumps({"history": history, "best": best, "epoch": epoch + 1, "datasets": names})
-        torch.save({"state_dict": {k: v.detach().cpu() for k, v in model.state_dict().items()},
-                    "optimiser": optimiser.state_dict(), "schedule": schedule.state_dict(), "progress": progress_state}, last)
-        (out_dir / "history.json").write_text(json.dumps(history, indent=1))
+        # Written atomically: a run killed while saving must resume from the previous epoch's state.
+        with atomic_path(last) as tmp:
+            torch.save({"state_dict": {k: v.detach().cpu() for k, v in model.state_dict().items()},
+                        "optimiser": optimiser.state_dict(), "schedule": schedule.state_dict(), "progress": progress_state}, tmp)
+        with atomic_path(out_dir / "history.json") as tmp:
+            tmp.write_text(json.dumps(history, indent=1))
         if settings.max_minutes is not None and (time.perf_counter() - started) / 60.0 > settings.max_minutes:
             log.warning("stopping after epoch %d: time budget of %.0f minutes used", epoch + 1, settings.max_minutes)
             break

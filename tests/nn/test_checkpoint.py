@@ -42,3 +42,29 @@ def test_numbers_as_text_and_unknown_provenance_keys_are_accepted(tmp_path: Path
     path = _tampered(tmp_path, lambda m: m.update(bins="256", notes={"who": "a surveyor"}))
     loaded = load_checkpoint(path)
     assert loaded.meta["bins"] == 256 and loaded.meta["notes"] == {"who": "a surveyor"}
+
+
+def test_a_saved_checkpoint_is_checked_against_the_sha256_recorded_beside_it(tmp_path: Path) -> None:
+    import hashlib
+
+    from sssbathy.nn.checkpoint import save_checkpoint
+    from sssbathy.nn.model import Architecture, DepthFCN
+
+    path = tmp_path / "best.pt"
+    digest = save_checkpoint(DepthFCN(Architecture(width=4, blocks=1)), path, {"bins": 64, "window_pings": 64})
+    record = tmp_path / "best.pt.sha256"
+    assert record.read_text() == f"{digest}  best.pt\n" and digest == hashlib.sha256(path.read_bytes()).hexdigest()
+    assert load_checkpoint(path).sha256 == digest
+    # Changed after saving (a bit flipped, another file copied over it): refused, one line.
+    original = path.read_bytes()
+    data = bytearray(original)
+    data[-100] ^= 1
+    path.write_bytes(bytes(data))
+    with pytest.raises(DataFileError, match=r"best.pt: weights sha256 .* does not match .* recorded beside it \(best.pt.sha256\)"):
+        load_checkpoint(path)
+    path.write_bytes(original)
+    record.write_text("not a digest\n")
+    with pytest.raises(DataFileError, match="best.pt.sha256: not a sha256 record"):
+        load_checkpoint(path)
+    record.unlink()  # no record (a checkpoint from elsewhere): nothing to check it against
+    assert load_checkpoint(path).sha256 == digest

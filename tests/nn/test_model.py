@@ -91,6 +91,7 @@ def test_wrong_metadata_refused(tmp_path: Path) -> None:
     meta = json.loads(blob["meta"])
     meta["output"] = "depth below the surface"
     torch.save({"state_dict": blob["state_dict"], "meta": json.dumps(meta)}, path)
+    (tmp_path / "m.pt.sha256").unlink()  # a checkpoint made elsewhere: only its metadata to go by
     with pytest.raises(DataFileError, match="checkpoint output is 'depth below the surface'"):
         load_checkpoint(path)
 
