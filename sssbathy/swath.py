@@ -17,6 +17,7 @@ Conventions (the same for every reader):
 from __future__ import annotations
 
 import logging
+import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -195,24 +196,43 @@ def interpolate_held_positions(time_s: np.ndarray, x: np.ndarray, y: np.ndarray)
     return xi, yi, int(held.sum())
 
 
-# Per-ping values a ping cannot be placed without: it is dropped (and counted) when one is not finite.
+# Per-ping values a ping cannot be placed without: it is dropped (and counted) when one is not
+# finite or outside what any sonar records (a corrupt field that still parses as a number).
 NEEDED_FINITE = ("time_s", "x", "y", "heading_deg", "pitch_deg", "sensor_depth_m", "slant_range_m", "sound_speed_mps")
+PHYSICAL_RANGES: dict[str, tuple[float, float, str]] = {
+    "heading_deg": (-720.0, 720.0, "beyond +-720 deg"),
+    "pitch_deg": (-90.0, 90.0, "beyond +-90 deg"),
+    "roll_deg": (-90.0, 90.0, "beyond +-90 deg"),
+    "sensor_depth_m": (-100.0, 12_000.0, "outside -100 to 12,000 m"),
+    "slant_range_m": (0.0, 5_000.0, "not positive or over 5,000 m"),
+    "sound_speed_mps": (1_300.0, 1_800.0, "outside 1,300-1,800 m/s"),
+}
+# An altitude outside this is no altitude (the field's "none" value, or corrupt): NaN, counted.
+ALTITUDE_RANGE_M = (0.0, 12_000.0)
 
 
 def drop_unusable_pings(swath: Swath, path: Path) -> Swath:
-    """``swath`` without the pings whose position, time, attitude or range is not finite (or range not
-    positive), with their count per reason logged and added to ``dropped_pings``, and in time order;
+    """``swath`` without the pings whose position, time, attitude, depth, range or sound speed is not
+    finite or not physical (``PHYSICAL_RANGES``), with their count per reason logged and added to
+    ``dropped_pings``, altitudes outside ``ALTITUDE_RANGE_M`` made NaN (counted), and in time order;
     DataFileError when no ping is left. Every reader's swath passes through this, so that a line
     reads the same from its file as from the npz working copy the survey phase keeps of it."""
     keep = np.ones(swath.n_pings, bool)
     reasons: dict[str, int] = {}
     for name in NEEDED_FINITE:
         bad = ~np.isfinite(getattr(swath, name))
-        if name == "slant_range_m":
-            bad |= ~(getattr(swath, name) > 0)
         if bad.any():
-            reasons[f"{name} not finite" + (" or not positive" if name == "slant_range_m" else "")] = int(bad.sum())
+            reasons[f"{name} not finite"] = int(bad.sum())
             keep &= ~bad
+    with np.errstate(invalid="ignore"):
+        for name, (low, high, what) in PHYSICAL_RANGES.items():
+            value = getattr(swath, name)
+            bad = keep & np.isfinite(value) & ~((value >= low) & (value <= high))
+            if name == "slant_range_m":
+                bad |= keep & ~(value > 0)
+            if bad.any():
+                reasons[f"{name} {what}"] = int(bad.sum())
+                keep &= ~bad
     if not keep.any():
         raise DataFileError(f"{path}: no usable ping ({describe_dropped(reasons)})")
     if not keep.all():
@@ -222,7 +242,57 @@ def drop_unusable_pings(swath: Swath, path: Path) -> Swath:
         earlier = dict(swath.dropped_pings)  # what the reader dropped before: both counts are kept
         swath = swath.subset(keep)
         swath.dropped_pings = {**earlier, **reasons}
+    low, high = ALTITUDE_RANGE_M
+    with np.errstate(invalid="ignore"):
+        odd = np.isfinite(swath.altitude_m) & ~((swath.altitude_m >= low) & (swath.altitude_m <= high))
+    if odd.any():
+        log.warning("%s: %d altitudes outside %g-%g m taken as not recorded", path, int(odd.sum()), low, high)
+        swath.altitude_m = np.where(odd, np.nan, swath.altitude_m)
     if np.any(np.diff(swath.time_s) < 0):  # geometry and association assume pings in time order
         log.warning("%s: pings out of time order; sorted by time", path)
         swath = swath.subset(np.argsort(swath.time_s, kind="stable"))
+    return swath
+
+
+# No sidescan platform moves faster (about 100 knots); a ping further from its neighbours' track
+# than that allows, plus POSITION_SLACK_M of navigation noise, has a corrupt position.
+MAX_PLATFORM_SPEED_MPS = 50.0
+POSITION_SLACK_M = 50.0
+POSITION_WINDOW_PINGS = 9
+
+
+def drop_position_jumps(swath: Swath, path: Path) -> Swath:
+    """``swath`` (in a projected CRS) without the pings whose position jumps away from the track of the
+    pings around them (a corrupt coordinate), counted in ``dropped_pings``; unchanged in a geographic CRS.
+
+    The track is the running median of the positions over ``POSITION_WINDOW_PINGS`` pings; a ping
+    further from it than a platform at ``MAX_PLATFORM_SPEED_MPS`` gets over the window's duration,
+    plus ``POSITION_SLACK_M``, is dropped. Such a ping would otherwise stretch the grid over
+    kilometres of empty cells.
+    """
+    n = swath.n_pings
+    if n < 3 or swath.crs.is_geographic:
+        return swath
+    half = POSITION_WINDOW_PINGS // 2
+
+    def windows(values: np.ndarray) -> np.ndarray:
+        padded = np.pad(values.astype(np.float64), half, mode="constant", constant_values=np.nan)
+        return np.lib.stride_tricks.sliding_window_view(padded, 2 * half + 1)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        track_x, track_y = np.nanmedian(windows(swath.x), axis=1), np.nanmedian(windows(swath.y), axis=1)
+        times = windows(swath.time_s)
+        span = np.nanmax(times, axis=1) - np.nanmin(times, axis=1)
+    allowed = POSITION_SLACK_M + MAX_PLATFORM_SPEED_MPS * span
+    jump = np.hypot(swath.x - track_x, swath.y - track_y) > allowed
+    if not jump.any():
+        return swath
+    if jump.all():
+        raise DataFileError(f"{path}: no ping has a position on a track (every one jumps from its neighbours)")
+    log.warning("%s: dropped %d of %d pings whose position jumps away from the track (corrupt navigation)",
+                path, int(jump.sum()), n)
+    earlier = dict(swath.dropped_pings)
+    swath = swath.subset(~jump)
+    swath.dropped_pings = {**earlier, "position jumping away from the track": int(jump.sum())}
     return swath

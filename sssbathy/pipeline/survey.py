@@ -30,7 +30,7 @@ from sssbathy.pipeline.resume import WorkFolder
 from sssbathy.pipeline.steps import step
 from sssbathy.progress import progress
 from sssbathy.stages.base import Reader, RunContext, SparseSource
-from sssbathy.swath import Swath
+from sssbathy.swath import Swath, drop_position_jumps
 
 log = logging.getLogger(__name__)
 
@@ -127,7 +127,7 @@ def build_survey(reader: Reader, sparse: SparseSource, context: RunContext, path
             context.crs = auto_crs(swath.x, swath.y, swath.crs)
             log.info("output CRS: %s (%s)", context.crs.to_string(), context.crs.name)
             context.aoi = aoi_in(context.crs)
-        swath = swath.to_crs(context.crs)
+        swath = drop_position_jumps(swath.to_crs(context.crs), Path(path))
         if context.aoi is not None and not may_touch(swath, context.aoi):
             log.info("%s: outside the area of interest, skipped", path)
             skipped.append(path)

@@ -116,8 +116,10 @@ def test_projected_navigation_requires_crs(scotsman_xtf: Path, tmp_path: Path) -
 
 
 def test_full_sound_velocity_convention(scotsman_xtf: Path) -> None:
-    swath = _reader(sound_velocity="full").read(scotsman_xtf)
-    np.testing.assert_allclose(swath.sound_speed_mps, 750.0)
+    # This file records half the sound speed (750 m/s): taken as the full speed it is no sound speed
+    # in water, and every ping is refused rather than ranged at half its distance.
+    with pytest.raises(DataFileError, match="no usable ping .*460 with sound_speed_mps outside 1,300-1,800 m/s"):
+        _reader(sound_velocity="full").read(scotsman_xtf)
 
 
 def test_held_navigation_is_interpolated(scotsman_xtf: Path, pyxtf_pings) -> None:
