@@ -93,11 +93,17 @@ class CellAccumulator:
         are summed on two threads (numpy releases the GIL in these loops) but always added in
         chunk order, so the result does not depend on timing.
         """
+        same = weight is inv_var
+        finite = np.isfinite(x) & np.isfinite(y) & np.isfinite(depth) & np.isfinite(weight)
+        if not same:
+            finite &= np.isfinite(inv_var)
+        if not finite.all():  # a point placed from a corrupt value: no cell to put it in
+            x, y, depth, weight = x[finite], y[finite], depth[finite], weight[finite]
+            inv_var = weight if same else inv_var[finite]
         n = x.size
         if n == 0:
             return
         inv = 1.0 / self.resolution_m
-        same = weight is inv_var
         chunks = [slice(i, min(i + CHUNK, n)) for i in range(0, n, CHUNK)]
 
         def part(sl: slice) -> tuple | None:

@@ -134,3 +134,14 @@ def test_a_navigation_jump_is_refused_before_a_huge_grid_is_made() -> None:
                     np.ones(2), np.ones(2))
     with pytest.raises(DataError, match=r"the grid would be 222\d{3} x 222\d{3} cells of 0.5 m .* a navigation jump"):
         accumulator.grid(CRS33)
+
+
+def test_points_at_non_finite_places_are_left_out() -> None:
+    acc = CellAccumulator(1.0)
+    x = np.array([0.5, np.nan, 1.5, 2.5])
+    y = np.array([0.5, 0.5, np.inf, 0.5])
+    z = np.array([10.0, 11.0, 12.0, np.nan])
+    w = np.ones(4)
+    acc.add(x, y, z, w, w)
+    grid = acc.grid(CRS33)
+    assert grid.count.sum() == 1 and np.nansum(grid.depth_m) == pytest.approx(10.0)
