@@ -40,3 +40,31 @@ def test_sigterm_while_writing_removes_the_temporary_file(tmp_path: Path) -> Non
 def test_the_executable_runs_through_the_entry_point() -> None:
     result = subprocess.run([sys.executable, "-m", "sssbathy", "--version"], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0 and "sssbathy" in result.stdout
+
+
+SLOW_IMPORT = """
+import importlib.abc, sys, time
+class SlowCommandGroup(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path, target=None):
+        if name == "sssbathy.cli.main":  # stands for torch, rasterio and the rest still loading
+            print("importing", flush=True)
+            time.sleep(60)
+        return None
+sys.meta_path.insert(0, SlowCommandGroup())
+sys.argv = ["sssbathy", "--version"]
+from sssbathy.cli.entry import main
+main()
+"""
+
+
+def test_ctrl_c_during_the_start_up_imports_is_one_line() -> None:
+    from sssbathy.cli.entry import INTERRUPTED
+
+    process = subprocess.Popen([sys.executable, "-c", SLOW_IMPORT], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert process.stdout.readline().strip() == "importing"
+        process.send_signal(signal.SIGINT)
+        assert process.wait(timeout=30) == INTERRUPTED
+    finally:
+        process.kill()
+    assert process.stderr.read().strip() == "Aborted!"
