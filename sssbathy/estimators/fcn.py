@@ -107,28 +107,24 @@ class FcnEstimator(Estimator):
 
     def estimate(self, swath: Swath, sparse: SparseDepth) -> DepthEstimate:
         members = self.members()
-        zero_sparse = not self.options.use_sparse or members[0].meta.get("sparse_channel") == "zeroed"
-        if zero_sparse or sparse.has_own_nadir:
-            return self._estimate_with(members, zero_sparse, swath, sparse)
         fallback = self.options.no_sparse_weights
-        has_other = sparse.has_any
-        if has_other and (self.options.without_own_nadir == "main" or fallback == "none"):
-            return self._estimate_with(members, False, swath, sparse)
-        # Networks trained with a sparse prior have never seen a window without one, nor one
-        # without the line's own nadir depth; the sidescan-only weights were trained for windows
-        # without any (e.g. lines left out by ``fraction``, or beyond every other line's soundings).
-        if fallback == "none":
+        plan = choose_weights(zero_sparse=not self.options.use_sparse or members[0].meta.get("sparse_channel") == "zeroed",
+                              has_own_nadir=sparse.has_own_nadir, has_other=sparse.has_any,
+                              without_own_nadir=self.options.without_own_nadir, fallback=fallback)
+        if plan in ("main", "main, sparse zeroed"):
+            return self._estimate_with(members, plan != "main", swath, sparse)
+        if plan == "none":
             log.warning("%s: no sparse depth for this line; no estimate (no_sparse_weights: none)", swath.source)
             empty = np.full(swath.port.shape, np.nan, np.float32)
             return DepthEstimate(empty, empty.copy(), empty.copy(), empty.copy())
         # Without a nadir depth of its own the water column ends at the first return either way: find it once.
         water_until = water_column(swath)
         alone = self._estimate_with(self.members(fallback), True, swath, sparse, water_until)
-        if has_other and self.options.without_own_nadir == "both":
+        if plan == "both":
             log.info("%s: no nadir depth of its own; main and %s weights combined", swath.source, fallback)
             return combine_estimates(self._estimate_with(members, False, swath, sparse, water_until), alone)
         log.warning("%s: no %s for this line; estimated with %s", swath.source,
-                    "nadir depth of its own" if has_other else "sparse depth", fallback)
+                    "nadir depth of its own" if sparse.has_any else "sparse depth", fallback)
         return alone
 
     def _estimate_with(self, members: list[LoadedModel], zero_sparse: bool, swath: Swath, sparse: SparseDepth,
@@ -166,6 +162,37 @@ class FcnEstimator(Estimator):
             depth = np.where(valid, dz_full + swath.sensor_depth_m[:, None], np.nan)
             out[side] = (depth.astype(np.float32), np.where(valid, sd_full, np.nan).astype(np.float32))
         return DepthEstimate(out["port"][0], out["starboard"][0], out["port"][1], out["starboard"][1])
+
+
+WeightPlan = Literal["main", "main, sparse zeroed", "fallback", "both", "none"]
+
+
+def choose_weights(*, zero_sparse: bool, has_own_nadir: bool, has_other: bool, without_own_nadir: str,
+                   fallback: str) -> WeightPlan:
+    """Which networks estimate a line, from what sparse depth it has and the estimator's options.
+
+    - ``"main, sparse zeroed"``: the main weights with the sparse channel zeroed (``use_sparse:
+      false``, or weights trained that way);
+    - ``"main"``: the main weights with the sparse depth: the line has a nadir depth of its own,
+      or only other lines' soundings and ``without_own_nadir: main`` (or no fallback weights);
+    - ``"none"``: no sparse depth at all and ``no_sparse_weights: none``: no estimate;
+    - ``"both"``: other lines' soundings only, ``without_own_nadir: both``: the main weights and the
+      fallback (sidescan-only) weights combined per pixel. Networks trained with a sparse prior
+      have never seen a window without the line's own nadir depth;
+    - ``"fallback"``: the fallback weights alone (no sparse depth, or ``without_own_nadir:
+      sidescan-only``); they were trained for windows without any.
+    """
+    if zero_sparse:
+        return "main, sparse zeroed"
+    if has_own_nadir:
+        return "main"
+    if has_other and (without_own_nadir == "main" or fallback == "none"):
+        return "main"
+    if fallback == "none":
+        return "none"
+    if has_other and without_own_nadir == "both":
+        return "both"
+    return "fallback"
 
 
 def weight_files(spec: str, base_dir: Path) -> list[tuple[Path, str | None]]:
