@@ -17,7 +17,7 @@ import numpy as np
 import torch
 
 from sssbathy.nn.model import Architecture, DepthFCN, laplace_nll
-from sssbathy.nn.train import WindowSet, predict
+from sssbathy.nn.train import WindowSet
 
 
 def fit(x: torch.Tensor, y: torch.Tensor, m: torch.Tensor, r: torch.Tensor, unit: float, steps: int) -> list[float]:
@@ -30,7 +30,7 @@ def fit(x: torch.Tensor, y: torch.Tensor, m: torch.Tensor, r: torch.Tensor, unit
     valid = m.bool()
     maes = []
     for step in range(steps + 1):
-        mean, scale = predict(model, x)
+        mean, scale = model.depth(x)
         if step % 25 == 0:
             maes.append(float((torch.abs(mean.detach() - y) * r)[valid].mean()))
         loss = laplace_nll(mean, scale, y, m, beta=1.0)

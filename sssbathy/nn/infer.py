@@ -53,8 +53,8 @@ def predict_side(models: list[DepthFCN], inputs: np.ndarray, window: int = 256, 
             chunk = starts[b : b + batch]
             x = torch.from_numpy(np.stack([data[:, s : s + window] for s in chunk]).astype(np.float32))
             for m, model in enumerate(models):
-                mean, scale = model(x)
-                mean = (x[:, 2] + mean[:, 0]).double().numpy()  # prior + correction (sssbathy.nn.inputs)
+                mean, scale = model.depth(x)
+                mean = mean[:, 0].double().numpy()
                 var = (LAPLACE_STD * scale[:, 0].double().numpy()) ** 2
                 for j, s in enumerate(chunk):
                     mean_sum[m, s : s + window] += taper * mean[j]

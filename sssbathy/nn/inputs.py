@@ -40,6 +40,7 @@ from sssbathy.products import SparseDepth
 from sssbathy.swath import Swath
 
 IN_CHANNELS = 5
+PRIOR_CHANNEL = 2  # the sparse prior, to which the network's mean is a correction
 PRIORS = ("nadir-anchored", "slant-range")
 DEFAULT_PRIOR = "nadir-anchored"
 # What a dataset or checkpoint that names no prior was made with (they predate the choice).

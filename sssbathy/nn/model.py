@@ -20,7 +20,7 @@ import torch
 from torch import nn
 from torch.nn import functional as F
 
-from sssbathy.nn.inputs import IN_CHANNELS
+from sssbathy.nn.inputs import IN_CHANNELS, PRIOR_CHANNEL
 
 EPS = 1e-6
 
@@ -95,8 +95,14 @@ class DepthFCN(nn.Module):
             self.head.bias[0] = 0.0
             self.head.bias[1] = 0.5413  # softplus(0.5413) = 1
 
+    def depth(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """What the network predicts: seabed depth below the sonar (the input's sparse prior plus the
+        network's correction) and its Laplace scale, both in units of the slant range (sssbathy.nn.inputs)."""
+        correction, scale = self(x)
+        return x[:, PRIOR_CHANNEL : PRIOR_CHANNEL + 1] + correction, scale
+
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Mean (correction) and Laplace scale, both in units of the slant range."""
+        """Mean (the correction to the prior) and Laplace scale, both in units of the slant range."""
         out = self.head(self.up(self.blocks(self.down(x))))
         unit = self.arch.output_unit
         mean = out[:, :1] * unit

@@ -154,12 +154,6 @@ def open_datasets(datasets: list[Path]) -> tuple[dict, CombinedWindows, Combined
     return merged, train_set, val_set
 
 
-def predict(model: DepthFCN, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """Depth below the sonar (per slant range) = nadir prior (channel 2) + the network's correction."""
-    mean, scale = model(x)
-    return x[:, 2:3] + mean, scale
-
-
 def pick_device(name: str) -> torch.device:
     """``auto``: CUDA when available, else CPU."""
     if name == "auto":
@@ -181,7 +175,7 @@ def evaluate(model: DepthFCN, data: WindowSet | CombinedWindows, settings: Train
             if chunk.size == 0:
                 continue
             x, y, m = (t.to(device) for t in data.batch(chunk, None, None, settings.zero_sparse))
-            mean, scale = predict(model, x)
+            mean, scale = model.depth(x)
             valid = m.bool()
             n = float(valid.sum())
             if n == 0:
@@ -299,7 +293,7 @@ def train(dataset: Path | list[Path], out_dir: Path, settings: TrainSettings, re
         for _ in bar:
             idx = rng.integers(0, len(train_set), settings.batch)
             x, y, m = (t.to(device) for t in train_set.batch(idx, crop, rng, settings.zero_sparse))
-            mean, scale = predict(model, x)
+            mean, scale = model.depth(x)
             loss = laplace_nll(mean, scale, y, m, beta=settings.beta)
             optimiser.zero_grad(set_to_none=True)
             loss.backward()
