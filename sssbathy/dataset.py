@@ -42,10 +42,10 @@ import numpy as np
 from sssbathy.association import associate, concat_soundings
 from sssbathy.drape import SEABED, DrapedLine, drape_line
 from sssbathy.errors import ConfigError
-from sssbathy.intensity import downsample_bins, downsample_mean_valid, normalize
+from sssbathy.intensity import downsample_mean_valid
 from sssbathy.progress import progress
 from sssbathy.raster import Raster
-from sssbathy.nn.inputs import DEFAULT_PRIOR, check_prior, sparse_prior
+from sssbathy.nn.inputs import DEFAULT_PRIOR, check_prior, side_inputs
 from sssbathy.products import SparseDepth
 from sssbathy.sparse.base import empty_soundings
 from sssbathy.stages.base import SparseSource
@@ -84,15 +84,12 @@ def line_arrays(swath: Swath, draped: DrapedLine, sparse: SparseDepth, bins: int
                 prior: str = DEFAULT_PRIOR) -> dict[str, LineArrays]:
     """Target (from ``draped``, the line draped on its terrain) and network inputs of both sides of ``swath`` at
     ``bins`` range bins (``prior``: see :data:`sssbathy.nn.inputs.PRIORS`)."""
-    sparse_image = sparse.image
     out = {}
     for side in ("port", "starboard"):
-        raw = getattr(swath, side)
-        intensity = normalize(downsample_bins(raw, bins))
-        sparse_bins, _ = downsample_mean_valid(getattr(sparse_image, side), getattr(sparse_image, f"{side}_mask"), bins, min_share=1e-9)
+        x = side_inputs(swath, sparse, side, bins, prior)
         valid = draped.code[side] == SEABED
         target, mask = downsample_mean_valid(draped.altitude_m(swath, side), valid, bins)
-        out[side] = LineArrays(intensity, sparse_bins, target, mask, *sparse_prior(swath, sparse, side, bins, prior))
+        out[side] = LineArrays(x.intensity, x.sparse_m, target, mask, x.prior_m, x.distance_m)
     return out
 
 

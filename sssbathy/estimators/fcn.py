@@ -10,8 +10,7 @@ import numpy as np
 
 from sssbathy.errors import ConfigError, SssbathyError
 from sssbathy.interpolation import own_altitude
-from sssbathy.intensity import downsample_bins, downsample_mean_valid, normalize
-from sssbathy.nn.inputs import no_prior, recorded_prior, sparse_prior, to_metres, window_inputs
+from sssbathy.nn.inputs import recorded_prior, side_inputs, to_metres, window_inputs
 from sssbathy.options import StageOptions, option
 from sssbathy.products import DepthEstimate, SparseDepth
 from sssbathy.progress import advance
@@ -139,13 +138,8 @@ class FcnEstimator(Estimator):
         if water_until is None:
             water_until = water_column(swath, None if zero_sparse else sparse)
         for side in ("port", "starboard"):
-            intensity = normalize(downsample_bins(getattr(swath, side), bins))
-            if zero_sparse:
-                sp = np.zeros_like(intensity)
-            else:
-                sp, _ = downsample_mean_valid(getattr(sparse.image, side), getattr(sparse.image, f"{side}_mask"), bins, 1e-9)
-            prior, distance = no_prior(intensity.shape) if zero_sparse else sparse_prior(swath, sparse, side, bins, recorded_prior(members[0].meta))
-            x = window_inputs(intensity, sp, prior, distance, swath.slant_range_m)
+            inputs = side_inputs(swath, None if zero_sparse else sparse, side, bins, recorded_prior(members[0].meta))
+            x = window_inputs(inputs.intensity, inputs.sparse_m, inputs.prior_m, inputs.distance_m, swath.slant_range_m)
             from sssbathy.nn.infer import predict_side  # noqa: PLC0415 (imports torch)
 
             mean, std = predict_side([m.model for m in members], x, window=window, overlap=self.options.overlap,

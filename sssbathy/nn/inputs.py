@@ -32,9 +32,12 @@ where this becomes metres; the estimator then adds the sensor depth to get depth
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from sssbathy.errors import DataError
+from sssbathy.intensity import downsample_bins, downsample_mean_valid, normalize
 from sssbathy.interpolation import sparse_surface
 from sssbathy.products import SparseDepth
 from sssbathy.swath import Swath
@@ -72,6 +75,26 @@ def window_inputs(intensity: np.ndarray, sparse_m: np.ndarray, prior_m: np.ndarr
 def no_prior(shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
     """Prior and distance channels (in metres) when no sparse depth is used: 0 and infinitely far."""
     return np.zeros(shape, np.float32), np.full(shape, np.inf, np.float32)
+
+
+@dataclass(frozen=True)
+class SideInputs:
+    """One side of a line at the network's range bins, before windowing: what :func:`window_inputs` stacks."""
+
+    intensity: np.ndarray
+    sparse_m: np.ndarray
+    prior_m: np.ndarray
+    distance_m: np.ndarray
+
+
+def side_inputs(swath: Swath, sparse: SparseDepth | None, side: str, bins: int, prior: str = DEFAULT_PRIOR) -> SideInputs:
+    """The network's inputs of one side of ``swath`` at ``bins`` range bins, the same for a training
+    dataset and for inference; ``sparse`` None: the sidescan-only inputs (no sparse depth, no prior)."""
+    intensity = normalize(downsample_bins(getattr(swath, side), bins))
+    if sparse is None:
+        return SideInputs(intensity, np.zeros_like(intensity), *no_prior(intensity.shape))
+    sparse_bins, _ = downsample_mean_valid(getattr(sparse.image, side), getattr(sparse.image, f"{side}_mask"), bins, min_share=1e-9)
+    return SideInputs(intensity, sparse_bins, *sparse_prior(swath, sparse, side, bins, prior))
 
 
 def sparse_prior(swath: Swath, sparse: SparseDepth, side: str, bins: int,
