@@ -27,7 +27,8 @@ from sssbathy.weights import initial_checkpoints
 @click.option("--seed", default=0, show_default=True)
 @click.option("--ensemble", default=1, show_default=True, help="Members to train (seeds seed, seed+1, ...): member_0/, member_1/, ...")
 @click.option("--zero-sparse", is_flag=True, help="Zero the sparse-depth channel: the sidescan-only variant.")
-@click.option("--max-minutes", type=float, default=None, help="Stop each member after the epoch that passes this time.")
+@click.option("--max-minutes", type=float, default=None, help="Stop each member after the epoch that passes this time (the learning rate follows the "
+              "steps, --epochs x --steps, not this; --resume continues a stopped run).")
 @click.option("--device", default="auto", show_default=True, help="auto, cpu, cuda, cuda:1 ...")
 @click.option("--init", default=None, metavar="FILE|NAME",
               help="Start from this checkpoint, or from the shipped weights NAME ('builtin': member k starts from shipped "

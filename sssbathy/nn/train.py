@@ -248,11 +248,9 @@ def train(dataset: Path | list[Path], out_dir: Path, settings: TrainSettings, re
     started = time.perf_counter()  # set again below once a resumed run's minutes are known
 
     def cosine(step: int) -> float:
-        # The schedule follows whichever ends first, the steps or the time budget, so a run cut
-        # short by --max-minutes still ends with a small learning rate.
+        # The schedule follows the steps only (never the clock), so the same seed, data and budget
+        # give the same weights on any machine; --max-minutes stops a run, --resume continues it.
         done = min(step, total_steps) / total_steps
-        if settings.max_minutes:
-            done = max(done, min(1.0, (time.perf_counter() - started) / 60.0 / settings.max_minutes))
         warmup = min(1.0, (step + 1) / settings.warmup_steps) if settings.warmup_steps else 1.0
         return warmup * 0.5 * (1 + math.cos(math.pi * done))
 

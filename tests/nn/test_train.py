@@ -187,7 +187,7 @@ def test_datasets_with_different_priors_are_refused_and_the_prior_is_recorded(da
 
 
 def test_the_estimator_uses_the_prior_its_weights_were_trained_with(data, tmp_path: Path, monkeypatch) -> None:
-    import sssbathy.estimators.fcn as fcn_module
+    import sssbathy.nn.inputs as inputs_module
     from sssbathy.nn.checkpoint import save_checkpoint
 
     survey, dataset = data
@@ -196,8 +196,8 @@ def test_the_estimator_uses_the_prior_its_weights_were_trained_with(data, tmp_pa
     legacy = {k: v for k, v in member.meta.items() if k != "prior"}  # as written before the prior was recorded
     save_checkpoint(member.model, tmp_path / "legacy.pt", legacy)
     seen = []
-    real = fcn_module.sparse_prior
-    monkeypatch.setattr(fcn_module, "sparse_prior", lambda *a, **k: seen.append(a[-1]) or real(*a, **k))
+    real = inputs_module.sparse_prior
+    monkeypatch.setattr(inputs_module, "sparse_prior", lambda *a, **k: seen.append(a[-1]) or real(*a, **k))
     swath = load_swath(sorted((survey / "lines").glob("*.npz"))[0])
     ctx = RunContext(crs=None, resolution_m=0.5)
     soundings = AltimeterSource(AltimeterOptions(), ctx).soundings(swath)
