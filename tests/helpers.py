@@ -74,3 +74,13 @@ def crossing_survey(root: Path, resolution_m: float, writers: list[str]) -> Path
         "sparse_depth: {type: sparse.altimeter}\nestimator: {type: estimators.sparse_interp}\n"
         f"grid: {{resolution_m: {resolution_m}}}\nwriters:\n" + "".join(f"  - {w}\n" for w in writers))
     return root
+
+
+def flat_xtf_pipeline(xtf: Path, *writers: str) -> str:
+    """A pipeline document for one XTF file through the flat-seabed estimator (fast, deterministic)
+    on this process, with ``writers`` (each a YAML flow mapping, e.g. ``{type: writers.geotiff, ...}``)."""
+    lines = "".join(f"  - {writer}\n" for writer in writers)
+    return (f"version: 1\ncrs: auto\nreader: {{type: readers.xtf, options: {{paths: ['{xtf}']}}}}\n"
+            "sparse_depth: {type: sparse.altimeter}\nestimator: {type: estimators.flat}\nfuser: {type: fusers.weighted}\n"
+            f"grid: {{resolution_m: 0.5}}\nexecution: {{executor: local}}\nwriters:\n{lines}")
+

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from sssbathy.errors import SssbathyError
+from tests.helpers import flat_xtf_pipeline
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE_XTF = ROOT / "examples" / "data" / "scotsman-iver2.xtf"
@@ -61,19 +62,6 @@ def read_xtf(path: Path) -> Outcome:
     return _guarded(call)
 
 
-RUN_PIPELINE = """version: 1
-crs: auto
-reader: {{type: readers.xtf, options: {{paths: ['{input}']}}}}
-sparse_depth: {{type: sparse.altimeter}}
-estimator: {{type: estimators.flat}}
-fuser: {{type: fusers.weighted}}
-grid: {{resolution_m: 0.5}}
-execution: {{executor: local}}
-writers:
-  - {{type: writers.geotiff, options: {{depth_path: out/depth.tif}}}}
-"""
-
-
 def run_xtf(path: Path) -> Outcome:
     """A whole ``sssbathy run`` (flat-seabed estimator, one GeoTIFF) of an XTF file, in a folder beside it;
     the run's pings plus those it counted as dropped are every ping the format layer parsed."""
@@ -83,7 +71,7 @@ def run_xtf(path: Path) -> Outcome:
         from sssbathy.pipeline import load_pipeline, run_pipeline
 
         pipeline = path.parent / "run.yaml"
-        pipeline.write_text(RUN_PIPELINE.format(input=path.resolve()))
+        pipeline.write_text(flat_xtf_pipeline(path.resolve(), "{type: writers.geotiff, options: {depth_path: out/depth.tif}}"))
         summary = run_pipeline(load_pipeline(pipeline))
         parsed = len(read_sonar(path).time_s)
         counted = sum(line["pings"] + line["dropped_pings"] for line in summary.lines)

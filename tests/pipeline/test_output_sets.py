@@ -17,23 +17,14 @@ import pytest
 
 from sssbathy.atomic import JOURNAL_GLOB, atomic_path, finish_interrupted_sets, output_set
 from sssbathy.errors import DataError
+from tests.helpers import flat_xtf_pipeline
 
 ROOT = Path(__file__).resolve().parents[2]
 XTF = ROOT / "examples" / "data" / "scotsman-iver2.xtf"
 # Deterministic outputs only (a GeoPackage records its write time), so that a file's hash says which run wrote it.
-PIPELINE = f"""\
-version: 1
-crs: auto
-reader: {{type: readers.xtf, options: {{paths: ['{XTF}']}}}}
-sparse_depth: {{type: sparse.altimeter}}
-estimator: {{type: estimators.flat}}
-fuser: {{type: fusers.weighted}}
-grid: {{resolution_m: 0.5}}
-execution: {{executor: local}}
-writers:
-  - {{type: writers.geotiff, options: {{depth_path: out/depth.tif, uncertainty_path: out/uncertainty.tif, count_path: out/count.tif}}}}
-  - {{type: writers.pointcloud, options: {{path: out/points.ply}}}}
-"""
+PIPELINE = flat_xtf_pipeline(
+    XTF, "{type: writers.geotiff, options: {depth_path: out/depth.tif, uncertainty_path: out/uncertainty.tif, count_path: out/count.tif}}",
+    "{type: writers.pointcloud, options: {path: out/points.ply}}")
 NEW = ["--set", "grid.resolution_m=0.4", "--set", "estimator.options.slope_prior_deg=8"]
 
 
