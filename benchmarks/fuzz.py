@@ -152,6 +152,9 @@ def run(inputs: Inputs, jobs: list[tuple[str, int]], workers: int, timeout: floa
                           "message": "killed after the time limit" if now - started > timeout else "the process died"}
             result["seconds"] = round(now - started, 3)
             results.append(result)
+            if len(results) % 5000 == 0:
+                bugs = sum(r["status"] in ("bug", "hang") for r in results)
+                print(f"{len(results)} of {len(jobs)} inputs, {bugs} bugs or hangs so far", file=sys.stderr, flush=True)
             for leftover in folder.glob("*"):
                 if leftover.is_file() or leftover.is_symlink():
                     leftover.unlink()
