@@ -23,7 +23,7 @@ from sssbathy.products import FusedGrid
 
 TILE = 256
 DENSE_LIMIT = 16_000_000  # cells of one chunk's bounding box summed densely (128 MB of float64 sums)
-MAX_GRID_CELLS = 200_000_000  # 6.4 GB of float64 sums while assembling; 5 x 5 km at 0.5 m is 10^8 cells
+MAX_GRID_CELLS = 200_000_000  # 2.4 GB of float32 outputs; 5 x 5 km at 0.5 m is 10^8 cells
 CHUNK = 1 << 16  # points summed together: a few pings of a line, whose sums stay in cache (benchmarks/speed.py)
 
 
@@ -220,39 +220,45 @@ class CellAccumulator:
             raise DataError(f"the grid would be {width} x {height} cells of {res} m ({width * res / 1000:.1f} x "
                             f"{height * res / 1000:.1f} km): more than {MAX_GRID_CELLS:.0e} cells; a navigation jump, "
                             "positions in the wrong CRS, or grid.aoi to cut it")
-        planes = np.zeros((4, height, width), dtype=np.float64)  # row 0 is the southern edge here
+        # Each tile's cells are finished (mean depth, mean 1/sigma^2) into the float32 outputs
+        # directly: no dense float64 sums of the whole grid, so the peak is the outputs (12 bytes a
+        # cell) and one tile. Row 0 of the outputs is the northern edge.
+        depth = np.full((height, width), np.nan, dtype=np.float32)
+        confidence = np.full((height, width), np.nan, dtype=np.float32)
+        count = np.zeros((height, width), dtype=np.float32)
         for (tx, ty), tile in self._tiles.items():
             gx0, gy0 = max(ix0, tx * TILE), max(iy0, ty * TILE)
             gx1, gy1 = min(ix1, (tx + 1) * TILE), min(iy1, (ty + 1) * TILE)
             if gx0 >= gx1 or gy0 >= gy1:
                 continue
             inner = (slice(gy0 - ty * TILE, gy1 - ty * TILE), slice(gx0 - tx * TILE, gx1 - tx * TILE))
-            for plane, values in zip(planes, (tile.count, tile.sum_w, tile.sum_wz, tile.sum_inv_var)):
-                plane[gy0 - iy0 : gy1 - iy0, gx0 - ix0 : gx1 - ix0] = values.reshape(TILE, TILE)[inner]
-        planes = planes[:, ::-1, :]  # north up
-        count, sum_w, sum_wz, sum_inv_var = planes
+            n, w, wz, inv_var = (values.reshape(TILE, TILE)[inner][::-1] for values in
+                                 (tile.count, tile.sum_w, tile.sum_wz, tile.sum_inv_var))
+            window = (slice(iy1 - gy1, iy1 - gy0), slice(gx0 - ix0, gx1 - ix0))
+            with np.errstate(invalid="ignore", divide="ignore"):
+                has = (n > 0) & (w > 0)
+                depth[window] = np.where(has, wz / np.where(has, w, 1.0), np.nan)
+                confidence[window] = np.where(n > 0, inv_var / np.maximum(n, 1), np.nan)
+            count[window] = n
         if aoi is None:  # crop to the cells with data
             rows = np.flatnonzero(count.any(axis=1))
             cols = np.flatnonzero(count.any(axis=0))
             r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+            if (r0, r1, c0, c1) != (0, height, 0, width):
+                depth, confidence, count = (np.ascontiguousarray(p[r0:r1, c0:c1]) for p in (depth, confidence, count))
         else:
-            r0, r1, c0, c1 = 0, height, 0, width
-        count, sum_w, sum_wz, sum_inv_var = (p[r0:r1, c0:c1] for p in (count, sum_w, sum_wz, sum_inv_var))
+            r0, c0 = 0, 0
         top_iy = iy1 - r0  # iy of the cell row above the top row
         transform = Affine(res, 0.0, (ix0 + c0) * res, 0.0, -res, top_iy * res)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            has = (count > 0) & (sum_w > 0)
-            depth = np.where(has, sum_wz / np.where(has, sum_w, 1.0), np.nan)
-            confidence = np.where(count > 0, sum_inv_var / np.maximum(count, 1), np.nan)
         if aoi is not None:
             outside = geometry_mask([aoi], out_shape=depth.shape, transform=transform, invert=False)
             depth[outside] = np.nan
             confidence[outside] = np.nan
             count = np.where(outside, 0, count)
         return FusedGrid(
-            depth_m=depth.astype(np.float32),
-            confidence=confidence.astype(np.float32),
-            count=count.astype(np.float32),
+            depth_m=depth,
+            confidence=confidence,
+            count=count,
             transform=transform,
             crs=crs,
             resolution_m=res,
