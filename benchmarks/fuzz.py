@@ -24,6 +24,7 @@ import random
 import re
 import resource
 import select
+import shutil
 import signal
 import sys
 import tempfile
@@ -155,9 +156,7 @@ def run(inputs: Inputs, jobs: list[tuple[str, int]], workers: int, timeout: floa
             if len(results) % 5000 == 0:
                 bugs = sum(r["status"] in ("bug", "hang") for r in results)
                 print(f"{len(results)} of {len(jobs)} inputs, {bugs} bugs or hangs so far", file=sys.stderr, flush=True)
-            for leftover in folder.glob("*"):
-                if leftover.is_file() or leftover.is_symlink():
-                    leftover.unlink()
+            shutil.rmtree(folder, ignore_errors=True)  # the input and whatever a run wrote beside it
     return results
 
 
