@@ -15,6 +15,7 @@ so a survey of any number of lines runs in bounded memory.
 
 from __future__ import annotations
 
+import json
 import logging
 import shutil
 import tempfile
@@ -106,6 +107,8 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
                             check.reference_fuser.merge(part)  # type: ignore[union-attr]
                     summary.grid, summary.survey_check = check.finish(summary.grid)
                     summary.phase_seconds["survey check"] = time.perf_counter() - checked
+            if summary.grid is not None:
+                summary.grid.notes["SSSBATHY_PINGS"] = json.dumps(ping_counts(summary.lines), sort_keys=True)
             if summary.grid is not None and pipeline.crs is not None and pipeline.crs.is_compound:
                 summary.grid.crs = pipeline.crs  # the outputs carry the vertical part too
             written = time.perf_counter()
@@ -119,6 +122,14 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
         raise
     log.info("run finished in %.1f s", time.perf_counter() - started)
     return summary
+
+
+def ping_counts(lines: list[dict]) -> dict:
+    """What the map is made of, for its tags: pings used, pings the readers dropped (bad fields,
+    corrupt navigation; ``sssbathy info FILE`` gives the reasons), and the lines that dropped any."""
+    return {"used": sum(int(line["pings"]) for line in lines),
+            "dropped": sum(int(line["dropped_pings"]) for line in lines),
+            "dropped_by_line": {Path(line["file"]).name: int(line["dropped_pings"]) for line in lines if line["dropped_pings"]}}
 
 
 def _run_lines(executor: Executor, stages: LineStages, fuser: Fuser, check: SurveyCheck | None,

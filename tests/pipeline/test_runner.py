@@ -31,6 +31,7 @@ def test_flat_survey_outputs(pipeline_file: Path) -> None:
         assert depth.mask.any()  # the two lines form a cross: corners have no data
         settings = json.loads(src.tags()["SSSBATHY_SETTINGS"])
         assert settings["estimator"]["type"] == "estimators.flat"
+        assert json.loads(src.tags()["SSSBATHY_PINGS"]) == {"used": 160, "dropped": 0, "dropped_by_line": {}}
     with rasterio.open(out / "count.tif") as src:
         count = src.read(1, masked=True)
     assert count.sum() == sum(line["points"] for line in summary.lines)
@@ -76,3 +77,17 @@ def test_aoi_skips_lines_and_clips(pipeline_file: Path) -> None:
 def test_plain_mean_estimator_swap(pipeline_file: Path) -> None:
     summary = run_pipeline(load_pipeline(pipeline_file, ["fuser.type=fusers.mean"]))
     np.testing.assert_allclose(summary.grid.depth_m[np.isfinite(summary.grid.depth_m)], 15.0, atol=1e-4)
+
+
+def test_the_map_says_how_many_pings_it_is_made_of(tmp_path: Path) -> None:
+    """Pings the reader dropped (here a pitch no sonar records) are counted in the GeoTIFF's tags."""
+    from tests.pipeline.conftest import PIPELINE
+
+    bad = flat_swath(heading_deg=0.0, pings=80)
+    bad.pitch_deg[[10, 11]] = 1e30
+    save_swath(bad, tmp_path / "lines" / "line_01.npz")
+    save_swath(flat_swath(heading_deg=90.0, pings=80, x0=499_990.0, y0=6_400_020.0), tmp_path / "lines" / "line_02.npz")
+    (tmp_path / "pipeline.yaml").write_text(PIPELINE)
+    run_pipeline(load_pipeline(tmp_path / "pipeline.yaml"))
+    with rasterio.open(tmp_path / "out" / "depth.tif") as src:
+        assert json.loads(src.tags()["SSSBATHY_PINGS"]) == {"used": 158, "dropped": 2, "dropped_by_line": {"line_01.npz": 2}}
