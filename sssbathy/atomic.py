@@ -67,14 +67,14 @@ class OutputSet:
             for journal in journals:
                 journal.unlink(missing_ok=True)
             self.discard()
-            raise DataError(f"{error.filename or 'an output folder'}: could not write the outputs' journal "
-                            f"({error.strerror or error}); the previous outputs are kept") from error
-        try:
-            for tmp, target in self.renames:
+            raise DataError(f"{folder}: could not write the outputs' journal ({error.strerror or error}); "
+                            "the previous outputs are kept") from error
+        for tmp, target in self.renames:
+            try:
                 os.replace(tmp, target)
-        except OSError as error:
-            raise DataError(f"{error.filename or 'an output folder'}: could not put the outputs in place "
-                            f"({error.strerror or error}); the next run finishes it") from error
+            except OSError as error:
+                raise DataError(f"{target}: could not put the outputs in place ({error.strerror or error}); "
+                                "the next run into this folder finishes it") from error
         for journal in journals:
             journal.unlink(missing_ok=True)
         self.renames = []
@@ -149,21 +149,25 @@ def atomic_path(target: Path, verify: Callable[[Path], None] | None = None) -> I
     os.umask(umask)
     os.chmod(tmp, 0o666 & ~umask)
     try:
-        try:
-            with _native_messages_held(target):
-                yield tmp
-        except Exception as error:  # noqa: BLE001 - re-raised unless it is a full disk
-            failure = _disk_failure(error, target)
-            if failure is None:
-                raise
-            raise failure from error
-        _flush(tmp, target)
-        if verify is not None:
+        # What C libraries print while writing and reading back is held until the file is known good.
+        with _native_messages_held(target):
             try:
-                verify(tmp)
-            except Exception as error:  # whatever the reading library raises: the file is not usable
-                raise DataError(f"{target}: the file written does not read back ({error}); is the disk full? "
-                                f"{'the previous file is kept' if target.exists() else 'nothing was written'}") from error
+                yield tmp
+            except Exception as error:  # noqa: BLE001 - re-raised unless it is a full disk
+                failure = _disk_failure(error, target)
+                if failure is None:
+                    raise
+                raise failure from error
+            _flush(tmp, target)
+            if verify is not None:
+                try:
+                    verify(tmp)
+                except Exception as error:  # whatever the reading library raises: the file is not usable
+                    full = _disk_failure(error, target)
+                    if full is not None:
+                        raise full from error
+                    raise DataError(f"{target}: the file written does not read back ({error}); is the disk full? "
+                                    f"{'the previous file is kept' if target.exists() else 'nothing was written'}") from error
         outputs = _current_set.get()
         if outputs is not None:
             outputs.add(tmp, target)

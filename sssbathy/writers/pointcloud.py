@@ -82,7 +82,7 @@ class PointCloudWriter(Writer):
             log.warning("writers.pointcloud: no points placed; %s not written", path)
             return []
         z = -data[:, 2] if self.options.z_positive_up else data[:, 2]
-        with atomic_path(path, points_read_back(len(data))) as tmp:
+        with atomic_path(path, points_read_back(len(data), np.array([data[-1, 0], data[-1, 1], z[-1]]))) as tmp:
             if path.suffix.lower() in LAS_SUFFIXES:
                 write_las(tmp, data, z, grid.crs if grid is not None else self.context.crs, compressed=path.suffix.lower() == ".laz")
             else:

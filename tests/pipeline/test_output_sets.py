@@ -125,21 +125,34 @@ def _can_mount_tmpfs() -> bool:
     return probe.returncode == 0
 
 
+FULL_DISK_CASES = {
+    # writer, the outputs' names, the option that makes the second run's outputs too big for the disk
+    "GeoTIFF (GDAL)": ("{type: writers.geotiff, options: {depth_path: out/depth.tif, uncertainty_path: out/uncertainty.tif, "
+                       "count_path: out/count.tif}}", ["count.tif", "depth.tif", "uncertainty.tif"], "grid.resolution_m=0.1"),
+    "PLY (open3d)": ("{type: writers.pointcloud, options: {path: out/points.ply, max_points: 2000}}", ["points.ply"],
+                     "writers.0.options.max_points=200000"),
+    "LAS (laspy)": ("{type: writers.pointcloud, options: {path: out/points.las, max_points: 2000}}", ["points.las"],
+                    "writers.0.options.max_points=200000"),
+}
+
+
 @pytest.mark.skipif(not sys.platform.startswith("linux") or not _can_mount_tmpfs(),
                     reason="needs a tmpfs mount in a user namespace (unshare -rm)")
-def test_a_full_disk_keeps_the_previous_outputs_and_says_so_in_one_line(tmp_path: Path) -> None:
+@pytest.mark.parametrize("case", FULL_DISK_CASES)
+def test_a_full_disk_keeps_the_previous_outputs_and_says_so_in_one_line(tmp_path: Path, case: str) -> None:
+    writer, names, bigger = FULL_DISK_CASES[case]
     pipeline = tmp_path / "survey.yaml"
-    pipeline.write_text(PIPELINE.split("  - {type: writers.pointcloud")[0])  # the GeoTIFFs only: ~100 kB at 0.5 m
+    pipeline.write_text(flat_xtf_pipeline(XTF, writer))
     out = tmp_path / "out"
     out.mkdir()
-    # In a mount namespace of its own, a 400 kB tmpfs over the output folder: the 0.5 m outputs fit,
-    # the 0.1 m ones (25 times the cells) do not.
+    # In a mount namespace of its own, a 400 kB tmpfs over the output folder: the first run's
+    # outputs fit (about 100 kB), the second run's do not.
     script = textwrap.dedent(f"""\
         set -u
         mount -t tmpfs -o size=400k tmpfs {out}
         {sys.executable} -m sssbathy run {pipeline} >/dev/null 2>&1 || echo first-run-failed
         sha256sum {out}/*
-        {sys.executable} -m sssbathy run {pipeline} --set grid.resolution_m=0.1 >/dev/null 2>{tmp_path}/err
+        {sys.executable} -m sssbathy run {pipeline} --set {bigger} >/dev/null 2>{tmp_path}/err
         echo "rc=$?"
         sha256sum {out}/*
         ls -A {out}
@@ -153,9 +166,8 @@ def test_a_full_disk_keeps_the_previous_outputs_and_says_so_in_one_line(tmp_path
     listing = after[len(before):]
     assert rc == "rc=1"
     assert after[: len(before)] == before  # every previous output byte for byte
-    assert sorted(listing) == sorted(["count.tif", "depth.tif", "uncertainty.tif"])  # no temporary file left
+    assert sorted(listing) == names  # no temporary file left
     error = (tmp_path / "err").read_text().strip().splitlines()
-    print(error)
     assert len(error) == 1, error
     assert str(out) in error[0] and ("No space left" in error[0] or "disk" in error[0]), error
 
