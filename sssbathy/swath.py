@@ -220,7 +220,7 @@ def drop_unusable_pings(swath: Swath, path: Path) -> Swath:
     keep = np.ones(swath.n_pings, bool)
     reasons: dict[str, int] = {}
     for name in NEEDED_FINITE:
-        bad = ~np.isfinite(getattr(swath, name))
+        bad = keep & ~np.isfinite(getattr(swath, name))  # each dropped ping counted once, for its first reason
         if bad.any():
             reasons[f"{name} not finite"] = int(bad.sum())
             keep &= ~bad

@@ -191,6 +191,9 @@ def _read_channels(
     position = offset + ctypes.sizeof(XTFPingHeader)
     packet_end = offset + size
     for i in range(ping.NumChansToFollow):
+        if position + ctypes.sizeof(XTFPingChanHeader) > packet_end:
+            raise DataFileError(f"{path}: corrupt XTF: channel header {i} of the sonar packet at byte offset {offset} "
+                                f"would start at byte offset {position}, past the packet end at {packet_end}")
         chan = XTFPingChanHeader.from_buffer_copy(data, position)
         position += ctypes.sizeof(XTFPingChanHeader)
         number = chan.ChannelNumber if chan.ChannelNumber < len(sonar_info) else i
