@@ -177,7 +177,7 @@ def main() -> None:
     import sssbathy.nn.checkpoint  # noqa: F401 - imported once, before the forks
     import sssbathy.pipeline  # noqa: F401
     import sssbathy.readers  # noqa: F401
-    import sssbathy.pipeline.runner  # noqa: F401
+    import sssbathy.pipeline.runner  # noqa: F401 - imported once, before the forks
 
     started = time.perf_counter()
     with tempfile.TemporaryDirectory(dir="/dev/shm" if Path("/dev/shm").is_dir() else None) as tmp:

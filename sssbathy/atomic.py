@@ -5,8 +5,8 @@ an output set every file is written and checked under its temporary name, and on
 them are does the set replace the previous files, so a run that fails or is killed before then
 leaves the previous set whole. The renames themselves take milliseconds; a kill during them is
 finished by the next run: a journal in each output folder lists the set's renames while they are
-made, and :func:`finish_interrupted_sets` (called before any write into that folder) completes
-those of a process that is gone. A run that is killed outright (SIGKILL, a power cut) cannot
+made, and :func:`finish_interrupted_sets` (which a run calls on its output folders before it
+starts) completes those of a process that is gone. A run that is killed outright (SIGKILL, a power cut) cannot
 remove its temporary files; the next write of the same target does (:func:`remove_stale_parts`).
 """
 
@@ -139,7 +139,6 @@ def atomic_path(target: Path, verify: Callable[[Path], None] | None = None) -> I
     read back must not replace a good one. ``verify`` raises when the file is not what was written.
     """
     target.parent.mkdir(parents=True, exist_ok=True)
-    finish_interrupted_sets(target.parent)
     remove_stale_parts(target)
     fd, name = tempfile.mkstemp(prefix=f".{target.stem}.{os.getpid()}.", suffix=f".part{target.suffix}", dir=target.parent)
     os.close(fd)
@@ -148,6 +147,7 @@ def atomic_path(target: Path, verify: Callable[[Path], None] | None = None) -> I
     umask = os.umask(0)
     os.umask(umask)
     os.chmod(tmp, 0o666 & ~umask)
+    in_set = False  # handed to the output set, which renames or removes it
     try:
         # What C libraries print while writing and reading back is held until the file is known good.
         with _native_messages_held(target):
@@ -171,13 +171,11 @@ def atomic_path(target: Path, verify: Callable[[Path], None] | None = None) -> I
         outputs = _current_set.get()
         if outputs is not None:
             outputs.add(tmp, target)
-            return
-        os.replace(tmp, target)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+            in_set = True
+        else:
+            os.replace(tmp, target)
     finally:
-        if _current_set.get() is None:
+        if not in_set:
             tmp.unlink(missing_ok=True)
 
 

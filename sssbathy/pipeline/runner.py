@@ -64,7 +64,8 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
     summary = RunSummary(grid=None)
     if context.crs is not None:
         context.aoi = _aoi_in(pipeline, context.crs)
-    for folder in sorted({path.parent for writer in writers for path in writer.outputs()}):
+    outputs = [path for writer in writers for path in writer.outputs()]
+    for folder in sorted({path.parent for path in outputs}):
         if folder.is_dir():
             finish_interrupted_sets(folder)  # a run killed while putting its outputs in place
     paths = reader.paths()
@@ -72,7 +73,6 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
         raise DataError(f"{pipeline.path}: the reader matched no files")
     started = time.perf_counter()
     try:
-        outputs = [path for writer in writers for path in writer.outputs()]
         with outputs_held(outputs), _work_folder(pipeline, execution) as folder, one_run_at_a_time(folder):
             work = WorkFolder(folder, pipeline.settings, execution.resume)
             survey = build_survey(reader, sparse, context, paths, work, lambda crs: _aoi_in(pipeline, crs),

@@ -59,7 +59,7 @@ def test_outputs_in_a_set_replace_the_previous_ones_together_or_not_at_all(tmp_p
     assert not [p for p in tmp_path.rglob(".*")]
 
 
-def test_a_set_killed_while_renaming_is_finished_by_the_next_write(tmp_path: Path) -> None:
+def test_a_set_killed_while_renaming_is_finished_by_the_next_run(tmp_path: Path) -> None:
     # What a SIGKILL between two renames leaves: the journal, one output renamed, one still temporary.
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True).stdout.strip()
     (tmp_path / "a.tif").write_text("new")
