@@ -74,6 +74,29 @@ def _chunk_sums(x: np.ndarray, y: np.ndarray, depth: np.ndarray, weight: np.ndar
     return [v.reshape(height, width) for v in sums], x0, y0, width, height
 
 
+def aoi_window(bounds: tuple[float, float, float, float], resolution_m: float) -> tuple[int, int, int, int]:
+    """Cells ``(ix0, iy0, ix1, iy1)`` (the ends exclusive) of a grid over ``bounds`` snapped outward to the lattice."""
+    minx, miny, maxx, maxy = bounds
+    return (int(np.floor(minx / resolution_m)), int(np.floor(miny / resolution_m)),
+            int(np.ceil(maxx / resolution_m)), int(np.ceil(maxy / resolution_m)))
+
+
+def tile_window(bounds: tuple[float, float, float, float], resolution_m: float) -> tuple[int, int, int, int]:
+    """Cells ``(ix0, iy0, ix1, iy1)`` (the ends exclusive) of the tiles that points within ``bounds``
+    fall in: the most that :meth:`CellAccumulator.grid` assembles, without an AOI, for such points."""
+    minx, miny, maxx, maxy = bounds
+    tx0, ty0 = int(np.floor(minx / resolution_m)) // TILE, int(np.floor(miny / resolution_m)) // TILE
+    tx1, ty1 = int(np.floor(maxx / resolution_m)) // TILE + 1, int(np.floor(maxy / resolution_m)) // TILE + 1
+    return tx0 * TILE, ty0 * TILE, tx1 * TILE, ty1 * TILE
+
+
+def grid_too_large(width: int, height: int, resolution_m: float, max_cells: int) -> str:
+    """The message for a grid of ``width x height`` cells over the ``max_cells`` bound."""
+    return (f"the grid would be {width} x {height} cells of {resolution_m:g} m ({width * resolution_m / 1000:.1f} x "
+            f"{height * resolution_m / 1000:.1f} km), more than grid.max_cells ({max_cells:.3g}): a navigation jump, "
+            "positions in the wrong CRS, or a survey that needs grid.aoi to cut it or grid.max_cells to raise it")
+
+
 class CellAccumulator:
     """Per-cell sums of count, weight, weight x depth and 1/sigma^2."""
 
@@ -200,26 +223,25 @@ class CellAccumulator:
         """Bytes held by the allocated tiles."""
         return len(self._tiles) * 4 * TILE * TILE * 8
 
-    def grid(self, crs: CRS, aoi: BaseGeometry | None = None) -> FusedGrid | None:
+    def grid(self, crs: CRS, aoi: BaseGeometry | None = None, max_cells: int = MAX_GRID_CELLS) -> FusedGrid | None:
         """Assemble the tiles into one north-up grid: the cells with data, or, with an ``aoi``, its
         bounds snapped outward to the lattice, so that every run over the same AOI at the same
-        resolution has the same transform and shape, whichever cells got data."""
+        resolution has the same transform and shape, whichever cells got data.
+
+        A grid of more than ``max_cells`` cells is refused (DataError) before anything is allocated.
+        """
         if not self._tiles:
             return None
         res = self.resolution_m
         if aoi is not None:
-            minx, miny, maxx, maxy = aoi.bounds
-            ix0, iy0 = int(np.floor(minx / res)), int(np.floor(miny / res))
-            ix1, iy1 = int(np.ceil(maxx / res)), int(np.ceil(maxy / res))  # exclusive
+            ix0, iy0, ix1, iy1 = aoi_window(aoi.bounds, res)
         else:
             keys = np.array(list(self._tiles))
             ix0, iy0 = (keys.min(axis=0) * TILE).tolist()
             ix1, iy1 = ((keys.max(axis=0) + 1) * TILE).tolist()
         width, height = ix1 - ix0, iy1 - iy0
-        if width * height > MAX_GRID_CELLS:
-            raise DataError(f"the grid would be {width} x {height} cells of {res} m ({width * res / 1000:.1f} x "
-                            f"{height * res / 1000:.1f} km): more than {MAX_GRID_CELLS:.0e} cells; a navigation jump, "
-                            "positions in the wrong CRS, or grid.aoi to cut it")
+        if width * height > max_cells:
+            raise DataError(grid_too_large(width, height, res, max_cells))
         # Each tile's cells are finished (mean depth, mean 1/sigma^2) into the float32 outputs
         # directly: no dense float64 sums of the whole grid, so the peak is the outputs (12 bytes a
         # cell) and one tile. Row 0 of the outputs is the northern edge.

@@ -76,7 +76,7 @@ class _CellFuser(Fuser):
     def result(self) -> FusedGrid | None:
         if self.context.crs is None:
             raise ConfigError("the output CRS was never resolved")
-        return self.accumulator.grid(self.context.crs, self.context.aoi)
+        return self.accumulator.grid(self.context.crs, self.context.aoi, self.context.max_grid_cells)
 
 
 class WeightedFuser(_CellFuser):

@@ -27,6 +27,7 @@ from shapely.geometry.base import BaseGeometry
 
 from sssbathy.crs import AUTO, INSTANTANEOUS_WATER_LEVEL, parse_crs, vertical_direction
 from sssbathy.errors import ConfigError
+from sssbathy.fusers.accumulator import MAX_GRID_CELLS
 from sssbathy.options import StageOptions, field_suffixes, path_role
 from sssbathy.pipeline.executors import Execution
 from sssbathy.pipeline.source import Location, PipelineSource
@@ -40,12 +41,14 @@ PIPELINE_VERSION = 1
 SINGLE_SLOTS = ("reader", "sparse_depth", "estimator", "fuser")
 DEFAULT_TYPES = {"sparse_depth": "sparse.altimeter", "estimator": "estimators.flat", "fuser": "fusers.weighted"}
 TOP_KEYS = ("version", "crs", *SINGLE_SLOTS, "grid", "survey_check", "execution", "writers")
-GRID_KEYS = ("resolution_m", "aoi")
+GRID_KEYS = ("resolution_m", "aoi", "max_cells")
 DEFAULT_RESOLUTION_M = 0.5
 SURVEY_CHECK_MODES = ("blend", "report", "off")
 """``survey_check``: measure a learned estimator's map and move it (sssbathy.survey_check), measure only, or not at all."""
 MIN_RESOLUTION_M = 0.01  # a centimetre: finer than any sidescan's footprint
 MAX_RESOLUTION_M = 1000.0
+# grid.max_cells may raise the default bound this far: 10^11 cells are 1.2 TB of float32 outputs.
+MAX_CELLS_ALLOWED = 10**11
 
 
 @dataclass
@@ -71,6 +74,7 @@ class Pipeline:
     resolution_m: float
     aoi: BaseGeometry | None
     aoi_crs: CRS | None
+    max_grid_cells: int = MAX_GRID_CELLS
     survey_check: str = "blend"
     execution: Execution = field(default_factory=Execution)
     settings: dict[str, Any] = field(default_factory=dict)
@@ -170,7 +174,7 @@ def validate(source: PipelineSource, registry: StageRegistry, out_dir: Path | No
         _check_vertical_axis(crs, raw_crs, writers, problems)
 
     grid = data.get("grid") or {}
-    resolution, aoi, aoi_crs = DEFAULT_RESOLUTION_M, None, None
+    resolution, aoi, aoi_crs, max_cells = DEFAULT_RESOLUTION_M, None, None, MAX_GRID_CELLS
     if not isinstance(grid, dict):
         problems.add(("grid",), "must be a mapping with resolution_m and optionally aoi")
     else:
@@ -185,6 +189,18 @@ def validate(source: PipelineSource, registry: StageRegistry, out_dir: Path | No
                                                     "(finer than a sidescan resolves, or coarser than a survey)")
         else:
             resolution = float(value)
+        value = grid.get("max_cells", MAX_GRID_CELLS)
+        if isinstance(value, str):  # YAML 1.1 reads 4e9 (no dot, no sign) as a string
+            try:
+                value = float(value)
+            except ValueError:
+                pass
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 1 <= value <= MAX_CELLS_ALLOWED \
+                or value != int(value):
+            problems.add(("grid", "max_cells"), f"must be a whole number of cells from 1 to {MAX_CELLS_ALLOWED:.0e}, "
+                                                 f"got {value!r}")
+        else:
+            max_cells = int(value)
         if grid.get("aoi") is not None:
             try:
                 aoi, aoi_crs = parse_aoi(str(grid["aoi"]), base_dir)
@@ -224,6 +240,7 @@ def validate(source: PipelineSource, registry: StageRegistry, out_dir: Path | No
         fuser=specs["fuser"],  # type: ignore[arg-type]
         writers=writers,
         resolution_m=resolution,
+        max_grid_cells=max_cells,
         aoi=aoi,
         aoi_crs=aoi_crs,
         survey_check=survey_check,

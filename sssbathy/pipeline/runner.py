@@ -24,9 +24,9 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+import shapely
 from pyproj import CRS, Transformer
 from shapely.geometry.base import BaseGeometry
-from shapely.ops import transform as shapely_transform
 
 from sssbathy.atomic import finish_interrupted_sets, output_set, outputs_held
 from sssbathy.crs import horizontal_crs
@@ -54,6 +54,7 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
     context = RunContext(
         crs=horizontal_crs(pipeline.crs),  # positions are computed in the horizontal part of a compound CRS
         resolution_m=pipeline.resolution_m,
+        max_grid_cells=pipeline.max_grid_cells,
         settings=pipeline.settings,
         base_dir=pipeline.base_dir,
     )
@@ -212,4 +213,4 @@ def _aoi_in(pipeline: Pipeline, crs: CRS) -> BaseGeometry | None:
     if pipeline.aoi_crs is None or pipeline.aoi_crs == crs:
         return pipeline.aoi
     transformer = Transformer.from_crs(pipeline.aoi_crs, crs, always_xy=True)
-    return shapely_transform(transformer.transform, pipeline.aoi)
+    return shapely.transform(pipeline.aoi, transformer.transform, interleaved=False)

@@ -25,6 +25,7 @@ from sssbathy.association import concat_soundings
 from sssbathy.crs import auto_crs
 from sssbathy.errors import DataError
 from sssbathy.formats.npz import load_swath, save_swath
+from sssbathy.fusers.accumulator import aoi_window, grid_too_large, tile_window
 from sssbathy.products import Soundings
 from sssbathy.pipeline.resume import WorkFolder
 from sssbathy.pipeline.steps import step
@@ -46,6 +47,8 @@ class SurveyLine:
         pings: pings of the line.
         dropped_pings: pings the reader dropped (see :attr:`Swath.dropped_pings`).
         soundings: the line's own soundings (output CRS).
+        reach: ``(minx, miny, maxx, maxy)`` that the line's pixels can reach: its track's bounds
+            widened by its longest slant range (output CRS).
     """
 
     index: int
@@ -54,6 +57,7 @@ class SurveyLine:
     pings: int
     dropped_pings: int
     soundings: Soundings
+    reach: tuple[float, float, float, float]
 
     def load(self) -> Swath:
         """The line in the output CRS, named by its input file."""
@@ -108,12 +112,12 @@ def build_survey(reader: Reader, sparse: SparseSource, context: RunContext, path
     for index, path in enumerate(progress(paths, desc="survey", total=len(paths), unit="line")):
         kept = work.load_soundings(Path(path))
         if kept is not None:
-            soundings, pings, dropped, crs = kept
+            soundings, pings, dropped, crs, reach = kept
             if context.crs is None:
                 context.crs = crs
                 context.aoi = aoi_in(crs)
             log.info("%s: soundings and working copy from the work folder (resumed)", path)
-            lines.append(SurveyLine(index, Path(path), work.copy_path(Path(path)), pings, dropped, soundings))
+            lines.append(SurveyLine(index, Path(path), work.copy_path(Path(path)), pings, dropped, soundings, reach))
             continue
         try:
             swath = reader.read(path)
@@ -138,13 +142,42 @@ def build_survey(reader: Reader, sparse: SparseSource, context: RunContext, path
         copy = work.copy_path(Path(path))
         save_swath(swath, copy, compressed=False)
         dropped = sum(swath.dropped_pings.values())
-        work.save_soundings(Path(path), soundings, swath.n_pings, dropped, context.crs)
-        lines.append(SurveyLine(index, Path(path), copy, swath.n_pings, dropped, soundings))
+        reach = track_reach(swath)
+        work.save_soundings(Path(path), soundings, swath.n_pings, dropped, context.crs, reach)
+        lines.append(SurveyLine(index, Path(path), copy, swath.n_pings, dropped, soundings, reach))
     all_soundings = concat_soundings([line.soundings for line in lines])
     log.info("%d soundings from %d lines", all_soundings.count, len(lines))
     if context.crs is None:  # every file failed (on_error: skip), so the CRS was never resolved
         raise DataError(f"no line could be read ({len(failed)} skipped for bad data)")
+    check_grid_size([line.reach for line in lines], context.aoi, context.resolution_m, context.max_grid_cells)
     return Survey(context.crs, context.aoi, tuple(lines), tuple(skipped), all_soundings, tuple(failed))
+
+
+def track_reach(swath: Swath) -> tuple[float, float, float, float]:
+    """``(minx, miny, maxx, maxy)``: the bounds of the track widened by the longest slant range."""
+    reach = float(swath.slant_range_m.max()) if swath.n_pings else 0.0
+    return (float(swath.x.min()) - reach, float(swath.y.min()) - reach,
+            float(swath.x.max()) + reach, float(swath.y.max()) + reach)
+
+
+def check_grid_size(reaches: list[tuple[float, float, float, float]], aoi: BaseGeometry | None, resolution_m: float,
+                    max_cells: int) -> None:
+    """Refuse (DataError), before any line is estimated, a survey whose grid could have more than
+    ``max_cells`` cells.
+
+    With an AOI the grid is the AOI's bounds on the lattice, whatever the lines cover; without
+    one it is the tiles of the fuser's accumulator that got a pixel, which lie within the tiles
+    of the lines' reach together. So a survey that passes here is not refused at the end.
+    """
+    if aoi is not None:
+        ix0, iy0, ix1, iy1 = aoi_window(aoi.bounds, resolution_m)
+    elif reaches:
+        ix0, iy0, ix1, iy1 = tile_window((min(r[0] for r in reaches), min(r[1] for r in reaches),
+                                          max(r[2] for r in reaches), max(r[3] for r in reaches)), resolution_m)
+    else:
+        return
+    if (ix1 - ix0) * (iy1 - iy0) > max_cells:
+        raise DataError(grid_too_large(ix1 - ix0, iy1 - iy0, resolution_m, max_cells))
 
 
 def may_touch(swath: Swath, aoi: BaseGeometry) -> bool:

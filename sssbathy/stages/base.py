@@ -18,6 +18,7 @@ from typing import Any, ClassVar
 from pyproj import CRS
 from shapely.geometry.base import BaseGeometry
 
+from sssbathy.fusers.accumulator import MAX_GRID_CELLS
 from sssbathy.options import StageOptions
 from sssbathy.products import DepthEstimate, FusedGrid, LineProduct, PlacedPoints, RunSummary, Soundings, SparseDepth
 from sssbathy.swath import Swath
@@ -39,6 +40,7 @@ class RunContext:
     Attributes:
         crs: output CRS, or None while it is still ``auto`` (resolved from the first line read).
         resolution_m: grid cell size, metres.
+        max_grid_cells: the most cells a grid may have (``grid.max_cells``).
         aoi: optional area of interest in the output CRS; the grid is clipped to it.
         settings: the validated pipeline as plain data, written into output metadata.
         base_dir: folder relative paths were resolved against.
@@ -47,6 +49,7 @@ class RunContext:
     crs: CRS | None
     resolution_m: float
     aoi: BaseGeometry | None = None
+    max_grid_cells: int = MAX_GRID_CELLS
     settings: dict[str, Any] = field(default_factory=dict)
     base_dir: Path = Path(".")
 

@@ -258,3 +258,15 @@ def test_problems_come_in_line_order_and_a_bad_last_line_is_named(tmp_path: Path
     path.write_text("version: 1\nreader: [\n")
     with pytest.raises(ConfigError, match=r"two\.yaml:2: invalid YAML"):
         load_pipeline(path)
+
+
+@pytest.mark.parametrize("value", ["0", "-5", "2.5", "true", "1e12", "lots"])
+def test_max_cells_must_be_a_whole_number_within_bounds(tmp_path: Path, flat_survey: Path, value: str) -> None:
+    problems = _problems(tmp_path, PIPELINE.replace("grid: {resolution_m: 1.0}", f"grid: {{resolution_m: 1.0, max_cells: {value}}}"))
+    assert len(problems) == 1 and "grid.max_cells: must be a whole number of cells from 1 to 1e+11" in problems[0]
+
+
+def test_max_cells_raises_the_bound(tmp_path: Path, flat_survey: Path) -> None:
+    path = tmp_path / "p.yaml"
+    path.write_text(PIPELINE.replace("grid: {resolution_m: 1.0}", "grid: {resolution_m: 1.0, max_cells: 4e9}"))
+    assert load_pipeline(path).max_grid_cells == 4_000_000_000

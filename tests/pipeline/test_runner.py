@@ -91,3 +91,56 @@ def test_the_map_says_how_many_pings_it_is_made_of(tmp_path: Path) -> None:
     run_pipeline(load_pipeline(tmp_path / "pipeline.yaml"))
     with rasterio.open(tmp_path / "out" / "depth.tif") as src:
         assert json.loads(src.tags()["SSSBATHY_PINGS"]) == {"used": 158, "dropped": 2, "dropped_by_line": {"line_01.npz": 2}}
+
+
+def test_a_grid_over_max_cells_is_refused_before_any_line_is_estimated(pipeline_file: Path, monkeypatch) -> None:
+    """The two lines reach x 499950-500049.75 (line 2's track 499990-500009.75 widened by its 40 m
+    range) and y 6399960-6400060 (line 1's 6400000-6400019.75, line 2's 6400020, +-40 m). At 1 m
+    those cells lie in tiles 1952-1953 (of 256 cells) across and 24999-25000 along: a grid of at
+    most 512 x 512 = 262,144 cells, which ``grid.max_cells: 262144`` lets through."""
+    import sssbathy.pipeline.runner as runner
+
+    def no_line_phase(*args, **kwargs):
+        raise AssertionError("the line phase ran")
+
+    with monkeypatch.context() as patch:
+        patch.setattr(runner, "_run_lines", no_line_phase)
+        with pytest.raises(DataError, match=r"the grid would be 512 x 512 cells of 1 m .*more than grid\.max_cells \(2\.62e\+05\)"):
+            run_pipeline(load_pipeline(pipeline_file, ["grid.max_cells=262143"]))
+    assert not (pipeline_file.parent / "out" / "depth.tif").exists()
+    summary = run_pipeline(load_pipeline(pipeline_file, ["grid.max_cells=262144"]))
+    assert summary.grid is not None and summary.grid.depth_m.size <= 512 * 512  # cropped to the cells with data
+
+
+def test_with_an_aoi_the_bound_is_the_aoi_grid(tmp_path: Path, flat_survey: Path) -> None:
+    """An AOI of 60 x 50 m at 1 m is a 60 x 50 grid whatever the lines reach: 3,000 cells."""
+    from tests.pipeline.conftest import PIPELINE
+
+    aoi = "POLYGON ((499970 6399990, 500030 6399990, 500030 6400040, 499970 6400040, 499970 6399990))"
+    (tmp_path / "pipeline.yaml").write_text(PIPELINE.replace("grid: {resolution_m: 1.0}", f"grid: {{resolution_m: 1.0, aoi: '{aoi}'}}"))
+    with pytest.raises(DataError, match=r"the grid would be 60 x 50 cells"):
+        run_pipeline(load_pipeline(tmp_path / "pipeline.yaml", ["grid.max_cells=2999"]))
+    summary = run_pipeline(load_pipeline(tmp_path / "pipeline.yaml", ["grid.max_cells=3000"]))
+    assert summary.grid is not None and summary.grid.depth_m.shape == (50, 60)
+
+
+def test_a_geojson_aoi_in_wgs84_is_reprojected_to_the_output_crs(tmp_path: Path, flat_survey: Path) -> None:
+    """The AOI 499970-500030 E, 6399990-6400040 N (UTM 33N) written as a WGS84 GeoJSON: the grid
+    spans the reprojected polygon's bounds snapped outward to the 1 m lattice: the box, or a cell
+    more on a side where the round trip through degrees put a corner a hair outside it."""
+    from pyproj import Transformer
+
+    from tests.pipeline.conftest import PIPELINE
+
+    to_lonlat = Transformer.from_crs(32633, 4326, always_xy=True)
+    ring = [to_lonlat.transform(x, y) for x, y in
+            [(499970, 6399990), (500030, 6399990), (500030, 6400040), (499970, 6400040), (499970, 6399990)]]
+    (tmp_path / "aoi.geojson").write_text(json.dumps({"type": "Polygon", "coordinates": [ring]}))
+    (tmp_path / "pipeline.yaml").write_text(PIPELINE.replace("grid: {resolution_m: 1.0}",
+                                                             "grid: {resolution_m: 1.0, aoi: aoi.geojson}"))
+    summary = run_pipeline(load_pipeline(tmp_path / "pipeline.yaml"))
+    assert summary.grid is not None
+    left, top = summary.grid.transform.c, summary.grid.transform.f
+    rows, cols = summary.grid.depth_m.shape
+    assert left in (499969.0, 499970.0) and top in (6400040.0, 6400041.0)
+    assert 60 <= cols <= 62 and 50 <= rows <= 52
