@@ -34,6 +34,19 @@ that drops up to this share of a line's pings for that says so at info level (it
 info`` and the run summary), more is a warning."""
 
 
+DEFAULT_MAX_LINE_GB = 4.0
+"""The most memory (GB) a reader lets one line's samples take by default (the readers' ``max_line_gb``):
+two channels of 16,384 samples at 10 Hz for 3.4 hours. The line phase holds a few times that."""
+
+
+def check_line_size(path: Path, n_bytes: float, max_gb: float | None, what: str) -> None:
+    """DataFileError when ``what`` of ``path`` would take more than ``max_gb`` GB (None: no bound),
+    before it is allocated."""
+    if max_gb is not None and n_bytes > max_gb * 1e9:
+        raise DataFileError(f"{path}: {what} would take {n_bytes / 1e9:.3g} GB of memory, more than the reader's "
+                            f"max_line_gb ({max_gb:g} GB); split the line, or raise max_line_gb where the memory is there")
+
+
 def dropped_log_level(dropped: int, n_pings: int) -> int:
     """The logging level for a reader that dropped ``dropped`` of ``n_pings`` pings for having no
     navigation fix."""

@@ -36,7 +36,7 @@ from pyproj import CRS
 
 from sssbathy.atomic import atomic_path
 from sssbathy.errors import DataFileError
-from sssbathy.swath import PER_PING_FIELDS, Swath, drop_unusable_pings
+from sssbathy.swath import PER_PING_FIELDS, Swath, check_line_size, drop_unusable_pings
 
 log = logging.getLogger(__name__)
 
@@ -65,8 +65,36 @@ def save_swath(swath: Swath, path: Path, compressed: bool = True) -> None:
         (np.savez_compressed if compressed else np.savez)(handle, **arrays)
 
 
-def load_swath(path: Path) -> Swath:
-    """Read a swath written by :func:`save_swath`; DataFileError naming the file if it is not one."""
+def declared_bytes(path: Path) -> int:
+    """Bytes the arrays of an npz file declare in their headers, read without loading them (a
+    compressed file can declare far more than its size). ValueError or BadZipFile if unreadable."""
+    total = 0
+    with zipfile.ZipFile(path) as archive:
+        for member in archive.infolist():
+            if not member.filename.endswith(".npy"):
+                continue
+            with archive.open(member) as stream:
+                version = np.lib.format.read_magic(stream)
+                if version == (1, 0):
+                    shape, _, dtype = np.lib.format.read_array_header_1_0(stream)
+                elif version == (2, 0):
+                    shape, _, dtype = np.lib.format.read_array_header_2_0(stream)
+                else:
+                    raise ValueError(f"{member.filename}: .npy format version {version} is not one numpy writes for plain arrays")
+                total += int(np.prod(shape, dtype=object)) * dtype.itemsize
+    return total
+
+
+def load_swath(path: Path, max_line_gb: float | None = None) -> Swath:
+    """Read a swath written by :func:`save_swath`; DataFileError naming the file if it is not one.
+
+    ``max_line_gb`` refuses, before loading, a file whose arrays would take more memory than that.
+    """
+    try:
+        declared = declared_bytes(path) if max_line_gb is not None else 0
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as error:
+        raise DataFileError(f"{path}: not a readable npz file ({error})") from error
+    check_line_size(path, declared, max_line_gb, "the arrays")
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {key: data[key] for key in data.files}

@@ -20,6 +20,7 @@ from pyxtf import XTFFileHeader, XTFPacketStart, XTFPingChanHeader, XTFPingHeade
 from pyxtf.enumerations import XTFChannelType, XTFHeaderType
 
 from sssbathy.errors import DataFileError
+from sssbathy.swath import check_line_size
 
 FILE_HEADER_BYTES = 1024
 XTF_FILE_FORMAT = 0x7B
@@ -118,13 +119,21 @@ def _first_packet_offset(path: Path, data: bytes, header: XTFFileHeader) -> int:
     raise DataFileError(f"{path}: corrupt XTF: no packet marker after the file header at byte offset {FILE_HEADER_BYTES}")
 
 
-def read_sonar(path: Path) -> XtfSonar:
+def read_sonar(path: Path, max_line_gb: float | None = None) -> XtfSonar:
     """Parse every sonar (sidescan) ping packet of an XTF file.
+
+    The file is read into memory whole; ``max_line_gb`` refuses a larger file before it is read.
 
     Raises:
         DataFileError: file too short, not XTF, a packet without its 0xFACE marker, a packet or
-            channel that runs past the end of the file or of its packet (all with byte offsets).
+            channel that runs past the end of the file or of its packet (all with byte offsets),
+            a file over ``max_line_gb``.
     """
+    try:
+        size = path.stat().st_size
+    except OSError as error:
+        raise DataFileError(f"{path}: cannot read: {error.strerror or error}") from error
+    check_line_size(path, size, max_line_gb, "the file")
     try:
         data = path.read_bytes()
     except OSError as error:

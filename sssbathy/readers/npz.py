@@ -4,16 +4,23 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from typing import Annotated
+
+from pydantic import Field
+
 from sssbathy.formats.npz import load_swath
 from sssbathy.options import InputGlobs, StageOptions, field_suffixes, option
 from sssbathy.readers.paths import expand
 from sssbathy.stages.base import Reader
-from sssbathy.swath import Swath
+from sssbathy.swath import DEFAULT_MAX_LINE_GB, Swath
 
 
 class NpzOptions(StageOptions):
     paths: InputGlobs = option(description="npz swath files, folders or glob patterns, one file per survey line (other "
                                "files in a folder are skipped)", suffixes=(".npz",))
+    max_line_gb: Annotated[float, Field(gt=0)] = option(
+        DEFAULT_MAX_LINE_GB, description="refuse a file whose arrays would take more memory than this, before "
+        "loading it (a compressed file can hold far more than its size)", unit="GB")
 
 
 class NpzReader(Reader):
@@ -27,7 +34,7 @@ class NpzReader(Reader):
         return expand(self.options.paths, self.context.base_dir, field_suffixes(type(self.options).model_fields["paths"])).files
 
     def read(self, path: Path) -> Swath:
-        swath = load_swath(path)
+        swath = load_swath(path, self.options.max_line_gb)
         # Keep the file actually read as the source, so errors and outputs name it.
         swath.source = path
         return swath

@@ -16,7 +16,7 @@ from sssbathy.formats.xtf import PORT, STARBOARD, XtfChannel, XtfSonar, describe
 from sssbathy.options import InputGlobs, StageOptions, field_suffixes, option
 from sssbathy.readers.paths import expand
 from sssbathy.stages.base import Reader, RunContext
-from sssbathy.swath import Swath, describe_dropped, drop_unusable_pings, dropped_log_level, interpolate_held_positions
+from sssbathy.swath import DEFAULT_MAX_LINE_GB, Swath, check_line_size, describe_dropped, drop_unusable_pings, dropped_log_level, interpolate_held_positions
 
 log = logging.getLogger(__name__)
 # How far a ping's sample count may be off its channel's median before it counts as corrupt (odd_sample_counts).
@@ -65,6 +65,9 @@ class XtfOptions(StageOptions):
         "4200's 300 and 600 kHz): 'first' (lowest channel numbers), 'low', 'high', or the nearest to "
         "this many kHz",
     )
+    max_line_gb: Annotated[float, Field(gt=0)] = option(
+        DEFAULT_MAX_LINE_GB, description="refuse a file, or a waterfall of its pings (both channels padded to "
+        "the longest ping), that would take more memory than this, before allocating it", unit="GB")
 
 
 class XtfReader(Reader):
@@ -99,7 +102,7 @@ class XtfReader(Reader):
         return expand(self.options.paths, self.context.base_dir, field_suffixes(type(self.options).model_fields["paths"])).files
 
     def read(self, path: Path) -> Swath:
-        sonar = read_sonar(path)
+        sonar = read_sonar(path, self.options.max_line_gb)
         return self.to_swath(sonar)
 
     def _note(self, level: int, path: Path, message: str, *args: object) -> None:
@@ -152,6 +155,7 @@ class XtfReader(Reader):
             slant, port_samples, starboard_samples = self._undelay(path, port, starboard, half_speed, keep)
         else:
             port_samples, starboard_samples = port.samples, starboard.samples
+            self._check_waterfall(path, port_samples + starboard_samples, keep)
             slant = np.asarray(starboard.slant_range)
             from_time = np.asarray(starboard.time_duration) * half_speed
             slant = np.where(slant > 0, slant, from_time)
@@ -234,10 +238,15 @@ class XtfReader(Reader):
                 k = int(np.flatnonzero(bad)[0])
                 raise DataFileError(f"{path}: channel {channel.index}, ping {k}: TimeDelay {delay[k]!r} s is not a delay "
                                     f"before {duration[k]!r} s of recording ({int(bad.sum())} such pings)")
-            rows = []
+            pads = []
             for k, samples in enumerate(channel.samples):
                 interval = duration[k] / max(samples.size, 1)
-                pad = int(round(channel.time_delay[k] / interval)) if interval > 0 and keep[k] else 0
+                pads.append(int(round(channel.time_delay[k] / interval)) if interval > 0 and keep[k] else 0)
+            padded_lengths = [pad + samples.size for pad, samples in zip(pads, channel.samples)]
+            self._check_waterfall(path, channel.samples, keep, padded_lengths)
+            rows = []
+            for k, (samples, pad) in enumerate(zip(channel.samples, pads)):
+                interval = duration[k] / max(samples.size, 1)
                 zeros = np.zeros(pad, dtype=samples.dtype)
                 rows.append(np.concatenate([zeros, samples] if near_first[channel.kind] else [samples, zeros]))
                 if channel is starboard:
@@ -246,6 +255,19 @@ class XtfReader(Reader):
         self._note(logging.INFO, path, "TimeDelay of %.1f-%.1f ms; the unrecorded near range is padded with zero samples",
                    1e3 * min(port.time_delay + starboard.time_delay), 1e3 * max(port.time_delay + starboard.time_delay))
         return slant, padded[PORT], padded[STARBOARD]
+
+    def _check_waterfall(self, path: Path, samples: list[np.ndarray], keep: np.ndarray,
+                         lengths: list[int] | None = None) -> None:
+        """Refuse (``max_line_gb``) a waterfall of two channels of ``len(keep)`` pings, each as wide as
+        the longest kept ping of ``samples`` (``lengths``: their lengths once padded), before it is made."""
+        n_pings = len(keep)
+        lengths = lengths if lengths is not None else [row.size for row in samples]
+        kept = [length for k, length in enumerate(lengths) if keep[k % n_pings]]
+        if not kept:
+            return
+        width, itemsize = max(kept), samples[0].dtype.itemsize
+        check_line_size(path, 2.0 * n_pings * width * itemsize, self.options.max_line_gb,
+                        f"the waterfall ({n_pings} pings x 2 channels x {width} samples)")
 
     def _choose_pair(self, path: Path, pairs: list[tuple[XtfChannel, XtfChannel]]) -> tuple[XtfChannel, XtfChannel]:
         """The port/starboard pair the ``frequency`` option asks for."""

@@ -89,3 +89,26 @@ def test_hostile_npz_fields_are_one_line_errors(tmp_path: Path, caplog: pytest.L
     with caplog.at_level("WARNING"):
         swath = load_swath(path)
     assert np.all(np.diff(swath.time_s) >= 0) and "pings out of time order; sorted by time" in caplog.text
+
+
+def test_arrays_declaring_more_memory_than_max_line_gb_are_refused_before_loading(tmp_path: Path) -> None:
+    """A tiny npz whose one array declares 10^6 x 10^5 float64 (800 GB, a zip bomb's worth) is
+    refused from its header, by the readers' default bound, without allocating anything."""
+    import io
+    import zipfile
+
+    import numpy as np
+
+    from sssbathy.errors import DataFileError
+    from sssbathy.formats.npz import declared_bytes, load_swath
+    from sssbathy.swath import DEFAULT_MAX_LINE_GB
+
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(header, {"descr": "<f8", "fortran_order": False, "shape": (10**6, 10**5)})
+    path = tmp_path / "bomb.npz"
+    with zipfile.ZipFile(path, "w") as archive:
+        archive.writestr("port.npy", header.getvalue() + b"\0" * 64)
+    assert declared_bytes(path) == 8 * 10**11
+    with pytest.raises(DataFileError, match=r"bomb.npz: the arrays would take 800 GB of memory, more than the "
+                                            r"reader's max_line_gb \(4 GB\)"):
+        load_swath(path, DEFAULT_MAX_LINE_GB)

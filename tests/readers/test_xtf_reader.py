@@ -274,3 +274,31 @@ def test_a_corrupt_sample_count_drops_that_ping_only(scotsman_xtf: Path, caplog:
     assert after.port.shape[1] == before.port.shape[1]
     assert after.slant_range_m.max() == pytest.approx(before.slant_range_m.max())
     assert "dropped 3 of" in caplog.text and "2 with a sample count" in caplog.text and "corrupt NumSamples" in caplog.text
+
+
+def test_a_file_over_max_line_gb_is_refused_before_it_is_read(scotsman_xtf: Path) -> None:
+    """The example file is 2,066,304 bytes."""
+    with pytest.raises(DataFileError, match=r"scotsman-iver2.xtf: the file would take 0.00207 GB of memory, "
+                                            r"more than the reader's max_line_gb \(0.002 GB\)"):
+        _reader(max_line_gb=0.002).read(scotsman_xtf)
+    assert _reader(max_line_gb=0.0021).read(scotsman_xtf).n_pings == 460
+
+
+def test_a_waterfall_over_max_line_gb_is_refused_before_it_is_padded(scotsman_xtf: Path, tmp_path: Path) -> None:
+    """Only the last 100 of 1,024 samples recorded, after a TimeDelay of the other 924: a small
+    file whose waterfall, padded back to 1,024 samples, is 460 pings x 2 x 1,024 x 2 bytes = 1.88 MB."""
+    import dataclasses
+
+    from sssbathy.formats.xtf_write import write_xtf
+
+    full = _reader().read(scotsman_xtf)
+    skip = 924
+    delay = skip * full.sample_spacing_m[0] / (full.sound_speed_mps[0] / 2.0)
+    late = dataclasses.replace(full, port=full.port[:, skip:].copy(), starboard=full.starboard[:, skip:].copy())
+    path = tmp_path / "delayed.xtf"
+    write_xtf(late, path, time_delay_s=delay)
+    assert path.stat().st_size < 1_000_000
+    with pytest.raises(DataFileError, match=r"delayed.xtf: the waterfall \(460 pings x 2 channels x 1024 samples\) "
+                                            r"would take 0.00188 GB of memory"):
+        _reader(max_line_gb=0.001).read(path)
+    assert _reader(max_line_gb=0.002).read(path).port.shape == (460, 1024)
