@@ -93,8 +93,12 @@ def slug(name: str) -> str:
 def pipeline_for(survey: Path, name: str, spec: dict, out: Path) -> Path:
     stem = slug(name)
     sparse_type = spec.get("sparse", "sparse.altimeter")
-    options = ({"fraction": spec["sparse_fraction"], "seed": 1} if "sparse_fraction" in spec else {}) | spec.get("sparse_options", {})
+    options = spec.get("sparse_options", {})
     sparse = {"type": sparse_type, "options": options} if options else {"type": sparse_type}
+    if "sparse_fraction" in spec:  # the lines left out get what the source gives a line without an altimeter
+        left_out = "bottom-track" if options.get("without_altimeter") == "bottom-track" else "none"
+        sparse = {"type": "sparse.degraded", "options": {"source": sparse_type, "source_options": options,
+                                                          "fraction": spec["sparse_fraction"], "seed": 1, "left_out": left_out}}
     doc = {
         "version": 1, "crs": "auto",
         "reader": {"type": "readers.npz", "options": {"paths": [str(survey / "lines" / "*.npz")]}},

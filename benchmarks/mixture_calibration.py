@@ -65,14 +65,13 @@ def main() -> None:
         ctx = RunContext(crs=swaths[0].crs, resolution_m=0.5)
         altimeter = AltimeterSource(AltimeterOptions(), ctx)
         soundings = [altimeter.soundings(s) for s in swaths]
-        nobody = AltimeterSource(AltimeterOptions(fraction=0.0), ctx)
+        nobody = NoSparseSource(SparseOptions(), ctx)
         main_only = FcnEstimator(FcnOptions(weights=args.weights, without_own_nadir="main"), ctx)
         alone = FcnEstimator(FcnOptions(weights=f"{args.weights}-sidescan-only"), ctx)
         found: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {"main, own": [], "main, others'": [], "sidescan-only": []}
         for i, swath in enumerate(swaths):
             truth = load_truth(folder / "truth" / swath.source.name)
             others = concat_soundings([s for j, s in enumerate(soundings) if j != i])
-            nobody.select_lines([swath.source])
             without_own = SparseDepth(nobody.soundings(swath), associate(swath, others))
             with_own = SparseDepth(soundings[i], associate(swath, concat_soundings(soundings)))
             found["main, own"].append(errors(main_only.estimate(swath, with_own), truth))

@@ -11,6 +11,7 @@ from sssbathy.hookspecs import hookimpl
 from sssbathy.readers.npz import NpzReader
 from sssbathy.readers.xtf import XtfReader
 from sssbathy.sparse.altimeter import AltimeterSource
+from sssbathy.sparse.degraded import DegradedSource
 from sssbathy.sparse.dvl import DvlSource
 from sssbathy.sparse.nadir import NadirSource
 from sssbathy.sparse.none import NoSparseSource
@@ -32,6 +33,7 @@ def sssbathy_register_stages() -> list[type]:
         NadirSource,
         DvlSource,
         NoSparseSource,
+        DegradedSource,
         FlatEstimator,
         FcnEstimator,
         SparseInterpEstimator,

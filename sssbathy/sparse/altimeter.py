@@ -22,8 +22,8 @@ class AltimeterOptions(SparseOptions):
     max_altitude_m: float = option(500.0, description="altitudes above this are treated as dropouts", unit="m", gt=0)
     without_altimeter: Literal["none", "bottom-track"] = option(
         "none",
-        description="what a line without any altimeter sounding gets (none recorded, all dropouts, or left out by "
-        "fraction): 'none', or 'bottom-track' (its nadir depth from sparse.nadir's default path tracker)",
+        description="what a line without any altimeter sounding gets (none recorded, or all dropouts): 'none', "
+        "or 'bottom-track' (its nadir depth from sparse.nadir's default path tracker)",
     )
     beam_edge_depression_deg: float = option(
         90.0, description="with without_altimeter: bottom-track, the sonar's first-echo angle (see sparse.nadir)",
@@ -36,8 +36,8 @@ class AltimeterSource(SparseSourceBase):
 
     Dropouts (missing, or outside ``min_altitude_m``-``max_altitude_m``) give no sounding. With
     ``without_altimeter: bottom-track`` a line that ends up with no sounding at all is bottom-tracked
-    instead (the soundings are marked ``sparse.nadir``; injected noise and bias are not applied to
-    them), so that a survey whose altimeter failed on some lines still has a nadir depth on every line.
+    instead (the soundings are marked ``sparse.nadir``), so that a survey whose altimeter failed on
+    some lines still has a nadir depth on every line.
     """
 
     name = "sparse.altimeter"
@@ -51,9 +51,9 @@ class AltimeterSource(SparseSourceBase):
         return nadir_soundings(swath, np.where(good, altitude, np.nan), np.full(swath.n_pings, self.options.sigma_m), self.name)
 
     def soundings(self, swath: Swath) -> Soundings:
-        """The altimeter's soundings (with fraction, noise and bias), or, for a line left with none and
-        ``without_altimeter: bottom-track``, the bottom track's."""
-        soundings = super().soundings(swath)
+        """The altimeter's soundings, or, for a line left with none and ``without_altimeter:
+        bottom-track``, the bottom track's."""
+        soundings = self.measure(swath)
         if soundings.count > 0 or self.options.without_altimeter == "none":
             return soundings
         # sparse.nadir with its defaults, so the two stages track the bottom the same way.

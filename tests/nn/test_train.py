@@ -23,6 +23,8 @@ from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import load_truth, simulate_survey
 from sssbathy.sim.sonar import WATER_COLUMN
 from sssbathy.sparse.altimeter import AltimeterOptions, AltimeterSource
+from sssbathy.sparse.base import SparseOptions
+from sssbathy.sparse.none import NoSparseSource
 from sssbathy.stages.base import RunContext
 
 FAST = dict(steps_per_epoch=4, batch=2, crop_pings=32, width=4, blocks=1, val_windows=4)
@@ -109,9 +111,7 @@ def test_line_without_any_sparse_depth_uses_the_no_sparse_weights(data, tmp_path
     train(dataset, without, TrainSettings(epochs=1, zero_sparse=True, **FAST))
     swath = load_swath(sorted((survey / "lines").glob("*.npz"))[0])
     ctx = RunContext(crs=swath.crs, resolution_m=1.0)
-    source = AltimeterSource(AltimeterOptions(fraction=0.0), ctx)
-    source.select_lines([swath.source])
-    nothing = source.soundings(swath)
+    nothing = NoSparseSource(SparseOptions(), ctx).soundings(swath)
     sparse = SparseDepth(nothing, associate(swath, nothing))
     assert nothing.count == 0 and sparse.image.count == 0
     fallback = FcnEstimator(FcnOptions(weights=str(with_sparse / "best.pt"), no_sparse_weights=str(without / "best.pt")), ctx)
@@ -290,9 +290,7 @@ def test_without_own_nadir_chooses_the_weights_of_lines_with_only_other_lines_so
     swaths = [load_swath(path) for path in paths]
     ctx = RunContext(crs=swaths[0].crs, resolution_m=1.0)
     others = concat_soundings([AltimeterSource(AltimeterOptions(), ctx).soundings(s) for s in swaths[1:]])
-    source = AltimeterSource(AltimeterOptions(fraction=0.0), ctx)
-    source.select_lines([swaths[0].source])
-    own = source.soundings(swaths[0])
+    own = NoSparseSource(SparseOptions(), ctx).soundings(swaths[0])
     sparse = SparseDepth(own, associate(swaths[0], others))
     assert own.count == 0 and sparse.image.count > 0  # the crossing line's soundings only
     main, fallback = str(with_sparse / "best.pt"), str(without / "best.pt")

@@ -24,6 +24,8 @@ def test_soundings_at_nadir_with_dropouts() -> None:
 
 
 def test_lines_without_altimeter_can_be_bottom_tracked(tmp_path) -> None:
+    import dataclasses
+
     from sssbathy.formats.npz import load_swath
     from sssbathy.sim.settings import resolve_settings
     from sssbathy.sim.simulate import load_truth, simulate_survey
@@ -34,14 +36,15 @@ def test_lines_without_altimeter_can_be_bottom_tracked(tmp_path) -> None:
     survey = simulate_survey(settings, tmp_path, seed=3)
     lines = [(load_swath(npz), load_truth(truth)) for npz, truth in zip(survey.lines_npz, survey.truth)]
     context = RunContext(crs=lines[0][0].crs, resolution_m=1.0)
-    paths = [swath.source for swath, _ in lines]
+    assert len(lines) > 1
     for fill in ("none", "bottom-track"):
-        source = AltimeterSource(AltimeterOptions(fraction=0.5, seed=2, without_altimeter=fill), context)
-        kept = set(source.select_lines(paths))
-        assert 0 < len(kept) < len(paths)
-        for swath, truth in lines:
+        source = AltimeterSource(AltimeterOptions(without_altimeter=fill), context)
+        for k, (swath, truth) in enumerate(lines):
+            failed = k % 2 == 1  # every other line's altimeter recorded nothing
+            if failed:
+                swath = dataclasses.replace(swath, altitude_m=np.full(swath.n_pings, np.nan))
             soundings = source.soundings(swath)
-            if swath.source in kept:
+            if not failed:
                 assert soundings.source == "sparse.altimeter" and soundings.count > 0.9 * swath.n_pings
             elif fill == "none":
                 assert soundings.count == 0

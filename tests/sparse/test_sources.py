@@ -1,4 +1,4 @@
-"""sparse.dvl, sparse.none, and the options all sources share (fraction, noise, bias)."""
+"""sparse.dvl, sparse.none, and sparse.degraded (fraction of lines, noise, bias)."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import simulate_survey
 from sssbathy.sparse.altimeter import AltimeterOptions, AltimeterSource
 from sssbathy.sparse.base import SparseOptions
+from sssbathy.sparse.degraded import DegradedOptions, DegradedSource
 from sssbathy.sparse.dvl import DvlOptions, DvlSource, beam_directions
 from sssbathy.sparse.none import NoSparseSource
 from sssbathy.stages.base import RunContext
@@ -65,30 +66,70 @@ def test_none_gives_nothing() -> None:
     assert s.count == 0 and np.isnan(s.nadir_depth_m).all() and s.nadir_depth_m.size == 7
 
 
+def _degraded(**options) -> DegradedSource:
+    return DegradedSource(DegradedOptions(**options), CTX)
+
+
 def test_fraction_chooses_lines_reproducibly() -> None:
     paths = [Path(f"line_{i:02d}.xtf") for i in range(10)]
     picks = {}
     for fraction in (1.0, 0.5, 0.3, 0.0):
-        src = AltimeterSource(AltimeterOptions(fraction=fraction, seed=3), CTX)
-        picks[fraction] = set(src.select_lines(paths))
+        picks[fraction] = set(_degraded(fraction=fraction, seed=3).select_lines(paths))
         assert len(picks[fraction]) == round(10 * fraction)
-        again = AltimeterSource(AltimeterOptions(fraction=fraction, seed=3), CTX)
-        assert set(again.select_lines(paths)) == picks[fraction]
+        assert set(_degraded(fraction=fraction, seed=3).select_lines(list(reversed(paths)))) == picks[fraction]
     assert picks[0.3] <= picks[0.5] <= picks[1.0]  # nested: fewer lines are a subset of more
-    src = AltimeterSource(AltimeterOptions(fraction=0.5, seed=3), CTX)
+    src = _degraded(fraction=0.5, seed=3)
     src.select_lines(paths)
     for path in paths:
         s = src.soundings(flat_swath(pings=5, source=str(path)))
-        assert (s.count > 0) == (path in picks[0.5])
+        assert (s.count > 0) == (path in picks[0.5]) and s.source == "sparse.altimeter"
+
+
+@pytest.mark.parametrize("lines, fraction, kept", [
+    (6, 0.5, ["line_000.npz", "line_003.npz", "line_005.npz"]),
+    (6, 0.3, ["line_000.npz", "line_005.npz"]),
+    (8, 0.5, ["line_000.npz", "line_002.npz", "line_003.npz", "line_005.npz"]),
+    (8, 0.3, ["line_000.npz", "line_005.npz"]),
+])
+def test_the_ablation_keeps_the_lines_its_results_were_made_with(lines: int, fraction: float, kept: list[str]) -> None:
+    """The ablation's surveys (6 lines for D1 and D2, 8 for D3) with its seed 1: the lines that the
+    altimeter's former ``fraction`` option chose (recorded at c5affb7), so its tables stand."""
+    paths = [Path("lines") / f"line_{i:03d}.npz" for i in range(lines)]
+    assert sorted(p.name for p in _degraded(fraction=fraction, seed=1).select_lines(paths)) == kept
 
 
 def test_noise_and_bias_injection() -> None:
     swath = flat_swath(pings=2000, altitude_m=10.0, sensor_depth_m=5.0)
     clean = AltimeterSource(AltimeterOptions(), CTX).soundings(swath)
-    noisy = AltimeterSource(AltimeterOptions(noise_m=0.3, bias_m=0.5, seed=1), CTX).soundings(swath)
+    noisy = _degraded(noise_m=0.3, bias_m=0.5, seed=1).soundings(swath)
     diff = noisy.depth_m - clean.depth_m
     assert np.mean(diff) == pytest.approx(0.5, abs=0.03)
     assert np.std(diff) == pytest.approx(0.3, rel=0.1)
     np.testing.assert_allclose(noisy.sigma_m, np.hypot(0.1, 0.3))
-    again = AltimeterSource(AltimeterOptions(noise_m=0.3, bias_m=0.5, seed=1), CTX).soundings(swath)
-    np.testing.assert_array_equal(again.depth_m, noisy.depth_m)
+    np.testing.assert_array_equal(_degraded(noise_m=0.3, bias_m=0.5, seed=1).soundings(swath).depth_m, noisy.depth_m)
+    # The values the former noise_m / bias_m options gave for this line (recorded at c5affb7).
+    first = _degraded(noise_m=0.3, bias_m=0.5, seed=1).soundings(flat_swath(pings=4, source="line_000.npz"))
+    np.testing.assert_allclose(first.depth_m, [15.097652464592759, 15.510041041524184, 15.404126888901985, 16.11264760730214],
+                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(first.nadir_depth_m, 15.5)
+
+
+def test_left_out_lines_can_be_bottom_tracked() -> None:
+    """``left_out: bottom-track``: a left-out line's soundings are sparse.nadir's (the flat swath's
+    random intensities give the tracker little to find, so only the source and the count are checked)."""
+    paths = [Path(f"line_{i}.npz") for i in range(4)]
+    src = _degraded(fraction=0.5, seed=0, left_out="bottom-track")
+    kept = set(src.select_lines(paths))
+    for path in paths:
+        s = src.soundings(flat_swath(pings=20, source=str(path)))
+        assert s.source == ("sparse.altimeter" if path in kept else "sparse.nadir")
+
+
+def test_source_options_are_validated_with_the_source() -> None:
+    from pydantic import ValidationError
+
+    with pytest.raises(ValidationError, match=r"sparse.altimeter option sigma_m: Input should be greater than 0"):
+        DegradedOptions(source="sparse.altimeter", source_options={"sigma_m": -1})
+    with pytest.raises(ValidationError, match=r"sparse.nadir option trackr: Extra inputs are not permitted"):
+        DegradedOptions(source="sparse.nadir", source_options={"trackr": "ping"})
+    assert _degraded(source="sparse.nadir", source_options={"tracker": "ping"}).inner.options.tracker == "ping"
