@@ -57,7 +57,7 @@ def main() -> None:
              "reached). In the 50 % and 30 % rows, a line left with no sparse depth at all (none of its own, none",
              "associated from other lines) is estimated with the sidescan-only weights (`no_sparse_weights`), and one with",
              "only other lines' soundings with those and the main weights combined per pixel (`without_own_nadir: both`,",
-             "\"Which weights estimate a line without a nadir depth of its own\" below). The thresholded",
+             "docs/network.md, \"Lines without sparse depth of their own\"). The thresholded",
              "row drops estimates with sigma above 0.9 m, so it covers fewer cells (second table). \"sparse interpolation",
              "(slant range)\" is the older interpolation, not anchored on each ping's nadir depth (docs/network.md); it",
              "stays as a baseline, and the better of the two counts as the best baseline. The fcn rows are with the",
@@ -84,28 +84,10 @@ def main() -> None:
                   "distance-based sigma, to separate the FCN's depth error from its weighting.", "",
                   *metric_table(o, [("mae_m", "MAE (m)", ".3f"), ("rmse_m", "RMSE", ".3f")]), ""]
     parts += printed_table(
-        "edge_strips.md", "Inside the survey and at its edges", "-m benchmarks.edge_strips",
-        ["The same fused maps by distance of each cell from the edge of the surveyed area: \"outside\" is the apron,",
-         "seen only by the outer lines' far range; \"30 m inside\" and more is where lines overlap."])
-    parts += printed_table(
-        "fallback_rule.md", "Which weights estimate a line without a nadir depth of its own", "-m benchmarks.fallback_rule",
-        ["The 50 % and 30 % rows with each value of `estimators.fcn`'s `without_own_nadir`, for the lines whose only",
-         "soundings are other lines': the main weights (which never saw such lines in training), the sidescan-only",
-         "weights, or both combined per pixel with weights 1/sigma^2 (the default: never worse than `main` here)."])
-    parts += printed_table(
-        "fallback_rule_replicates.md", "The same choice on the replicates' seabeds", "-m benchmarks.fallback_rule --surveys D1_911,...",
-        ["The comparison above on the six other draws of `benchmarks/replicates.py` (seeds 911-923, simulated into DIR",
-         "with the same settings), which the default was not chosen on."])
-    parts += printed_table(
         "replicates_bottom_track.md", "Bottom-tracked nadir depths on the replicates' seabeds",
         "-m benchmarks.replicates --rows 'fcn 0% (sidescan only);fcn, bottom-tracked nadir (no altimeter);fcn 30%, bottom track on the other lines'",
         ["The bottom-track rows of the ablation (docs/network.md, \"Lines without an altimeter, bottom-tracked\") on the six",
          "other draws; \"fcn 100%\" (the altimeter on every line) is in the replicates table below."])
-    parts += printed_table(
-        "mixture_calibration.md", "Sigma on lines without their own altimeter", "-m benchmarks.mixture_calibration",
-        ["Each line of three calibration surveys (the held-out layouts, seeds 931-933) estimated from the other lines'",
-         "soundings only, scored per seabed pixel against the simulator's truth; for reference the main weights with the",
-         "line's own altimeter too. A calibrated sigma has RMS error / sigma 1 (docs/network.md, \"Inference\")."])
     parts += printed_table(
         "replicates.md", "Other draws of the same surveys", "-m benchmarks.replicates",
         ["D1, D2 and D3 with the same settings and line layout but other seeds (so another seabed, sonar noise and",
