@@ -1,14 +1,16 @@
 """Validating a pipeline before any survey data is read.
 
-Everything ``sssbathy run`` needs is checked here: the file's structure, stage types and the
-slot each sits in, every option's name, type and bounds, that input files exist and output
-folders are writable, the CRS and the area of interest. All problems are collected and reported
-together, each as ``FILE:LINE location: message``.
+Everything ``sssbathy run`` needs is checked here. The document itself (its keys, the grid,
+``execution``, the shape of each stage entry) is one pydantic model
+(:mod:`sssbathy.pipeline.document`); each stage's options are its own pydantic model, looked up
+by type in the registry; then what needs more than the document: input files exist, outputs can
+be written and spare the inputs, the CRS parses, the area of interest reads, each stage's
+``check_options``. All problems are collected and reported together, each as ``FILE:LINE
+location: message``.
 """
 
 from __future__ import annotations
 
-import difflib
 import json
 import logging
 import os
@@ -29,6 +31,7 @@ from sssbathy.crs import AUTO, INSTANTANEOUS_WATER_LEVEL, parse_crs, vertical_di
 from sssbathy.errors import ConfigError
 from sssbathy.fusers.accumulator import MAX_GRID_CELLS
 from sssbathy.options import StageOptions, field_suffixes, path_role
+from sssbathy.pipeline.document import SINGLE_SLOTS, Grid, StageEntry, did_you_mean, read_document
 from sssbathy.pipeline.executors import Execution
 from sssbathy.pipeline.source import Location, PipelineSource
 from sssbathy.readers.paths import expand
@@ -37,18 +40,6 @@ from sssbathy.stages.base import ROLE_PREFIX, Stage
 
 log = logging.getLogger(__name__)
 
-PIPELINE_VERSION = 1
-SINGLE_SLOTS = ("reader", "sparse_depth", "estimator", "fuser")
-DEFAULT_TYPES = {"sparse_depth": "sparse.altimeter", "estimator": "estimators.flat", "fuser": "fusers.weighted"}
-TOP_KEYS = ("version", "crs", *SINGLE_SLOTS, "grid", "survey_check", "execution", "writers")
-GRID_KEYS = ("resolution_m", "aoi", "max_cells")
-DEFAULT_RESOLUTION_M = 0.5
-SURVEY_CHECK_MODES = ("blend", "report", "off")
-"""``survey_check``: measure a learned estimator's map and move it (sssbathy.survey_check), measure only, or not at all."""
-MIN_RESOLUTION_M = 0.01  # a centimetre: finer than any sidescan's footprint
-MAX_RESOLUTION_M = 1000.0
-# grid.max_cells may raise the default bound this far: 10^11 cells are 1.2 TB of float32 outputs.
-MAX_CELLS_ALLOWED = 10**11
 
 
 @dataclass
@@ -131,17 +122,12 @@ def validate(source: PipelineSource, registry: StageRegistry, out_dir: Path | No
     base_dir = source.path.absolute().parent
     outputs_into = None if out_dir is None else out_dir.expanduser().absolute()
 
-    for key in data:
-        if key not in TOP_KEYS:
-            problems.add((key,), f"unknown key{_did_you_mean(str(key), TOP_KEYS)}; expected one of {', '.join(TOP_KEYS)}")
-    version = data.get("version")
-    if version is None:
-        problems.add((), f"missing 'version' (use version: {PIPELINE_VERSION})")
-    elif version != PIPELINE_VERSION:
-        problems.add(("version",), f"unsupported pipeline version {version!r}; this sssbathy reads version {PIPELINE_VERSION}")
+    document, found = read_document(data)
+    for location, message in found:
+        problems.add(location, message)
 
     crs: CRS | None = None
-    raw_crs = data.get("crs", AUTO)
+    raw_crs = document.crs if document is not None else AUTO
     if raw_crs != AUTO:
         try:
             crs = parse_crs(raw_crs)
@@ -150,70 +136,29 @@ def validate(source: PipelineSource, registry: StageRegistry, out_dir: Path | No
         except ConfigError as error:
             problems.add(("crs",), str(error))
 
-    specs: dict[str, StageSpec | None] = {}
-    for slot in SINGLE_SLOTS:
-        entry = data.get(slot)
-        if entry is None and slot in DEFAULT_TYPES:
-            entry = {"type": DEFAULT_TYPES[slot]}
-        if entry is None:
-            problems.add((), f"missing '{slot}' stage")
-            specs[slot] = None
-            continue
-        specs[slot] = _stage(entry, (slot,), slot, registry, problems, base_dir, outputs_into)
-
+    specs: dict[str, StageSpec | None] = {slot: None for slot in SINGLE_SLOTS}
     writers: list[StageSpec] = []
-    raw_writers = data.get("writers")
-    if not isinstance(raw_writers, list) or not raw_writers:
-        problems.add(("writers",) if "writers" in data else (), "'writers' must be a non-empty list of writer stages")
-    else:
-        for i, entry in enumerate(raw_writers):
+    if document is not None:
+        for slot in SINGLE_SLOTS:
+            specs[slot] = _stage(getattr(document, slot), (slot,), slot, registry, problems, base_dir, outputs_into)
+        for i, entry in enumerate(document.writers):
             spec = _stage(entry, ("writers", i), "writers", registry, problems, base_dir, outputs_into)
             if spec is not None:
                 writers.append(spec)
         _check_distinct_outputs(writers, problems)
         _check_vertical_axis(crs, raw_crs, writers, problems)
 
-    grid = data.get("grid") or {}
-    resolution, aoi, aoi_crs, max_cells = DEFAULT_RESOLUTION_M, None, None, MAX_GRID_CELLS
-    if not isinstance(grid, dict):
-        problems.add(("grid",), "must be a mapping with resolution_m and optionally aoi")
-    else:
-        for key in grid:
-            if key not in GRID_KEYS:
-                problems.add(("grid", key), f"unknown grid option{_did_you_mean(str(key), GRID_KEYS)}")
-        value = grid.get("resolution_m", DEFAULT_RESOLUTION_M)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
-            problems.add(("grid", "resolution_m"), f"must be a positive number of metres, got {value!r}")
-        elif not MIN_RESOLUTION_M <= value <= MAX_RESOLUTION_M:
-            problems.add(("grid", "resolution_m"), f"{value!r} m is outside {MIN_RESOLUTION_M} - {MAX_RESOLUTION_M} m "
-                                                    "(finer than a sidescan resolves, or coarser than a survey)")
-        else:
-            resolution = float(value)
-        value = grid.get("max_cells", MAX_GRID_CELLS)
-        if isinstance(value, str):  # YAML 1.1 reads 4e9 (no dot, no sign) as a string
-            try:
-                value = float(value)
-            except ValueError:
-                pass
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 1 <= value <= MAX_CELLS_ALLOWED \
-                or value != int(value):
-            problems.add(("grid", "max_cells"), f"must be a whole number of cells from 1 to {MAX_CELLS_ALLOWED:.0e}, "
-                                                 f"got {value!r}")
-        else:
-            max_cells = int(value)
-        if grid.get("aoi") is not None:
-            try:
-                aoi, aoi_crs = parse_aoi(str(grid["aoi"]), base_dir)
-            except ConfigError as error:
-                problems.add(("grid", "aoi"), str(error))
+    grid = document.grid if document is not None else Grid()
+    aoi, aoi_crs = None, None
+    if grid.aoi is not None:
+        try:
+            aoi, aoi_crs = parse_aoi(grid.aoi, base_dir)
+        except ConfigError as error:
+            problems.add(("grid", "aoi"), str(error))
 
-    survey_check = data.get("survey_check", "blend")
-    if survey_check is False:  # YAML reads a bare `off` as false
-        survey_check = "off"
-    if survey_check not in SURVEY_CHECK_MODES:
-        problems.add(("survey_check",), f"must be one of {', '.join(SURVEY_CHECK_MODES)}, got {survey_check!r}")
-
-    execution = _execution(data.get("execution"), problems, base_dir)
+    execution = document.execution if document is not None else Execution()
+    if execution.work_dir is not None and not execution.work_dir.is_absolute():
+        execution = execution.model_copy(update={"work_dir": base_dir / execution.work_dir})
 
     inputs: list[Path] = []
     reader = specs.get("reader")
@@ -229,7 +174,7 @@ def validate(source: PipelineSource, registry: StageRegistry, out_dir: Path | No
             f"{count} problem{'s' if count > 1 else ''} in {source.path}:\n" + "\n".join(problems.items),
             problems.items,
         )
-    assert reader is not None and all(specs[s] is not None for s in SINGLE_SLOTS)
+    assert document is not None and reader is not None and all(specs[s] is not None for s in SINGLE_SLOTS)
     settings = json.loads(json.dumps(data, default=str))
     return Pipeline(
         path=source.path,
@@ -239,56 +184,22 @@ def validate(source: PipelineSource, registry: StageRegistry, out_dir: Path | No
         estimator=specs["estimator"],  # type: ignore[arg-type]
         fuser=specs["fuser"],  # type: ignore[arg-type]
         writers=writers,
-        resolution_m=resolution,
-        max_grid_cells=max_cells,
+        resolution_m=grid.resolution_m,
+        max_grid_cells=grid.max_cells,
         aoi=aoi,
         aoi_crs=aoi_crs,
-        survey_check=survey_check,
-        execution=execution or Execution(),
+        survey_check=document.survey_check,
+        execution=execution,
         settings=settings,
         inputs=inputs,
     )
 
 
-def _execution(entry: Any, problems: _Problems, base_dir: Path) -> Execution | None:
-    """The ``execution`` block (None when it has problems, which are added); a relative
-    ``work_dir`` is resolved against the pipeline's folder."""
-    if entry is None:
-        return Execution()
-    if not isinstance(entry, dict):
-        problems.add(("execution",), "must be a mapping, e.g. {executor: processes, workers: 2}")
-        return None
-    try:
-        execution = Execution.model_validate(entry)
-    except ValidationError as error:
-        for item in error.errors():
-            name = str(item["loc"][0]) if item["loc"] else ""
-            if item["type"] == "extra_forbidden":
-                problems.add(("execution", name), f"unknown key{_did_you_mean(name, list(Execution.model_fields))}")
-            else:
-                problems.add(("execution", *item["loc"]), f"{item['msg']} (got {item.get('input')!r})")
-        return None
-    if execution.work_dir is not None and not execution.work_dir.is_absolute():
-        execution = execution.model_copy(update={"work_dir": base_dir / execution.work_dir})
-    return execution
-
-
 def _stage(
-    entry: Any, location: Location, slot: str, registry: StageRegistry, problems: _Problems, base_dir: Path,
+    entry: StageEntry, location: Location, slot: str, registry: StageRegistry, problems: _Problems, base_dir: Path,
     out_dir: Path | None = None,
 ) -> StageSpec | None:
-    if isinstance(entry, str):
-        entry = {"type": entry}
-    if not isinstance(entry, dict):
-        problems.add(location, "must be a mapping with 'type' and optional 'options'")
-        return None
-    for key in entry:
-        if key not in ("type", "options"):
-            problems.add((*location, key), f"unknown key{_did_you_mean(str(key), ('type', 'options'))}; a stage has 'type' and 'options'")
-    name = entry.get("type")
-    if not isinstance(name, str):
-        problems.add(location, "missing stage 'type', e.g. type: " + f"{ROLE_PREFIX[slot]}.<name>")
-        return None
+    name = entry.type
     prefix = ROLE_PREFIX[slot]
     if not name.startswith(prefix + "."):
         known = registry.names(prefix)
@@ -302,10 +213,7 @@ def _stage(
     except ConfigError as error:
         problems.add((*location, "type"), str(error))
         return None
-    raw_options = entry.get("options") or {}
-    if not isinstance(raw_options, dict):
-        problems.add((*location, "options"), "must be a mapping of option names to values")
-        return None
+    raw_options = entry.options
     previous = problems.source.replaced_types.get(location)
     if previous is not None:
         raw_options = _options_kept_for(raw_options, cls, previous, location, problems.source)
@@ -317,7 +225,7 @@ def _stage(
             loc = (*location, "options", *item["loc"])
             if item["type"] == "extra_forbidden":
                 option_name = str(item["loc"][0])
-                hint = _did_you_mean(option_name, list(cls.Options.model_fields))
+                hint = did_you_mean(option_name, list(cls.Options.model_fields))
                 problems.add(loc, f"unknown option for {name!r}{hint}")
             elif item["type"] == "missing":
                 problems.add(loc, f"required option of {name!r} is missing")
@@ -525,8 +433,3 @@ def parse_aoi(value: str, base_dir: Path) -> tuple[BaseGeometry, CRS | None]:
     if geom.is_empty or geom.area <= 0:
         raise ConfigError(f"area of interest {value!r} has no area")
     return geom, crs
-
-
-def _did_you_mean(name: str, choices: Any) -> str:
-    close = difflib.get_close_matches(name, list(choices), n=1, cutoff=0.6)
-    return f" (did you mean {close[0]!r}?)" if close else ""
