@@ -40,6 +40,9 @@ from sssbathy.stages.base import ROLE_PREFIX, Stage
 
 log = logging.getLogger(__name__)
 
+DEGRADED_OPTIONS = ("fraction", "noise_m", "bias_m", "seed")
+"""Options that thin or perturb sparse depth: ``sparse.degraded``'s, once every source's."""
+
 
 
 @dataclass
@@ -226,6 +229,8 @@ def _stage(
             if item["type"] == "extra_forbidden":
                 option_name = str(item["loc"][0])
                 hint = did_you_mean(option_name, list(cls.Options.model_fields))
+                if slot == "sparse_depth" and option_name in DEGRADED_OPTIONS and name != "sparse.degraded":
+                    hint = f"; {option_name} is an option of sparse.degraded, which wraps {name} (docs/sparse.md)"
                 problems.add(loc, f"unknown option for {name!r}{hint}")
             elif item["type"] == "missing":
                 problems.add(loc, f"required option of {name!r} is missing")

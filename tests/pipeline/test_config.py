@@ -270,3 +270,10 @@ def test_max_cells_raises_the_bound(tmp_path: Path, flat_survey: Path) -> None:
     path = tmp_path / "p.yaml"
     path.write_text(PIPELINE.replace("grid: {resolution_m: 1.0}", "grid: {resolution_m: 1.0, max_cells: 4e9}"))
     assert load_pipeline(path).max_grid_cells == 4_000_000_000
+
+
+def test_fraction_on_a_source_points_to_the_degraded_wrapper(tmp_path: Path, flat_survey: Path) -> None:
+    problems = _problems(tmp_path, PIPELINE.replace("sparse_depth: {type: sparse.altimeter}",
+                                                    "sparse_depth: {type: sparse.altimeter, options: {fraction: 0.3}}"))
+    assert len(problems) == 1 and ("sparse_depth.options.fraction: unknown option for 'sparse.altimeter'; fraction is an "
+                                   "option of sparse.degraded, which wraps sparse.altimeter") in problems[0]
