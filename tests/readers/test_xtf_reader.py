@@ -169,20 +169,27 @@ def test_multi_frequency_pair_chosen_by_option(scotsman_xtf: Path, tmp_path: Pat
     np.testing.assert_allclose(high.slant_range_m, low.slant_range_m)
 
 
-def test_time_delay_pads_the_unrecorded_near_range(scotsman_xtf: Path, tmp_path: Path) -> None:
-    """A recording that starts 60 samples (1.8 m) after the transmit (XTF TimeDelay) reads back as
-    the full-range recording with those samples zero, at the same slant range and sample spacing,
-    and the bottom trackers find the same first return in it (the first echo is at 3-13 m)."""
+def _delayed_copy(scotsman_xtf: Path, tmp_path: Path, skip: int):
+    """The Iver2 line with its first ``skip`` samples not recorded, written with the matching
+    TimeDelay: the line as read, the delay (s) and the written file."""
     import dataclasses
 
     from sssbathy.formats.xtf_write import write_xtf
 
     full = _reader().read(scotsman_xtf)
-    skip = 60
-    interval = full.sample_spacing_m[0] / (full.sound_speed_mps[0] / 2.0)
+    delay = skip * full.sample_spacing_m[0] / (full.sound_speed_mps[0] / 2.0)
     late = dataclasses.replace(full, port=full.port[:, skip:].copy(), starboard=full.starboard[:, skip:].copy())
     path = tmp_path / "delayed.xtf"
-    write_xtf(late, path, time_delay_s=skip * interval)
+    write_xtf(late, path, time_delay_s=delay)
+    return full, delay, path
+
+
+def test_time_delay_pads_the_unrecorded_near_range(scotsman_xtf: Path, tmp_path: Path) -> None:
+    """A recording that starts 60 samples (1.8 m) after the transmit (XTF TimeDelay) reads back as
+    the full-range recording with those samples zero, at the same slant range and sample spacing,
+    and the bottom trackers find the same first return in it (the first echo is at 3-13 m)."""
+    skip = 60
+    full, _, path = _delayed_copy(scotsman_xtf, tmp_path, skip)
     back = _reader().read(path)
     assert back.port.shape == full.port.shape
     assert not back.port[:, :skip].any() and not back.starboard[:, :skip].any()
@@ -239,17 +246,9 @@ def test_layback_places_the_sonar_behind_along_the_track(scotsman_xtf: Path) -> 
 def test_a_corrupt_time_delay_is_refused_before_padding(scotsman_xtf: Path, tmp_path: Path, bad: float) -> None:
     """A TimeDelay that is not a delay (huge, infinite, negative: a bit-flipped field) would make the
     reader pad every ping without bound; it is refused naming the channel and ping."""
-    import dataclasses
     import struct
 
-    from sssbathy.formats.xtf_write import write_xtf
-
-    full = _reader().read(scotsman_xtf)
-    skip = 60
-    delay = skip * full.sample_spacing_m[0] / (full.sound_speed_mps[0] / 2.0)
-    late = dataclasses.replace(full, port=full.port[:, skip:].copy(), starboard=full.starboard[:, skip:].copy())
-    path = tmp_path / "delayed.xtf"
-    write_xtf(late, path, time_delay_s=delay)
+    full, delay, path = _delayed_copy(scotsman_xtf, tmp_path, 60)
     data = path.read_bytes()
     written = struct.pack("<f", np.float32(delay))
     assert data.count(written) >= 2 * full.n_pings  # the field of every channel of every ping
@@ -287,16 +286,7 @@ def test_a_file_over_max_line_gb_is_refused_before_it_is_read(scotsman_xtf: Path
 def test_a_waterfall_over_max_line_gb_is_refused_before_it_is_padded(scotsman_xtf: Path, tmp_path: Path) -> None:
     """Only the last 100 of 1,024 samples recorded, after a TimeDelay of the other 924: a small
     file whose waterfall, padded back to 1,024 samples, is 460 pings x 2 x 1,024 x 2 bytes = 1.88 MB."""
-    import dataclasses
-
-    from sssbathy.formats.xtf_write import write_xtf
-
-    full = _reader().read(scotsman_xtf)
-    skip = 924
-    delay = skip * full.sample_spacing_m[0] / (full.sound_speed_mps[0] / 2.0)
-    late = dataclasses.replace(full, port=full.port[:, skip:].copy(), starboard=full.starboard[:, skip:].copy())
-    path = tmp_path / "delayed.xtf"
-    write_xtf(late, path, time_delay_s=delay)
+    _, _, path = _delayed_copy(scotsman_xtf, tmp_path, 924)
     assert path.stat().st_size < 1_000_000
     with pytest.raises(DataFileError, match=r"delayed.xtf: the waterfall \(460 pings x 2 channels x 1024 samples\) "
                                             r"would take 0.00188 GB of memory"):
