@@ -6,7 +6,7 @@
 Simulates a survey (flat-lake terrain, 50 m range, --samples per side), then in this process:
 XTF read (pings/s), association (soundings/s), FCN inference (windows/s), fusion (points/s),
 GeoTIFF write (MB/s); then the whole pipeline (XTF -> altimeter -> FCN -> weighted fusion ->
-GeoTIFF) in a child process, timed, with its peak memory (ru_maxrss), once on the survey and
+GeoTIFF) in a child process, timed, with its peak memory (each process's own high-water mark), once on the survey and
 once on a survey with twice the lines. Fusion is compared with `gmt blockmean -W` on the same
 points (binary input, same 0.5 m cells), when GMT is installed (Debian package gmt).
 """
@@ -56,8 +56,9 @@ def simulate(root: Path, lines: int, samples: int) -> Path:
 
 
 WHOLE_RUN = """
-import resource, sys, time
+import sys, time
 from pathlib import Path
+from sssbathy.memory import peak_resident_mb
 from sssbathy.pipeline import load_pipeline, run_pipeline
 from sssbathy.pipeline.executors import Execution
 
@@ -65,8 +66,9 @@ if __name__ == "__main__":  # worker processes import this module again
     t = time.perf_counter()
     s = run_pipeline(load_pipeline(Path(sys.argv[1])), Execution(executor=sys.argv[2], workers=int(sys.argv[3]) or None))
     elapsed = time.perf_counter() - t
-    print(elapsed, sum(l["duration_s"] for l in s.lines), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
-          resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, sum(l["pings"] for l in s.lines), sum(l["points"] for l in s.lines))
+    # Each process's own high-water mark (ru_maxrss would carry this benchmark's size across exec).
+    print(elapsed, sum(l["duration_s"] for l in s.lines), peak_resident_mb(), max(l["worker_peak_mb"] for l in s.lines),
+          sum(l["pings"] for l in s.lines), sum(l["points"] for l in s.lines))
 """
 
 
@@ -81,11 +83,11 @@ def whole_run(survey: Path, weights: str, out: Path, survey_check: str = "blend"
     script.write_text(WHOLE_RUN)
     result = subprocess.run([sys.executable, str(script), str(pipeline), executor, str(workers)], capture_output=True,
                             text=True, check=True)
-    seconds, duration, rss_kb, worker_rss_kb, pings, points = result.stdout.split()[-6:]
-    report = {"seconds": float(seconds), "survey_s": float(duration), "peak_mb": int(rss_kb) / 1024,
+    seconds, duration, peak_mb, worker_peak_mb, pings, points = result.stdout.split()[-6:]
+    report = {"seconds": float(seconds), "survey_s": float(duration), "peak_mb": float(peak_mb),
               "pings": int(pings), "points": int(points), "real_time_factor": float(duration) / float(seconds)}
     if executor != "local":
-        report.update(executor=executor, workers=workers, worker_peak_mb=int(worker_rss_kb) / 1024)
+        report.update(executor=executor, workers=workers, worker_peak_mb=float(worker_peak_mb))
     return report
 
 

@@ -111,7 +111,12 @@ def main() -> None:
                   "| --- | --- | --- | --- | --- |",
                   f"| {s['lines']} lines, {w1['pings']:,} pings | {w1['survey_s']:.0f} s | {w1['seconds']:.1f} s | {w1['real_time_factor']:.1f}x | {w1['peak_mb']:.0f} MB |",
                   f"| {2 * s['lines']} lines, {w2['pings']:,} pings | {w2['survey_s']:.0f} s | {w2['seconds']:.1f} s | {w2['real_time_factor']:.1f}x | {w2['peak_mb']:.0f} MB |",
-                  "", "Target: at least 20x real time; peak memory bounded by the grid and one line, not the survey size.", ""]
+                  "", "Target: at least 20x real time; peak memory bounded by the grid and one line, not the survey size.", "",
+                  "These memory figures are upper bounds: they were measured with ru_maxrss, which a process keeps from the one that "
+                  "started it (here the benchmark, which had just simulated the survey), so they grow with the survey simulated, "
+                  "not with the run. The benchmark now reads each process's own high-water mark (sssbathy.memory); the figures "
+                  "stand until it is rerun. Measured on 12 and 24 simulated lines with worker processes (2026-12-20, beside "
+                  "other jobs): the run's own process peaked at 197 and 219 MB.", ""]
     campaign = DOCS / "results" / "campaign.json"
     if campaign.is_file():
         c = json.loads(campaign.read_text())
@@ -119,7 +124,8 @@ def main() -> None:
                   f"--samples {c['samples_per_side']} --survey-check {c['survey_check']}`)", "",
                   f"The whole run on a simulated survey of {c['lines']} lines (flat-lake terrain, 50 m range, {c['samples_per_side']} samples",
                   f"per side, survey check {c['survey_check']}), with each executor on this 2-core machine; the same grid from each",
-                  "(tests/pipeline/test_executors.py). Peak memory: the run's own process, and the largest worker.", "",
+                  "(tests/pipeline/test_executors.py). Peak memory: the run's own process, and the largest worker (upper bounds: see",
+                  "the note under the table above).", "",
                   "| executor | survey | processing | real-time factor | peak memory | largest worker |", "| --- | --- | --- | --- | --- | --- |"]
         runs = dict(c["runs"])
         if "processes, twice the lines" in c:

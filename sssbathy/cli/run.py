@@ -55,8 +55,9 @@ def command(pipeline: Path, overrides: tuple[str, ...], out_dir: Path | None, ex
         for worker, done in sorted(by_worker.items()):
             seconds = sum(line["seconds"] for line in done)
             worker_pings = sum(line["pings"] for line in done)
+            peak = max(line.get("worker_peak_mb", 0.0) for line in done)
             click.echo(f"worker {worker}: {len(done)} line(s), {worker_pings} pings in {seconds:.1f} s"
-                       + (f" ({worker_pings / seconds:.0f} ping/s)" if seconds > 0 else ""))
+                       + (f" ({worker_pings / seconds:.0f} ping/s)" if seconds > 0 else "") + f", peak {peak:.0f} MB")
     if summary.grid is not None:
         g = summary.grid
         has = (g.count > 0) & np.isfinite(g.depth_m)

@@ -25,6 +25,7 @@ from sssbathy.errors import DataError
 from sssbathy.estimators.sparse_interp import SparseInterpEstimator
 from sssbathy.footprint import line_footprint
 from sssbathy.geometry import place
+from sssbathy.memory import peak_resident_mb
 from sssbathy.options import StageOptions
 from sssbathy.pipeline.steps import step
 from sssbathy.pipeline.survey import Survey, SurveyLine
@@ -145,6 +146,7 @@ def run_line(stages: LineStages, line: SurveyLine) -> LineResult:
         "footprint_m2": float(product.footprint.area),
         "duration_s": swath.duration_s,
         "worker": f"{socket.gethostname()}:{os.getpid()}",
+        "worker_peak_mb": round(peak_resident_mb(), 1),  # the process that ran the line, so far
         "seconds": round(time.perf_counter() - started, 3),
     }
     log.info("%s: %d pings, %d own soundings, %d associated, %d points placed", line.path, swath.n_pings,
