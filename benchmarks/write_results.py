@@ -114,9 +114,10 @@ def main() -> None:
                   "", "Target: at least 20x real time; peak memory bounded by the grid and one line, not the survey size.", "",
                   "These memory figures are upper bounds: they were measured with ru_maxrss, which a process keeps from the one that "
                   "started it (here the benchmark, which had just simulated the survey), so they grow with the survey simulated, "
-                  "not with the run. The benchmark now reads each process's own high-water mark (sssbathy.memory); the figures "
-                  "stand until it is rerun. Measured on 12 and 24 simulated lines with worker processes (2026-12-20, beside "
-                  "other jobs): the run's own process peaked at 197 and 219 MB.", ""]
+                  "not with the run. The benchmark now reads each process's own high-water mark (sssbathy.memory); until it is "
+                  "rerun, the figures here are those upper bounds. A throwaway probe reading the high-water mark the same way "
+                  "(worker processes, 12 and 24 simulated lines, 2026-12-20, beside other jobs): the run's own process peaked "
+                  "at 197 and 219 MB.", ""]
     campaign = DOCS / "results" / "campaign.json"
     if campaign.is_file():
         c = json.loads(campaign.read_text())
