@@ -24,12 +24,8 @@ if TYPE_CHECKING:
 
 log = logging.getLogger(__name__)
 
-# The first return that blanks the water column of lines without their own altitude. A pick too
-# early keeps water-column pixels (wrong depths at the nadir), one too late only drops seabed next
-# to the track. On the 20 lines of the held-out surveys D1-D3 (benchmarks/first_return_check.py)
-# the path tracker picks more than 0.5 m before the true first return in 0.0 % of pings, at
-# +0.22 m median; the strict per-ping settings used before (edge_fraction 0.7, 11 pings of
-# smoothing) also in 0.0 %, but at +0.73 m, and sparse.nadir's per-ping defaults in 15.6 %.
+# The first return that blanks the water column of lines without their own altitude: the path
+# tracker's, which is rarely early (an early pick keeps water-column pixels; docs/network.md).
 WATER_COLUMN_TRACKER = TrackerSettings()
 
 
@@ -247,24 +243,15 @@ def water_column(swath: Swath, sparse: SparseDepth | None = None) -> np.ndarray:
 
     The network is trained with the water column masked out, so what it outputs there means
     nothing, and it is often shallower than the slant range, so it would pass as seabed and land
-    at the nadir far too shallow. On the held-out survey D1 6-8 % of the shipped ensemble's
-    estimated pixels were water column, 7 m too shallow on average; the confidence weighting hid
-    most of it (their sigma is large) but the plain mean did not (0.622 m against 0.428 m with them
-    blanked), and the sidescan-only map was 5.4 m too shallow (0.8 m on its seabed pixels).
+    at the nadir far too shallow.
 
     With ``sparse`` (a line with its own nadir depth) the limit is the ping's altitude, bridged
     over gaps: exact where the seabed is level, and on a slope it only drops the up-slope seabed
     nearer than the altitude. Otherwise (the sidescan-only weights, or a line whose only soundings
     are other lines') it is the first seabed return found in the waterfall by the bottom tracker,
     with :data:`WATER_COLUMN_TRACKER` (the path tracker; a ping without a pick gets no estimate).
-    On the held-out surveys it picks 0.22 m beyond the true first return (median) and never more
-    than 0.5 m before it; the strict per-ping settings used before picked 0.73 m beyond, and the
-    change made all nine 50 % / 30 % / sidescan-only rows of benchmarks/ablation.py better
-    (docs/network.md). The first return is not fed to the network: it is what any sidescan
-    processor blanks the water column by. The tracker is not used for lines with an altitude:
-    the per-ping tracker's late picks dropped the best seabed, right under the track (D1 fused
-    0.425 m against 0.399 m), and the nearer of altitude and path-tracked first return changed the
-    100 % rows by less than 0.1 mm (D3 0.34394 -> 0.34397 m), so it is not worth a tracker run.
+    The first return is not fed to the network: it is what any sidescan processor blanks the water
+    column by. Why these limits and not others: docs/network.md, "The water column".
     """
     if sparse is not None and sparse.has_own_nadir:
         return own_altitude(swath, sparse)
