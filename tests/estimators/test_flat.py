@@ -8,6 +8,8 @@ import pytest
 from sssbathy.errors import DataError
 from sssbathy.estimators.flat import FlatEstimator, FlatOptions
 from sssbathy.sparse.altimeter import AltimeterOptions, AltimeterSource
+from sssbathy.sparse.base import SparseOptions
+from sssbathy.sparse.none import NoSparseSource
 from sssbathy.association import associate
 from sssbathy.products import SparseDepth
 from sssbathy.stages.base import RunContext
@@ -44,8 +46,7 @@ def test_line_without_own_soundings_uses_associated_ones() -> None:
     crossing = AltimeterSource(AltimeterOptions(), ctx).soundings(swath)  # stands in for another line's soundings
     crossing.x = crossing.x + 12.0  # 12 m to starboard: seen mid-swath by this line
     image = associate(swath, crossing)
-    none = AltimeterSource(AltimeterOptions(fraction=0.0), ctx)
-    none.select_lines([swath.source])
-    est = FlatEstimator(FlatOptions(), ctx).estimate(swath, SparseDepth(none.soundings(swath), image))
+    none = NoSparseSource(SparseOptions(), ctx).soundings(swath)  # the line's own altimeter recorded nothing
+    est = FlatEstimator(FlatOptions(), ctx).estimate(swath, SparseDepth(none, image))
     assert image.count > 0 and own.count == 20
     np.testing.assert_allclose(est.starboard_depth_m[np.isfinite(est.starboard_depth_m)], 15.0, atol=1e-4)
