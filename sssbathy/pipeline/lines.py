@@ -140,6 +140,7 @@ def run_line(stages: LineStages, line: SurveyLine) -> LineResult:
         "file": str(line.path),
         "pings": swath.n_pings,
         "dropped_pings": line.dropped_pings,
+        "dropped_reasons": line.dropped_reasons,
         "soundings": product.soundings.count,
         "associated": product.sparse_image.count,
         "points": product.points.count,

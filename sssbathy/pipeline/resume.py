@@ -85,16 +85,16 @@ class WorkFolder:
 
     # The survey phase's entry: soundings and what the survey needs of the line without reading it.
 
-    def save_soundings(self, path: Path, soundings: Soundings, pings: int, dropped: int, crs: CRS,
+    def save_soundings(self, path: Path, soundings: Soundings, pings: int, dropped: dict[str, int], crs: CRS,
                        reach: tuple[float, float, float, float]) -> None:
         with atomic_path(self.folder / f"{self.key(path)}.soundings.npz") as tmp, open(tmp, "wb") as handle:
             np.savez(handle, x=soundings.x, y=soundings.y, depth_m=soundings.depth_m, sigma_m=soundings.sigma_m,
                      ping=soundings.ping, source=np.array(soundings.source), nadir_depth_m=soundings.nadir_depth_m,
-                     pings=np.array(pings), dropped=np.array(dropped), crs=np.array(crs.to_wkt()),
+                     pings=np.array(pings), dropped=np.array(json.dumps(dropped)), crs=np.array(crs.to_wkt()),
                      reach=np.array(reach, dtype=np.float64))
 
-    def load_soundings(self, path: Path) -> tuple[Soundings, int, int, CRS, tuple[float, float, float, float]] | None:
-        """The cached soundings, pings, dropped pings, output CRS and reach (see
+    def load_soundings(self, path: Path) -> tuple[Soundings, int, dict[str, int], CRS, tuple[float, float, float, float]] | None:
+        """The cached soundings, pings, dropped pings by reason, output CRS and reach (see
         :class:`~sssbathy.pipeline.survey.SurveyLine`) of ``path`` (None: not there, or not resuming)."""
         entry = self.folder / f"{self.key(path)}.soundings.npz"
         if not self.resume or not entry.is_file() or not self.copy_path(path).is_file():
@@ -104,7 +104,8 @@ class WorkFolder:
                 soundings = Soundings(data["x"], data["y"], data["depth_m"], data["sigma_m"], data["ping"],
                                       str(data["source"]), data["nadir_depth_m"])
                 minx, miny, maxx, maxy = (float(v) for v in data["reach"])
-                return (soundings, int(data["pings"]), int(data["dropped"]), CRS.from_wkt(str(data["crs"])),
+                dropped = {str(reason): int(n) for reason, n in json.loads(str(data["dropped"])).items()}
+                return (soundings, int(data["pings"]), dropped, CRS.from_wkt(str(data["crs"])),
                         (minx, miny, maxx, maxy))
         except (OSError, ValueError, KeyError) as error:
             log.warning("%s: unreadable cache entry (%s); reading the file again", entry, error)

@@ -126,10 +126,15 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
 
 
 def ping_counts(lines: list[dict]) -> dict:
-    """What the map is made of, for its tags: pings used, pings the readers dropped (bad fields,
-    corrupt navigation; ``sssbathy info FILE`` gives the reasons), and the lines that dropped any."""
+    """What the map is made of, for its tags: pings used, pings dropped (bad fields, corrupt
+    navigation, positions off the track), by reason and by line (only the lines that dropped any)."""
+    reasons: dict[str, int] = {}
+    for line in lines:
+        for reason, count in line.get("dropped_reasons", {}).items():
+            reasons[reason] = reasons.get(reason, 0) + int(count)
     return {"used": sum(int(line["pings"]) for line in lines),
             "dropped": sum(int(line["dropped_pings"]) for line in lines),
+            "dropped_by_reason": reasons,
             "dropped_by_line": {Path(line["file"]).name: int(line["dropped_pings"]) for line in lines if line["dropped_pings"]}}
 
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import shapely
@@ -45,7 +45,7 @@ class SurveyLine:
         path: the input file.
         copy: the line in the output CRS, written by the survey phase (npz, read by :meth:`load`).
         pings: pings of the line.
-        dropped_pings: pings the reader dropped (see :attr:`Swath.dropped_pings`).
+        dropped_pings: pings the reader and the survey phase dropped (see :attr:`Swath.dropped_pings`).
         soundings: the line's own soundings (output CRS).
         reach: ``(minx, miny, maxx, maxy)`` that the line's pixels can reach: its track's bounds
             widened by its longest slant range (output CRS).
@@ -58,6 +58,8 @@ class SurveyLine:
     dropped_pings: int
     soundings: Soundings
     reach: tuple[float, float, float, float]
+    dropped_reasons: dict[str, int] = field(default_factory=dict)
+    """How many of the dropped pings were dropped for each reason."""
 
     def load(self) -> Swath:
         """The line in the output CRS, named by its input file."""
@@ -112,12 +114,13 @@ def build_survey(reader: Reader, sparse: SparseSource, context: RunContext, path
     for index, path in enumerate(progress(paths, desc="survey", total=len(paths), unit="line")):
         kept = work.load_soundings(Path(path))
         if kept is not None:
-            soundings, pings, dropped, crs, reach = kept
+            soundings, pings, reasons, crs, reach = kept
+            dropped = sum(reasons.values())
             if context.crs is None:
                 context.crs = crs
                 context.aoi = aoi_in(crs)
             log.info("%s: soundings and working copy from the work folder (resumed)", path)
-            lines.append(SurveyLine(index, Path(path), work.copy_path(Path(path)), pings, dropped, soundings, reach))
+            lines.append(SurveyLine(index, Path(path), work.copy_path(Path(path)), pings, dropped, soundings, reach, reasons))
             continue
         try:
             swath = reader.read(path)
@@ -141,10 +144,10 @@ def build_survey(reader: Reader, sparse: SparseSource, context: RunContext, path
             note(f"{soundings.count} soundings")
         copy = work.copy_path(Path(path))
         save_swath(swath, copy, compressed=False)
-        dropped = sum(swath.dropped_pings.values())
+        reasons = dict(swath.dropped_pings)
         reach = track_reach(swath)
-        work.save_soundings(Path(path), soundings, swath.n_pings, dropped, context.crs, reach)
-        lines.append(SurveyLine(index, Path(path), copy, swath.n_pings, dropped, soundings, reach))
+        work.save_soundings(Path(path), soundings, swath.n_pings, reasons, context.crs, reach)
+        lines.append(SurveyLine(index, Path(path), copy, swath.n_pings, sum(reasons.values()), soundings, reach, reasons))
     all_soundings = concat_soundings([line.soundings for line in lines])
     log.info("%d soundings from %d lines", all_soundings.count, len(lines))
     if context.crs is None:  # every file failed (on_error: skip), so the CRS was never resolved
