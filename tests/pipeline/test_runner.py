@@ -31,7 +31,7 @@ def test_flat_survey_outputs(pipeline_file: Path) -> None:
         assert depth.mask.any()  # the two lines form a cross: corners have no data
         settings = json.loads(src.tags()["SSSBATHY_SETTINGS"])
         assert settings["estimator"]["type"] == "estimators.flat"
-        assert json.loads(src.tags()["SSSBATHY_PINGS"]) == {"used": 160, "dropped": 0, "dropped_by_line": {}}
+        assert json.loads(src.tags()["SSSBATHY_PINGS"]) == {"used": 160, "dropped": 0, "dropped_by_reason": {}, "dropped_by_line": {}}
     with rasterio.open(out / "count.tif") as src:
         count = src.read(1, masked=True)
     assert count.sum() == sum(line["points"] for line in summary.lines)
