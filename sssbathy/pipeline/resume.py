@@ -104,7 +104,10 @@ class WorkFolder:
                 soundings = Soundings(data["x"], data["y"], data["depth_m"], data["sigma_m"], data["ping"],
                                       str(data["source"]), data["nadir_depth_m"])
                 minx, miny, maxx, maxy = (float(v) for v in data["reach"])
-                dropped = {str(reason): int(n) for reason, n in json.loads(str(data["dropped"])).items()}
+                reasons = json.loads(str(data["dropped"]))
+                if not isinstance(reasons, dict):  # an entry from before the reasons were kept
+                    raise ValueError("no dropped-ping reasons")
+                dropped = {str(reason): int(n) for reason, n in reasons.items()}
                 return (soundings, int(data["pings"]), dropped, CRS.from_wkt(str(data["crs"])),
                         (minx, miny, maxx, maxy))
         except (OSError, ValueError, KeyError) as error:

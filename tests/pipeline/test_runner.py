@@ -93,6 +93,15 @@ def test_the_map_says_how_many_pings_it_is_made_of(tmp_path: Path) -> None:
     with rasterio.open(tmp_path / "out" / "depth.tif") as src:
         assert json.loads(src.tags()["SSSBATHY_PINGS"]) == {"used": 158, "dropped": 2, "dropped_by_line": {"line_01.npz": 2},
                                                              "dropped_by_reason": {"pitch_deg beyond +-90 deg": 2}}
+    # Again from a kept work folder, resuming: no file is read, the cached counts are the same.
+    from sssbathy.pipeline.executors import Execution
+
+    work = tmp_path / "work"
+    run_pipeline(load_pipeline(tmp_path / "pipeline.yaml"), Execution(executor="local", work_dir=work))
+    (tmp_path / "out" / "depth.tif").unlink()
+    run_pipeline(load_pipeline(tmp_path / "pipeline.yaml"), Execution(executor="local", work_dir=work, resume=True))
+    with rasterio.open(tmp_path / "out" / "depth.tif") as src:
+        assert json.loads(src.tags()["SSSBATHY_PINGS"])["dropped_by_reason"] == {"pitch_deg beyond +-90 deg": 2}
 
 
 def test_a_grid_over_max_cells_is_refused_before_any_line_is_estimated(pipeline_file: Path, monkeypatch) -> None:
@@ -146,12 +155,3 @@ def test_a_geojson_aoi_in_wgs84_is_reprojected_to_the_output_crs(tmp_path: Path,
     rows, cols = summary.grid.depth_m.shape
     assert left in (499969.0, 499970.0) and top in (6400040.0, 6400041.0)
     assert 60 <= cols <= 62 and 50 <= rows <= 52
-    # Again from a kept work folder, resuming: no file is read, the cached counts are the same.
-    from sssbathy.pipeline.executors import Execution
-
-    work = tmp_path / "work"
-    run_pipeline(load_pipeline(tmp_path / "pipeline.yaml"), Execution(executor="local", work_dir=work))
-    (tmp_path / "out" / "depth.tif").unlink()
-    run_pipeline(load_pipeline(tmp_path / "pipeline.yaml"), Execution(executor="local", work_dir=work, resume=True))
-    with rasterio.open(tmp_path / "out" / "depth.tif") as src:
-        assert json.loads(src.tags()["SSSBATHY_PINGS"])["dropped_by_reason"] == {"pitch_deg beyond +-90 deg": 2}
