@@ -147,7 +147,7 @@ def read_document(data: dict[str, Any]) -> tuple[PipelineDocument | None, list[P
     try:
         return PipelineDocument.model_validate(data), []
     except ValidationError as error:
-        problems = [problem for item in error.errors() for problem in [_problem(item)] if problem is not None]
+        problems = [_problem(item) for item in error.errors()]
         failed = {item["loc"][0] for item in error.errors() if item["loc"]}
     # Again without the keys that failed, so the others are still checked further.
     kept = {key: value for key, value in data.items() if key not in failed}
@@ -158,7 +158,7 @@ def read_document(data: dict[str, Any]) -> tuple[PipelineDocument | None, list[P
     return PipelineDocument.model_validate(kept), problems
 
 
-def _problem(item: Any) -> Problem | None:
+def _problem(item: Any) -> Problem:
     """One pydantic error as ``(location, message)`` in the words the pipeline docs use."""
     loc = tuple(item["loc"])
     kind = item["type"]
