@@ -2,6 +2,7 @@
 
     python -m benchmarks.fuzz [--xtf 100000] [--others 10000] [--seed 0] [--workers 2]
         [--runs 2000] [--timeout 60] [--out docs/results/fuzz.md] [--found found.json]
+        [--log results.jsonl]
 
 Every input is the shipped example (the Iver2 XTF line, that line as an npz, examples/fcn.yaml,
 the first shipped weights) with one to four mutations (``--runs`` of the XTF files also go through a
@@ -12,6 +13,8 @@ of 6 GB) is counted against that input alone. XTF mutations fall mostly on the p
 headers, where a changed value still parses. Prints, per target: inputs, accepted, refused with
 one line, bugs (tracebacks, pings lost without a count), hangs, and the largest peak memory of a
 child; the inputs that found bugs are written to ``--found`` as recipes for tests/fuzz/corpus.json.
+With ``--log``, each input's result is appended to that file as it comes, and a run started again
+with the same file and settings does only the inputs it does not hold (a long run survives a stop).
 """
 
 from __future__ import annotations
@@ -115,9 +118,27 @@ def child(inputs: Inputs, target: str, i: int, folder: Path, pipe: int) -> None:
     os._exit(0)
 
 
-def run(inputs: Inputs, jobs: list[tuple[str, int]], workers: int, timeout: float, root: Path) -> list[dict]:
-    results, running = [], {}
-    pending = list(reversed(jobs))
+def logged_results(log: Path | None, settings: dict) -> list[dict]:
+    """The results an earlier run with the same settings appended to ``log`` (none without one)."""
+    if log is None or not log.exists():
+        return []
+    lines = log.read_text().splitlines()
+    if not lines or json.loads(lines[0]) != settings:
+        raise SystemExit(f"{log}: written by a run with other settings; remove it or name another --log")
+    results = []
+    for line in lines[1:]:
+        try:
+            results.append(json.loads(line))
+        except ValueError:  # the last line of a run that was killed while writing it
+            break
+    return results
+
+
+def run(inputs: Inputs, jobs: list[tuple[str, int]], workers: int, timeout: float, root: Path,
+        done: list[dict], log) -> list[dict]:
+    results, running = list(done), {}
+    finished = {(r["target"], r["i"]) for r in done}
+    pending = [job for job in reversed(jobs) if job not in finished]
     while pending or running:
         while pending and len(running) < workers:
             target, i = pending.pop()
@@ -153,6 +174,9 @@ def run(inputs: Inputs, jobs: list[tuple[str, int]], workers: int, timeout: floa
                           "message": "killed after the time limit" if now - started > timeout else "the process died"}
             result["seconds"] = round(now - started, 3)
             results.append(result)
+            if log is not None:
+                log.write(json.dumps(result) + "\n")
+                log.flush()
             if len(results) % 5000 == 0:
                 bugs = sum(r["status"] in ("bug", "hang") for r in results)
                 print(f"{len(results)} of {len(jobs)} inputs, {bugs} bugs or hangs so far", file=sys.stderr, flush=True)
@@ -170,7 +194,10 @@ def main() -> None:
     parser.add_argument("--timeout", type=float, default=60.0)
     parser.add_argument("--out", type=Path, default=None, help="also write the report here (markdown)")
     parser.add_argument("--found", type=Path, default=None, help="write the inputs that found bugs here (JSON recipes)")
+    parser.add_argument("--log", type=Path, default=None, help="append each result here; a rerun resumes from it")
     args = parser.parse_args()
+    settings = {"xtf": args.xtf, "runs": args.runs, "others": args.others, "seed": args.seed, "timeout": args.timeout}
+    done = logged_results(args.log, settings)
     import logging
 
     logging.disable(logging.CRITICAL)  # the children's warnings about dropped pings are what is being tested, not shown
@@ -184,7 +211,14 @@ def main() -> None:
         inputs = Inputs(args.seed, Path(tmp))
         jobs = [("xtf", i) for i in range(args.xtf)] + [("run", i) for i in range(args.runs)]
         jobs += [(target, i) for target in ("npz", "pipeline", "checkpoint") for i in range(args.others)]
-        results = run(inputs, jobs, args.workers, args.timeout, Path(tmp))
+        if args.log is not None and not done:
+            args.log.write_text(json.dumps(settings) + "\n")
+        log = args.log.open("a") if args.log is not None else None
+        try:
+            results = run(inputs, jobs, args.workers, args.timeout, Path(tmp), done, log)
+        finally:
+            if log is not None:
+                log.close()
     minutes = (time.perf_counter() - started) / 60
     lines = ["| target | inputs | accepted | refused (one line) | bugs | hangs | slowest (s) | peak memory (MB) |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
@@ -201,7 +235,8 @@ def main() -> None:
         key = f"{r['target']}: {re.sub(r'/[^ :]*/input[.][a-z]+', 'INPUT', r['message'])[:120]}"
         signatures[key] = signatures.get(key, 0) + 1
     report = [f"`python -m benchmarks.fuzz --xtf {args.xtf} --runs {args.runs} --others {args.others} --seed {args.seed}`: "
-              f"{len(results)} inputs in {minutes:.1f} min ({args.workers} workers)", "", *lines, ""]
+              f"{len(results)} inputs in {minutes:.1f} min ({args.workers} workers)"
+              + (f", {len(done)} of them from an earlier start (--log)" if done else ""), "", *lines, ""]
     report += [f"- {n} x {key}" for key, n in sorted(signatures.items(), key=lambda kv: -kv[1])] or ["No bugs or hangs."]
     print("\n".join(report))
     if args.out:
