@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import logging
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -9,6 +11,16 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SHARED_XTF = ROOT.parent / "shared" / "data" / "xtf"
 EXAMPLE_XTF = ROOT / "examples" / "data" / "scotsman-iver2.xtf"
+
+
+@pytest.fixture(autouse=True)
+def root_log_level() -> Iterator[None]:
+    """Each test starts from the root logger's level as pytest set it: the CLI's ``-q`` sets it to
+    ERROR (logging.basicConfig), which would hide the warnings a later test's caplog looks for."""
+    root = logging.getLogger()
+    level = root.level
+    yield
+    root.setLevel(level)
 
 
 @pytest.fixture

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import numpy as np
+import pytest
 from pyproj import CRS
 
 from sssbathy.pipeline.resume import WorkFolder
@@ -28,7 +30,7 @@ def test_soundings_round_trip_with_dropped_reasons_and_reach(tmp_path: Path) -> 
     assert soundings.count == 1 and soundings.depth_m[0] == 15.0
 
 
-def test_an_entry_from_before_the_reasons_were_kept_is_read_again(tmp_path: Path, caplog) -> None:
+def test_an_entry_from_before_the_reasons_were_kept_is_read_again(tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
     line = tmp_path / "line.npz"
     line.write_bytes(b"a line")
     work = WorkFolder(tmp_path / "work", {"grid": {}}, resume=True)
@@ -40,4 +42,6 @@ def test_an_entry_from_before_the_reasons_were_kept_is_read_again(tmp_path: Path
         arrays = dict(data)
     arrays["dropped"] = np.array(2)  # the count alone, as entries were written before
     np.savez(entry, **arrays)
-    assert work.load_soundings(line) is None and "unreadable cache entry" in caplog.text
+    with caplog.at_level(logging.WARNING):  # an earlier CLI test may have raised the root level (-q)
+        assert work.load_soundings(line) is None
+    assert "unreadable cache entry" in caplog.text
