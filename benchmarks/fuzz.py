@@ -34,6 +34,7 @@ import tempfile
 import time
 import traceback
 from pathlib import Path
+from typing import TextIO
 
 from tests.fuzz import mutations as m
 from tests.fuzz import targets as t
@@ -135,7 +136,7 @@ def logged_results(log: Path | None, settings: dict) -> list[dict]:
 
 
 def run(inputs: Inputs, jobs: list[tuple[str, int]], workers: int, timeout: float, root: Path,
-        done: list[dict], log) -> list[dict]:
+        done: list[dict], log: TextIO | None) -> list[dict]:
     results, running = list(done), {}
     finished = {(r["target"], r["i"]) for r in done}
     pending = [job for job in reversed(jobs) if job not in finished]
