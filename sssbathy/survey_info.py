@@ -9,6 +9,7 @@ import numpy as np
 from pyproj import Transformer
 
 from sssbathy.errors import DataFileError
+from sssbathy.file_checks import input_file_problem
 from sssbathy.formats.xtf import read_sonar
 from sssbathy.readers import make_reader
 from sssbathy.readers.xtf import XtfReader, channel_khz, sidescan_pairs
@@ -119,8 +120,9 @@ def first_return_summary(swath: Swath) -> dict[str, Any]:
 def describe_file(path: Path, **options: Any) -> dict[str, Any]:
     """Summary of the survey file at ``path``, read with reader ``options`` (for XTF, with every
     sidescan channel pair it holds, its time delay and recorded layback)."""
-    if not path.is_file():
-        raise DataFileError(f"{path}: file not found")
+    problem = input_file_problem(path)
+    if problem is not None:
+        raise DataFileError(f"{path}: {problem}")
     reader = make_reader(path, **options)
     if not isinstance(reader, XtfReader):
         return describe(reader.read(path))

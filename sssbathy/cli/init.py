@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from sssbathy.errors import ConfigError, DataError
+from sssbathy.file_checks import exists
 from sssbathy.init_pipeline import inspect, pipeline_text
 
 
@@ -19,7 +20,7 @@ from sssbathy.init_pipeline import inspect, pipeline_text
 @click.option("--force", is_flag=True, help="Replace OUTPUT if it exists.")
 def command(paths: tuple[str, ...], output: Path, out_dir: Path | None, force: bool) -> None:
     """Write a pipeline for PATHS (survey files, folders or glob patterns), from what the files record."""
-    if output.exists() and not force:
+    if exists(output) and not force:
         raise ConfigError(f"{output}: already exists (use --force to replace it)")
     inspection = inspect(list(paths), Path.cwd())
     for path, reason in inspection.skipped:

@@ -21,6 +21,7 @@ from sssbathy import __version__
 from sssbathy.atomic import atomic_path
 from sssbathy.digests import sha256_of  # noqa: F401 (also this module's name for it)
 from sssbathy.errors import DataFileError
+from sssbathy.file_checks import input_file_problem, shown
 from sssbathy.nn.inputs import IN_CHANNELS, OUTPUT_MEANING, PRIORS, recorded_prior
 from sssbathy.nn.model import Architecture, DepthFCN
 
@@ -115,9 +116,14 @@ def load_checkpoint(path: Path, expected_sha256: str | None = None, window: int 
 
     Its sha256 must be ``expected_sha256`` (shipped weights: the registry's) or, without one, the
     sha256 recorded beside it by :func:`save_checkpoint` when there is such a record."""
-    if not path.is_file():
-        raise DataFileError(f"{path}: weights file not found")
-    digest = sha256_of(path)
+    problem = input_file_problem(path)
+    if problem is not None:
+        raise DataFileError(f"{shown(path)}: weights file not found" if problem == "file not found"
+                            else f"{shown(path)}: cannot be used as weights: {problem}")
+    try:
+        digest = sha256_of(path)
+    except OSError as error:
+        raise DataFileError(f"{path}: weights file cannot be read ({error.strerror or error})") from error
     if expected_sha256 is not None and digest != expected_sha256:
         raise DataFileError(f"{path}: weights sha256 {digest[:12]}... does not match the registered {expected_sha256[:12]}...")
     recorded = recorded_sha256(path) if expected_sha256 is None else None

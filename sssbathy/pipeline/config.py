@@ -29,6 +29,7 @@ from shapely.geometry.base import BaseGeometry
 
 from sssbathy.crs import AUTO, INSTANTANEOUS_WATER_LEVEL, parse_crs, vertical_direction
 from sssbathy.errors import ConfigError
+from sssbathy.file_checks import input_file_problem, shown
 from sssbathy.fusers.accumulator import MAX_GRID_CELLS
 from sssbathy.options import StageOptions, field_suffixes, path_role
 from sssbathy.pipeline.document import SINGLE_SLOTS, Grid, StageEntry, did_you_mean, read_document
@@ -331,11 +332,11 @@ def _check_paths(options: StageOptions, location: Location, problems: _Problems,
             matched = expand(value, base_dir, suffixes)
             kinds = " or ".join(suffixes) if suffixes else "readable"
             for pattern in matched.unmatched:
-                problems.add(where, f"no {kinds} file matches {pattern}")
+                problems.add(where, f"no {kinds} file matches {shown(pattern)}")
             for skipped in matched.skipped:
                 log.warning("%s: skipped: not a %s file", skipped, kinds)
-        elif role == "input" and not Path(value).is_file():
-            problems.add(where, f"input file not found: {value}")
+        elif role == "input" and (problem := input_file_problem(value)) is not None:
+            problems.add(where, f"input file not found: {shown(value)}" if problem == "file not found" else f"{shown(value)}: {problem}")
         elif role == "output":
             suffixes = field_suffixes(info)
             if suffixes and Path(value).suffix.lower() not in suffixes:
@@ -348,7 +349,17 @@ def _check_paths(options: StageOptions, location: Location, problems: _Problems,
 
 
 def writable_problem(path: Path) -> str | None:
-    """Why ``path`` could not be written (None if it can): an existing folder, or no writable ancestor."""
+    """Why ``path`` could not be written (None if it can): an existing folder, no writable ancestor,
+    or a name the operating system refuses (too long, a NUL character)."""
+    try:
+        return _writable_problem(path)
+    except ValueError:
+        return f"{shown(path)}: not a valid file name (it holds a NUL character)"
+    except OSError as error:
+        return f"cannot write {shown(path)}: {error.strerror or error}"
+
+
+def _writable_problem(path: Path) -> str | None:
     if path.is_dir():
         return f"{path} is a folder, expected a file name"
     if path.exists() and not os.access(path, os.W_OK):
@@ -418,8 +429,11 @@ def parse_aoi(value: str, base_dir: Path) -> tuple[BaseGeometry, CRS | None]:
     """An area of interest from a GeoJSON file (its CRS, WGS84 by default) or WKT (output CRS)."""
     candidate = _absolute(value, base_dir)
     if candidate.suffix.lower() in (".geojson", ".json"):
-        if not candidate.is_file():
+        problem = input_file_problem(candidate)
+        if problem == "file not found":
             raise ConfigError(f"area-of-interest file not found: {candidate}")
+        if problem is not None:
+            raise ConfigError(f"area-of-interest file {candidate}: {problem}")
         try:
             doc = json.loads(candidate.read_text())
             features = doc.get("features") if doc.get("type") == "FeatureCollection" else [doc]

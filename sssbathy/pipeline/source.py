@@ -9,6 +9,7 @@ from typing import Any
 import yaml
 
 from sssbathy.errors import ConfigError
+from sssbathy.file_checks import input_file_problem, shown
 
 Location = tuple[str | int, ...]
 
@@ -47,7 +48,11 @@ class PipelineSource:
         if str(path) == "-":
             return cls.from_text(sys.stdin.read(), path)
         kind = DATA_SUFFIXES.get(path.suffix.lower())
-        if kind is not None and path.is_file():
+        problem = input_file_problem(path)
+        if problem is not None and problem != "file not found":
+            # A FIFO or /dev/zero would be read for ever; a name too long would raise from stat.
+            raise ConfigError(f"{shown(path)}: cannot read pipeline: {problem}")
+        if kind is not None and problem is None:
             raise ConfigError(_not_a_pipeline(path, kind))
         try:
             raw = path.read_bytes()

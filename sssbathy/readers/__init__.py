@@ -8,6 +8,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from sssbathy.errors import ConfigError, DataFileError
+from sssbathy.file_checks import input_file_problem
 from sssbathy.stages.base import Reader, RunContext
 from sssbathy.swath import Swath
 
@@ -45,6 +46,7 @@ def read_swath(path: Path, **options: Any) -> Swath:
 
     >>> swath = read_swath(Path("line.xtf"), frequency="high", layback="recorded")  # doctest: +SKIP
     """
-    if not path.is_file():
-        raise DataFileError(f"{path}: file not found")
+    problem = input_file_problem(path)
+    if problem is not None:
+        raise DataFileError(f"{path}: {problem}")
     return make_reader(path, **options).read(path)

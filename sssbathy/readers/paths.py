@@ -6,6 +6,8 @@ import glob
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from sssbathy.file_checks import in_system_tree, is_file, is_folder
+
 
 @dataclass
 class Matched:
@@ -35,10 +37,10 @@ def expand(patterns: list[str], base_dir: Path, suffixes: tuple[str, ...] = ()) 
         full = Path(pattern).expanduser()
         if not full.is_absolute():
             full = base_dir / full
-        candidates = sorted(full.iterdir()) if full.is_dir() else sorted(Path(p) for p in glob.glob(str(full)))
+        candidates = _folder_files(full) if is_folder(full) else sorted(Path(p) for p in glob.glob(str(full)))
         found = False
         for match in candidates:
-            if not match.is_file() or match.name.startswith("."):
+            if not is_file(match) or match.name.startswith(".") or in_system_tree(match):
                 continue
             if suffixes and match.suffix.lower() not in suffixes:
                 if match.resolve() not in seen:
@@ -52,3 +54,11 @@ def expand(patterns: list[str], base_dir: Path, suffixes: tuple[str, ...] = ()) 
         if not found:
             out.unmatched.append(pattern)
     return out
+
+
+def _folder_files(folder: Path) -> list[Path]:
+    """The entries of ``folder``, sorted; none when it cannot be listed (the pattern is then unmatched)."""
+    try:
+        return sorted(folder.iterdir())
+    except OSError:
+        return []

@@ -12,6 +12,7 @@ from typing import Any
 
 from sssbathy.digests import sha256_of
 from sssbathy.errors import ConfigError, DataFileError
+from sssbathy.file_checks import is_file
 
 WEIGHTS_DIR = Path(__file__).resolve().parent
 REGISTRY = WEIGHTS_DIR / "registry.json"
@@ -57,7 +58,7 @@ def initial_checkpoints(init: str | None, members: int) -> list[Path | None]:
         files = [path for path, _ in builtin_members(init)]
         return [files[k % len(files)] for k in range(members)]
     path = Path(init)
-    if not path.is_file():
+    if not is_file(path):
         known = ", ".join(sorted(registry())) or "none"
         raise ConfigError(f"--init {init}: no such checkpoint file, and no shipped weights of that name (shipped: {known})")
     return [path] * members

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -74,6 +75,19 @@ def test_missing_pipeline_file(runner: CliRunner, tmp_path: Path) -> None:
     result = runner.invoke(cli, ["run", str(tmp_path / "nope.yaml")])
     assert result.exit_code == 2
     assert "nope.yaml: cannot read pipeline" in result.stderr
+
+
+@pytest.mark.parametrize("name", ["fifo", "long"])
+def test_a_pipeline_that_is_a_pipe_or_an_impossible_name_is_one_line(runner: CliRunner, tmp_path: Path, name: str) -> None:
+    # A FIFO would be read for ever (so would /dev/zero); a name over 255 bytes made stat raise.
+    path = tmp_path / ("x" * 300 + ".yaml" if name == "long" else "pipe.yaml")
+    if name == "fifo":
+        os.mkfifo(path)
+    result = runner.invoke(cli, ["validate", str(path)])
+    assert result.exit_code == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "cannot read pipeline" in lines[0]
+    assert ("a device, pipe or socket" if name == "fifo" else "File name too long") in lines[0]
 
 
 def test_stages_list_and_table(runner: CliRunner) -> None:

@@ -277,3 +277,13 @@ def test_fraction_on_a_source_points_to_the_degraded_wrapper(tmp_path: Path, fla
                                                     "sparse_depth: {type: sparse.altimeter, options: {fraction: 0.3}}"))
     assert len(problems) == 1 and ("sparse_depth.options.fraction: unknown option for 'sparse.altimeter'; fraction is an "
                                    "option of sparse.degraded, which wraps sparse.altimeter") in problems[0]
+
+
+def test_paths_longer_than_the_filesystem_allows_are_one_problem_each(tmp_path: Path, flat_survey: Path) -> None:
+    long = "x" * 5000
+    text = PIPELINE.replace("paths: [lines/*.npz]", f"paths: [{long}.npz]").replace("path: out/points.ply", f"path: out/{long}.ply")
+    problems = _problems(tmp_path, text)
+    assert len(problems) == 2, problems
+    assert "reader.options.paths: no .npz file matches" in problems[0] and f"({len(str(tmp_path / long)) + 4} characters)" in problems[0]
+    assert "writers.1.options.path: cannot write" in problems[1] and "File name too long" in problems[1]
+    assert all(len(problem) < 400 for problem in problems)
