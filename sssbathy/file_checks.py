@@ -13,8 +13,9 @@ import os
 import stat
 from pathlib import Path
 
-# Kernel and device trees: their entries look like files but are not data (/proc/self/mem reads EIO).
-SYSTEM_TREES = (Path("/proc"), Path("/sys"), Path("/dev"))
+# Kernel trees: their entries look like regular files but are not data (/proc/self/mem reads EIO).
+# /dev is not one of them: its devices are caught as not regular, and /dev/shm is a tmpfs for files.
+SYSTEM_TREES = (Path("/proc"), Path("/sys"))
 
 
 def is_file(path: Path | str) -> bool:
@@ -33,7 +34,7 @@ def exists(path: Path | str) -> bool:
 
 
 def in_system_tree(path: Path | str) -> bool:
-    """True when ``path`` resolves into /proc, /sys or /dev (kernel and device entries, not data)."""
+    """True when ``path`` resolves into /proc or /sys (kernel entries, not data)."""
     try:
         resolved = Path(os.path.realpath(path))
     except (OSError, ValueError):
@@ -44,7 +45,7 @@ def in_system_tree(path: Path | str) -> bool:
 def input_file_problem(path: Path | str) -> str | None:
     """Why ``path`` cannot be read as a data file (None when it can): the reason, without the path.
 
-    Not found, a folder, a device / pipe / socket, an entry of /proc, /sys or /dev, or the
+    Not found, a folder, a device / pipe / socket, an entry of /proc or /sys, or the
     operating system's own reason (a name too long, no permission)."""
     try:
         status = os.stat(path)
@@ -59,7 +60,7 @@ def input_file_problem(path: Path | str) -> str | None:
     if not stat.S_ISREG(status.st_mode):
         return "is not a regular file (a device, pipe or socket)"
     if in_system_tree(path):
-        return "is a system entry (/proc, /sys or /dev), not a data file"
+        return "is a kernel entry (/proc or /sys), not a data file"
     if not os.access(path, os.R_OK):
         return "is not readable (permission denied)"
     return None

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -42,7 +43,7 @@ def test_a_folder_and_a_pipe_are_not_data_files(tmp_path: Path) -> None:
 def test_a_proc_entry_is_refused_even_though_it_is_a_regular_file(tmp_path: Path) -> None:
     # /proc/self/mem stats as a regular file of size 0 and fails when read with EIO.
     assert is_file("/proc/self/mem")
-    assert input_file_problem("/proc/self/mem") == "is a system entry (/proc, /sys or /dev), not a data file"
+    assert input_file_problem("/proc/self/mem") == "is a kernel entry (/proc or /sys), not a data file"
     link = tmp_path / "weights.pt"
     link.symlink_to("/proc/self/mem")
     assert in_system_tree(link) and input_file_problem(link) is not None
@@ -54,3 +55,11 @@ def test_a_long_path_is_cut_in_the_middle_for_an_error_line() -> None:
     text = shown("/data/" + TOO_LONG + ".xtf", limit=160)
     assert len(text) <= 160 + 30 and "(5010 characters)" in text
     assert text.startswith("/data/xxx") and text.endswith("xxx.xtf")
+
+
+@pytest.mark.skipif(not Path("/dev/shm").is_dir(), reason="no /dev/shm on this system")
+def test_files_on_dev_shm_are_data_but_devices_are_not() -> None:
+    # /dev/shm is a tmpfs where users and tools keep ordinary files (the fuzz run works there).
+    with tempfile.NamedTemporaryFile(dir="/dev/shm", suffix=".xtf") as handle:
+        assert input_file_problem(handle.name) is None
+    assert input_file_problem("/dev/null") == "is not a regular file (a device, pipe or socket)"
