@@ -150,12 +150,16 @@ def read_document(data: dict[str, Any]) -> tuple[PipelineDocument | None, list[P
         problems = [_problem(item) for item in error.errors()]
         failed = {item["loc"][0] for item in error.errors() if item["loc"]}
     # Again without the keys that failed, so the others are still checked further.
-    kept = {key: value for key, value in data.items() if key not in failed}
+    # A key that is not text (YAML's `~:` or `1:`) is reported once and left out here too.
+    kept = {key: value for key, value in data.items() if isinstance(key, str) and key not in failed}
     if "version" in failed or "version" not in kept:
         kept["version"] = PIPELINE_VERSION
     if "reader" not in kept or "writers" not in kept:
         return None, problems
-    return PipelineDocument.model_validate(kept), problems
+    try:
+        return PipelineDocument.model_validate(kept), problems
+    except ValidationError as error:  # a problem the first pass could not place; every one is reported
+        return None, problems + [_problem(item) for item in error.errors()]
 
 
 def _problem(item: Any) -> Problem:
@@ -173,6 +177,8 @@ def _problem(item: Any) -> Problem:
         if where == ("execution",):
             return loc, f"unknown key{did_you_mean(name, list(Execution.model_fields))}"
         return loc, f"unknown key{did_you_mean(name, ('type', 'options'))}; a stage has 'type' and 'options'"
+    if kind == "invalid_key":  # YAML reads `~:` as a None key and `1:` as an int one
+        return loc[:-1], f"a key must be a name, got {item.get('input')!r}"
     if kind == "missing":
         if loc == ("version",):
             return (), f"missing 'version' (use version: {PIPELINE_VERSION})"

@@ -45,3 +45,10 @@ def test_without_reader_or_writers_there_is_no_document() -> None:
     document, problems = read_document({"version": 1, "writers": []})
     assert document is None
     assert dict(problems) == {(): "missing 'reader' stage", ("writers",): "'writers' must be a non-empty list of writer stages"}
+
+
+def test_a_key_that_is_not_a_name_is_a_problem_and_the_rest_still_read() -> None:
+    # YAML reads `~: 3` as the key None and `7: x` as the key 7 (found by the fuzz run, input 9769 of seed 3).
+    document, problems = read_document({**MINIMAL, None: 3, 7: "x"})
+    assert problems == [((), "a key must be a name, got None"), ((), "a key must be a name, got 7")]
+    assert document is not None and document.reader.type == "readers.npz"
