@@ -1,8 +1,8 @@
 """The long fuzz run: mutated XTF, npz, pipeline and checkpoint inputs, each in its own process.
 
     python -m benchmarks.fuzz [--xtf 100000] [--others 10000] [--seed 0] [--workers 2]
-        [--runs 2000] [--timeout 60] [--out docs/results/fuzz.md] [--found found.json]
-        [--log results.jsonl]
+        [--runs 2000] [--other-targets npz,pipeline,checkpoint] [--timeout 60]
+        [--out docs/results/fuzz.md] [--found found.json] [--log results.jsonl]
 
 Every input is the shipped example (the Iver2 XTF line, that line as an npz, examples/fcn.yaml,
 the first shipped weights) with one to four mutations (``--runs`` of the XTF files also go through a
@@ -190,6 +190,8 @@ def main() -> None:
     parser.add_argument("--xtf", type=int, default=100_000)
     parser.add_argument("--runs", type=int, default=2_000, help="mutated XTF files through a whole run")
     parser.add_argument("--others", type=int, default=10_000, help="inputs of each of npz, pipeline and checkpoint")
+    parser.add_argument("--other-targets", default="npz,pipeline,checkpoint",
+                        help="which of npz, pipeline, checkpoint get --others inputs (comma-separated)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--timeout", type=float, default=60.0)
@@ -197,7 +199,10 @@ def main() -> None:
     parser.add_argument("--found", type=Path, default=None, help="write the inputs that found bugs here (JSON recipes)")
     parser.add_argument("--log", type=Path, default=None, help="append each result here; a rerun resumes from it")
     args = parser.parse_args()
+    others = [target for target in ("npz", "pipeline", "checkpoint") if target in args.other_targets.split(",")]
     settings = {"xtf": args.xtf, "runs": args.runs, "others": args.others, "seed": args.seed, "timeout": args.timeout}
+    if others != ["npz", "pipeline", "checkpoint"]:
+        settings["other_targets"] = others
     done = logged_results(args.log, settings)
     import logging
 
@@ -211,7 +216,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory(dir="/dev/shm" if Path("/dev/shm").is_dir() else None) as tmp:
         inputs = Inputs(args.seed, Path(tmp))
         jobs = [("xtf", i) for i in range(args.xtf)] + [("run", i) for i in range(args.runs)]
-        jobs += [(target, i) for target in ("npz", "pipeline", "checkpoint") for i in range(args.others)]
+        jobs += [(target, i) for target in others for i in range(args.others)]
         if args.log is not None and not done:
             args.log.write_text(json.dumps(settings) + "\n")
         log = args.log.open("a") if args.log is not None else None
@@ -235,7 +240,8 @@ def main() -> None:
     for r in bugs:
         key = f"{r['target']}: {re.sub(r'/[^ :]*/input[.][a-z]+', 'INPUT', r['message'])[:120]}"
         signatures[key] = signatures.get(key, 0) + 1
-    report = [f"`python -m benchmarks.fuzz --xtf {args.xtf} --runs {args.runs} --others {args.others} --seed {args.seed}`: "
+    chosen = "" if "other_targets" not in settings else f" --other-targets {','.join(others)}"
+    report = [f"`python -m benchmarks.fuzz --xtf {args.xtf} --runs {args.runs} --others {args.others}{chosen} --seed {args.seed}`: "
               f"{len(results)} inputs in {minutes:.1f} min ({args.workers} workers)"
               + (f", {len(done)} of them from an earlier start (--log)" if done else ""), "", *lines, ""]
     report += [f"- {n} x {key}" for key, n in sorted(signatures.items(), key=lambda kv: -kv[1])] or ["No bugs or hangs."]
