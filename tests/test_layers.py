@@ -19,7 +19,7 @@ PACKAGE = Path(sssbathy.__file__).parent
 LAYERS: dict[str, int] = {
     "": 1, "errors": 1, "options": 1, "swath": 1, "products": 1, "timestamps": 1, "atomic": 1,
     "readback": 1, "crs": 1, "geometry": 1, "intensity": 1, "raster": 1, "progress": 1, "vector": 1,
-    "weights": 1, "plots": 1, "hookspecs": 1, "digests": 1, "memory": 1,
+    "weights": 1, "plots": 1, "hookspecs": 1, "digests": 1, "memory": 1, "file_checks": 1,
     "formats": 2,
     "association": 3, "footprint": 3, "interpolation": 3, "fusers.accumulator": 3, "nn": 3,
     "sparse.bottom_track": 3, "sparse.seabed_path": 3, "sparse.surface_echo": 3, "sparse.calibration": 3,
