@@ -32,7 +32,7 @@ def main() -> None:
             folder = simulate_survey(settings, Path(tmp), seed=11).out_dir
         files = sorted((folder / "lines").glob("*.npz"))
         swaths = [load_swath(p) for p in files]
-        source = AltimeterSource(AltimeterOptions(), RunContext(crs=swaths[0].crs, resolution_m=1.0))
+        source = AltimeterSource(AltimeterOptions(), RunContext(crs=swaths[0].crs))
         soundings = concat_soundings([source.soundings(s) for s in swaths])
         started = time.perf_counter()
         placed = sum(associate(s, soundings).count for s in swaths)

@@ -77,7 +77,7 @@ def run_with(estimator_factory, survey: Path, out: Path, weights: str) -> dict:
     path = out.with_suffix(".yaml")
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     pipeline = load_pipeline(path)
-    fcn = pipeline.estimator.cls(pipeline.estimator.options, RunContext(crs=None, resolution_m=0.5))
+    fcn = pipeline.estimator.cls(pipeline.estimator.options, RunContext(crs=None))
     pipeline.estimator.cls = lambda options, context: estimator_factory(fcn)  # type: ignore[assignment]
     run_pipeline(pipeline)
     m = metrics(load_comparison(out.with_suffix(".tif"), survey / "terrain.tif", None))
@@ -96,7 +96,7 @@ def main() -> None:
         survey = args.work / key
         out = survey / "runs"
         out.mkdir(parents=True, exist_ok=True)
-        interp = SparseInterpEstimator(SparseInterpOptions(), RunContext(crs=None, resolution_m=0.5))
+        interp = SparseInterpEstimator(SparseInterpOptions(), RunContext(crs=None))
         rows = {
             "truth per pixel": lambda fcn, s=survey: TruthPerPixel(s),
             "fcn depth, sparse-interpolation sigma": lambda fcn: OtherSigma(fcn, interp),

@@ -139,7 +139,7 @@ def main() -> None:
         keep = args.work or root
         survey = keep / "survey" if (keep / "survey" / "manifest.json").is_file() else simulate(keep / "survey", args.lines, args.samples)
         files = sorted((survey / "lines").glob("*.xtf"))
-        ctx = RunContext(crs=None, resolution_m=0.5)
+        ctx = RunContext(crs=None)
         reader = XtfReader(XtfOptions(paths=["x"]), ctx)
         t = time.perf_counter()
         swaths = [reader.read(p) for p in files]

@@ -25,7 +25,7 @@ def survey(tmp_path_factory: pytest.TempPathFactory):
 
 def test_associated_depths_match_terrain_within_navigation_error(survey) -> None:
     swaths = [load_swath(p) for p in survey.lines_npz]
-    source = AltimeterSource(AltimeterOptions(), RunContext(crs=swaths[0].crs, resolution_m=1.0))
+    source = AltimeterSource(AltimeterOptions(), RunContext(crs=swaths[0].crs))
     soundings = concat_soundings([source.soundings(s) for s in swaths])
     total_cross = 0
     for swath, truth_path in zip(swaths, survey.truth):

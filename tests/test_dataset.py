@@ -87,7 +87,7 @@ def test_window_starts_and_split_helpers() -> None:
 
 def test_copies_without_own_sparse_depth(dataset, tmp_path: Path) -> None:
     survey, data = dataset
-    ctx = RunContext(crs=None, resolution_m=1.0)
+    ctx = RunContext(crs=None)
     meta = build_dataset([survey_from_folder(survey)], AltimeterSource(AltimeterOptions(), ctx), tmp_path / "copies",
                          window=128, fractions=(1, 1, 1), without_own_share=1.0)
     plain = json.loads((data / "meta.json").read_text())

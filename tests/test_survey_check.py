@@ -22,7 +22,7 @@ from sssbathy.pipeline.config import StageSpec
 from sssbathy.products import DepthEstimate, FusedGrid, Soundings, SparseDepth
 from sssbathy.sim.simulate import load_truth
 from sssbathy.sparse.altimeter import AltimeterOptions, AltimeterSource
-from sssbathy.stages.base import Estimator, RunContext
+from sssbathy.stages.base import Estimator, GridSpec, RunContext
 from sssbathy.estimators.sparse_interp import SparseInterpEstimator
 from sssbathy.fusers.cellwise import WeightedFuser, WeightedOptions
 from sssbathy.survey_check import FAR_FACTOR, SurveyCheck, blend_grids, check_line, hidden_rounds, reference_points, trust_weight
@@ -63,7 +63,7 @@ def test_hidden_rounds_hide_each_side_s_neighbour_then_the_rest() -> None:
     # Three parallel lines 20 m apart over a flat seabed (altitude 10 m, 40 m range) and a crossing one.
     lines = [flat_swath(pings=200, speed_mps=0.5, x0=500_000.0 + 20.0 * j, source=f"l{j}.npz") for j in range(3)]
     lines.append(flat_swath(pings=200, heading_deg=90.0, x0=499_990.0, y0=6_400_012.0, speed_mps=1.0, source="cross.npz"))
-    source = AltimeterSource(AltimeterOptions(), RunContext(crs=UTM33, resolution_m=1.0))
+    source = AltimeterSource(AltimeterOptions(), RunContext(crs=UTM33))
     soundings = [source.soundings(s) for s in lines]
     middle = lines[1]
     sparse = SparseDepth(soundings[1], associate(middle, concat_soundings(soundings)))
@@ -174,11 +174,11 @@ def test_baselines_and_off_are_not_checked(survey: Path) -> None:
 
 def test_a_line_without_any_sparse_depth_is_left_out_of_the_reference_map() -> None:
     swath = flat_swath()
-    context = RunContext(crs=UTM33, resolution_m=1.0)
+    context = RunContext(crs=UTM33)
     none = concat_soundings([])
     none = replace(none, nadir_depth_m=np.full(swath.n_pings, np.nan))
     check = SurveyCheck("blend", SparseInterpEstimator(SparseInterpEstimator.Options(), context),
-                        WeightedFuser(WeightedOptions(), context))
+                        WeightedFuser(WeightedOptions(), context, GridSpec(1.0)))
     sparse = SparseDepth(none, associate(swath, none))
     check.add_sums(check_line(swath, sparse, SparseInterpEstimator(SparseInterpEstimator.Options(), context),
                               check.reference, []))

@@ -54,7 +54,7 @@ def command(surveys, line_glob, terrain, out_dir, sparse_type, bins, window, ove
     except (ValueError, AssertionError):
         raise ConfigError(f"--split {split!r}: expected three non-negative shares like 0.7,0.15,0.15") from None
     cls = default_registry().get(sparse_type)
-    sparse = cls(cls.Options(), RunContext(crs=None, resolution_m=1.0))
+    sparse = cls(cls.Options(), RunContext(crs=None))
     meta = build_dataset(inputs, sparse, out_dir, bins=bins, window=window, overlap=overlap, fractions=fractions, seed=seed, prior=prior,  # type: ignore[arg-type]
                          without_own_share=without_own_share,
                          reader_options=parse_reader_options(raw_reader_options, nav_crs))

@@ -13,7 +13,7 @@ from sssbathy.errors import ConfigError
 from sssbathy.fusers.accumulator import CellAccumulator
 from sssbathy.options import StageOptions, option
 from sssbathy.products import FusedGrid, PlacedPoints
-from sssbathy.stages.base import Fuser, RunContext
+from sssbathy.stages.base import Fuser, GridSpec, RunContext
 
 MIN_SIGMA_M = 1e-3  # floor so that one over-confident estimate cannot own a cell
 
@@ -39,9 +39,9 @@ class _CellFuser(Fuser):
 
     weighted = True
 
-    def __init__(self, options: StageOptions, context: RunContext) -> None:
-        super().__init__(options, context)
-        self.accumulator = CellAccumulator(context.resolution_m)
+    def __init__(self, options: StageOptions, context: RunContext, grid: GridSpec) -> None:
+        super().__init__(options, context, grid)
+        self.accumulator = CellAccumulator(grid.resolution_m)
         self.dropped = 0
 
     def _max_sigma(self) -> float | None:
@@ -76,7 +76,7 @@ class _CellFuser(Fuser):
     def result(self) -> FusedGrid | None:
         if self.context.crs is None:
             raise ConfigError("the output CRS was never resolved")
-        return self.accumulator.grid(self.context.crs, self.context.aoi, self.context.max_grid_cells)
+        return self.accumulator.grid(self.context.crs, self.grid.aoi, self.grid.max_cells)
 
 
 class WeightedFuser(_CellFuser):

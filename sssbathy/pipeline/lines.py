@@ -82,7 +82,7 @@ class LineStages:
     def new_fuser(self) -> Fuser:
         """An empty fuser of the pipeline's type and options (one per line; merged in line order)."""
         cls, options = self.fuser
-        return cls(options, self.context)  # type: ignore[return-value]
+        return cls(options, self.context, self.survey.grid)  # type: ignore[call-arg, return-value]
 
     def writer(self, position: int) -> Writer | None:
         """The writer at ``position``, built once in this process (only for its line records)."""

@@ -38,7 +38,7 @@ from sssbathy.pipeline.resume import WorkFolder, one_run_at_a_time
 from sssbathy.pipeline.survey import build_survey
 from sssbathy.products import RunSummary
 from sssbathy.progress import Meter
-from sssbathy.stages.base import Fuser, Reader, RunContext, SparseSource, Writer
+from sssbathy.stages.base import Fuser, GridSpec, Reader, RunContext, SparseSource, Writer
 from sssbathy.survey_check import SurveyCheck
 
 log = logging.getLogger(__name__)
@@ -53,8 +53,6 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
     execution = execution or pipeline.execution
     context = RunContext(
         crs=horizontal_crs(pipeline.crs),  # positions are computed in the horizontal part of a compound CRS
-        resolution_m=pipeline.resolution_m,
-        max_grid_cells=pipeline.max_grid_cells,
         settings=pipeline.settings,
         base_dir=pipeline.base_dir,
     )
@@ -63,8 +61,6 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
     estimator_cls = pipeline.estimator.cls
     writers: list[Writer] = [spec.cls(spec.options, context) for spec in pipeline.writers]  # type: ignore[misc]
     summary = RunSummary(grid=None)
-    if context.crs is not None:
-        context.aoi = _aoi_in(pipeline, context.crs)
     outputs = [path for writer in writers for path in writer.outputs()]
     for folder in sorted({path.parent for path in outputs}):
         if folder.is_dir():
@@ -76,7 +72,8 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
     try:
         with outputs_held(outputs), _work_folder(pipeline, execution) as folder, one_run_at_a_time(folder):
             work = WorkFolder(folder, pipeline.settings, execution.resume)
-            survey = build_survey(reader, sparse, context, paths, work, lambda crs: _aoi_in(pipeline, crs),
+            grid = GridSpec(pipeline.resolution_m, max_cells=pipeline.max_grid_cells)  # its AOI: the survey's
+            survey = build_survey(reader, sparse, context, paths, work, grid, lambda crs: _aoi_in(pipeline, crs),
                                   skip_bad=execution.on_error == "skip")
             summary.skipped_lines.extend(survey.skipped)
             summary.failed_lines.extend(survey.failed)

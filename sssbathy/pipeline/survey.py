@@ -30,7 +30,7 @@ from sssbathy.products import Soundings
 from sssbathy.pipeline.resume import WorkFolder
 from sssbathy.pipeline.steps import step
 from sssbathy.progress import progress
-from sssbathy.stages.base import Reader, RunContext, SparseSource
+from sssbathy.stages.base import GridSpec, Reader, RunContext, SparseSource
 from sssbathy.swath import Swath, drop_position_jumps
 
 log = logging.getLogger(__name__)
@@ -73,7 +73,7 @@ class Survey:
 
     Attributes:
         crs: the output CRS (resolved, horizontal).
-        aoi: the area of interest in ``crs``, or None.
+        grid: the grid the lines are fused into, its area of interest in ``crs`` (the fuser's alone).
         lines: the lines that may reach the AOI, in input order.
         skipped: input files outside the AOI.
         soundings: all lines' soundings together (what each line is associated with).
@@ -81,11 +81,16 @@ class Survey:
     """
 
     crs: CRS
-    aoi: BaseGeometry | None
+    grid: GridSpec
     lines: tuple[SurveyLine, ...]
     skipped: tuple[Path, ...]
     soundings: Soundings
     failed: tuple[tuple[Path, str], ...] = ()
+
+    @property
+    def aoi(self) -> BaseGeometry | None:
+        """The area of interest in :attr:`crs`, or None."""
+        return self.grid.aoi
 
     def others(self, line: SurveyLine) -> list[Soundings]:
         """The soundings of every other line, one entry per line (the survey check hides them by line)."""
@@ -98,14 +103,17 @@ class Survey:
 
 
 def build_survey(reader: Reader, sparse: SparseSource, context: RunContext, paths: list[Path], work: WorkFolder,
-                 aoi_in: Callable[[CRS], BaseGeometry | None], skip_bad: bool = False) -> Survey:
+                 grid: GridSpec, aoi_in: Callable[[CRS], BaseGeometry | None], skip_bad: bool = False) -> Survey:
     """Read every file of ``paths`` once and return the frozen survey; working copies go to ``work``
     (when it resumes, a line it holds is not read again).
 
-    ``context.crs`` None (``crs: auto``) is resolved from the first line; ``aoi_in(crs)`` gives the
-    area of interest in a CRS (None for none). ``context`` is updated with both, for the stages.
-    ``skip_bad``: a file with bad data is left out (in :attr:`Survey.failed`) instead of stopping.
+    ``context.crs`` None (``crs: auto``) is resolved from the first line, and ``context`` updated
+    with it for the stages. ``aoi_in(crs)`` gives the area of interest in a CRS (None for none);
+    the survey's grid is ``grid`` with that area, checked against ``grid.max_cells`` before any
+    line is estimated. ``skip_bad``: a file with bad data is left out (in :attr:`Survey.failed`)
+    instead of stopping.
     """
+    aoi = aoi_in(context.crs) if context.crs is not None else None
     sparse.select_lines(paths)
     work.folder.mkdir(parents=True, exist_ok=True)
     lines: list[SurveyLine] = []
@@ -118,7 +126,7 @@ def build_survey(reader: Reader, sparse: SparseSource, context: RunContext, path
             dropped = sum(reasons.values())
             if context.crs is None:
                 context.crs = crs
-                context.aoi = aoi_in(crs)
+                aoi = aoi_in(crs)
             log.info("%s: soundings and working copy from the work folder (resumed)", path)
             lines.append(SurveyLine(index, Path(path), work.copy_path(Path(path)), pings, dropped, soundings, reach, reasons))
             continue
@@ -133,9 +141,9 @@ def build_survey(reader: Reader, sparse: SparseSource, context: RunContext, path
         if context.crs is None:
             context.crs = auto_crs(swath.x, swath.y, swath.crs)
             log.info("output CRS: %s (%s)", context.crs.to_string(), context.crs.name)
-            context.aoi = aoi_in(context.crs)
+            aoi = aoi_in(context.crs)
         swath = drop_position_jumps(swath.to_crs(context.crs), Path(path))
-        if context.aoi is not None and not may_touch(swath, context.aoi):
+        if aoi is not None and not may_touch(swath, aoi):
             log.info("%s: outside the area of interest, skipped", path)
             skipped.append(path)
             continue
@@ -152,8 +160,9 @@ def build_survey(reader: Reader, sparse: SparseSource, context: RunContext, path
     log.info("%d soundings from %d lines", all_soundings.count, len(lines))
     if context.crs is None:  # every file failed (on_error: skip), so the CRS was never resolved
         raise DataError(f"no line could be read ({len(failed)} skipped for bad data)")
-    check_grid_size([line.reach for line in lines], context.aoi, context.resolution_m, context.max_grid_cells)
-    return Survey(context.crs, context.aoi, tuple(lines), tuple(skipped), all_soundings, tuple(failed))
+    grid = replace(grid, aoi=aoi)
+    check_grid_size([line.reach for line in lines], grid.aoi, grid.resolution_m, grid.max_cells)
+    return Survey(context.crs, grid, tuple(lines), tuple(skipped), all_soundings, tuple(failed))
 
 
 def track_reach(swath: Swath) -> tuple[float, float, float, float]:

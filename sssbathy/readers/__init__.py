@@ -38,7 +38,7 @@ def make_reader(path: Path, **options: Any) -> Reader:
         raise ConfigError(f"{cls.name} options: {problems}") from None
     for option, message in cls.check_options(validated, Path.cwd()):
         raise ConfigError(f"{cls.name} option {option}: {message}")
-    return cls(validated, RunContext(crs=None, resolution_m=1.0, base_dir=Path.cwd()))
+    return cls(validated, RunContext(crs=None, base_dir=Path.cwd()))
 
 
 def read_swath(path: Path, **options: Any) -> Swath:

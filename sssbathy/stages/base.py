@@ -39,19 +39,28 @@ class RunContext:
 
     Attributes:
         crs: output CRS, or None while it is still ``auto`` (resolved from the first line read).
-        resolution_m: grid cell size, metres.
-        max_grid_cells: the most cells a grid may have (``grid.max_cells``).
-        aoi: optional area of interest in the output CRS; the grid is clipped to it.
         settings: the validated pipeline as plain data, written into output metadata.
         base_dir: folder relative paths were resolved against.
     """
 
     crs: CRS | None
-    resolution_m: float
-    aoi: BaseGeometry | None = None
-    max_grid_cells: int = MAX_GRID_CELLS
     settings: dict[str, Any] = field(default_factory=dict)
     base_dir: Path = Path(".")
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """The survey's grid, as the pipeline's ``grid`` block and the survey phase fix it; a fuser's alone.
+
+    Attributes:
+        resolution_m: cell size, metres.
+        aoi: area of interest in the output CRS (the grid is clipped to it), or None.
+        max_cells: the most cells the grid may have (``grid.max_cells``).
+    """
+
+    resolution_m: float
+    aoi: BaseGeometry | None = None
+    max_cells: int = MAX_GRID_CELLS
 
 
 class Stage:
@@ -135,12 +144,17 @@ class Estimator(Stage, ABC):
 class Fuser(Stage, ABC):
     """Accumulates placed points of all lines into one grid, line by line.
 
+    Besides its options and the run's context, a fuser is given the survey's :class:`GridSpec`.
     A run fuses each line into a fuser of its own (where the line was processed, perhaps another
     process) and merges those into the survey's fuser in line order, so a fuser must be picklable
     and :meth:`merge` must give the same result as adding the lines' points in that order.
     """
 
     role = "fuser"
+
+    def __init__(self, options: StageOptions, context: RunContext, grid: GridSpec) -> None:
+        super().__init__(options, context)
+        self.grid = grid
 
     @abstractmethod
     def add(self, points: PlacedPoints) -> None:

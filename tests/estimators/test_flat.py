@@ -17,7 +17,7 @@ from tests.helpers import flat_swath
 
 
 def _run(swath, **options):
-    ctx = RunContext(crs=swath.crs, resolution_m=1.0)
+    ctx = RunContext(crs=swath.crs)
     soundings = AltimeterSource(AltimeterOptions(), ctx).soundings(swath)
     return FlatEstimator(FlatOptions(**options), ctx).estimate(swath, SparseDepth(soundings, associate(swath, soundings)))
 
@@ -41,7 +41,7 @@ def test_no_nadir_depth_is_an_error() -> None:
 
 def test_line_without_own_soundings_uses_associated_ones() -> None:
     swath = flat_swath(pings=20, samples=400, slant_range_m=40.0, altitude_m=10.0, sensor_depth_m=5.0)
-    ctx = RunContext(crs=swath.crs, resolution_m=1.0)
+    ctx = RunContext(crs=swath.crs)
     own = AltimeterSource(AltimeterOptions(), ctx).soundings(swath)
     crossing = AltimeterSource(AltimeterOptions(), ctx).soundings(swath)  # stands in for another line's soundings
     crossing.x = crossing.x + 12.0  # 12 m to starboard: seen mid-swath by this line

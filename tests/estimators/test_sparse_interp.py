@@ -26,7 +26,7 @@ def _line_and_neighbour(pings: int = 400, undulation_m: float = 0.0, boulder_m: 
     swath = flat_swath(pings=pings, samples=400, slant_range_m=40.0, altitude_m=10.0, sensor_depth_m=5.0)
     along = swath.y - swath.y[0]
     swath.altitude_m[:] = 10.0 + undulation_m * np.sin(2 * np.pi * along / 40.0)
-    ctx = RunContext(crs=swath.crs, resolution_m=1.0)
+    ctx = RunContext(crs=swath.crs)
     neighbour = AltimeterSource(AltimeterOptions(), ctx).soundings(swath)
     neighbour.x = neighbour.x + NEIGHBOUR_M  # same seabed depth at the same northing
     swath.altitude_m[BOULDER] -= boulder_m
@@ -83,7 +83,7 @@ def test_sigma_grows_with_the_distance_to_a_sounding() -> None:
 def test_no_sparse_depth_is_an_error() -> None:
     swath, sparse, _ = _line_and_neighbour(pings=20)
     swath.altitude_m[:] = np.nan
-    ctx = RunContext(crs=swath.crs, resolution_m=1.0)
+    ctx = RunContext(crs=swath.crs)
     empty = AltimeterSource(AltimeterOptions(), ctx).soundings(swath)
     with pytest.raises(DataError, match="no sparse depth to interpolate"):
         sparse_surface(swath, SparseDepth(empty, associate(swath, empty)), "port", slant_ranges(swath))

@@ -13,7 +13,7 @@ from sssbathy.errors import DataError
 from sssbathy.fusers.accumulator import TILE, CellAccumulator
 from sssbathy.fusers.cellwise import MeanFuser, MeanOptions, ThresholdFuser, ThresholdOptions, WeightedFuser, WeightedOptions
 from sssbathy.products import PlacedPoints
-from sssbathy.stages.base import RunContext
+from sssbathy.stages.base import GridSpec, RunContext
 
 CRS33 = CRS.from_epsg(32633)
 
@@ -29,7 +29,7 @@ POINTS = [(10.2, 5.5, 10.0, 0.1), (10.7, 5.1, 12.0, 0.2), (11.5, 5.5, 20.0, 2.0)
 
 
 def _fuse(cls, options, aoi=None):
-    fuser = cls(options, RunContext(crs=CRS33, resolution_m=1.0, aoi=aoi))
+    fuser = cls(options, RunContext(crs=CRS33), GridSpec(1.0, aoi=aoi))
     fuser.add(_points(POINTS))
     return fuser.result()
 
@@ -93,7 +93,7 @@ def test_accumulator_across_tiles_and_negative_coordinates() -> None:
 
 
 def test_empty_fuser_gives_no_grid() -> None:
-    fuser = WeightedFuser(WeightedOptions(), RunContext(crs=CRS33, resolution_m=1.0))
+    fuser = WeightedFuser(WeightedOptions(), RunContext(crs=CRS33), GridSpec(1.0))
     assert fuser.result() is None
 
 

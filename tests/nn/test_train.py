@@ -87,7 +87,7 @@ def test_estimator_with_trained_weights(data, tmp_path: Path) -> None:
     out = tmp_path / "m"
     train(dataset, out, TrainSettings(epochs=1, **FAST))
     swath = load_swath(sorted((survey / "lines").glob("*.npz"))[0])
-    ctx = RunContext(crs=swath.crs, resolution_m=1.0)
+    ctx = RunContext(crs=swath.crs)
     soundings = AltimeterSource(AltimeterOptions(), ctx).soundings(swath)
     estimator = FcnEstimator(FcnOptions(weights=f"{out / 'best.pt'},{out / 'best.pt'}"), ctx)
     estimate = estimator.estimate(swath, SparseDepth(soundings, associate(swath, concat_soundings([soundings]))))
@@ -99,7 +99,7 @@ def test_estimator_with_trained_weights(data, tmp_path: Path) -> None:
 
 
 def test_unknown_builtin_name() -> None:
-    estimator = FcnEstimator(FcnOptions(weights="builtin-nope"), RunContext(crs=None, resolution_m=1.0))
+    estimator = FcnEstimator(FcnOptions(weights="builtin-nope"), RunContext(crs=None))
     with pytest.raises(ConfigError, match="no shipped weights named 'builtin-nope'"):
         estimator.members()
 
@@ -110,7 +110,7 @@ def test_line_without_any_sparse_depth_uses_the_no_sparse_weights(data, tmp_path
     train(dataset, with_sparse, TrainSettings(epochs=1, **FAST))
     train(dataset, without, TrainSettings(epochs=1, zero_sparse=True, **FAST))
     swath = load_swath(sorted((survey / "lines").glob("*.npz"))[0])
-    ctx = RunContext(crs=swath.crs, resolution_m=1.0)
+    ctx = RunContext(crs=swath.crs)
     nothing = NoSparseSource(SparseOptions(), ctx).soundings(swath)
     sparse = SparseDepth(nothing, associate(swath, nothing))
     assert nothing.count == 0 and sparse.image.count == 0
@@ -128,7 +128,7 @@ def test_training_on_two_datasets_and_resuming_on_other_ones(data, tmp_path: Pat
     survey, dataset = data
     other = tmp_path / "other"
     # The library call, not the CLI: the CLI's logging set-up would remove caplog's handler.
-    build_dataset([survey_from_folder(survey)], AltimeterSource(AltimeterOptions(), RunContext(crs=None, resolution_m=0.5)),
+    build_dataset([survey_from_folder(survey)], AltimeterSource(AltimeterOptions(), RunContext(crs=None)),
                   other, bins=64, window=64, fractions=(1, 1, 0), seed=3)
     out = tmp_path / "both"
     train([dataset, other], out, TrainSettings(epochs=1, **FAST))
@@ -199,7 +199,7 @@ def test_the_estimator_uses_the_prior_its_weights_were_trained_with(data, tmp_pa
     real = inputs_module.sparse_prior
     monkeypatch.setattr(inputs_module, "sparse_prior", lambda *a, **k: seen.append(a[-1]) or real(*a, **k))
     swath = load_swath(sorted((survey / "lines").glob("*.npz"))[0])
-    ctx = RunContext(crs=None, resolution_m=0.5)
+    ctx = RunContext(crs=None)
     soundings = AltimeterSource(AltimeterOptions(), ctx).soundings(swath)
     sparse = SparseDepth(soundings, associate(swath, soundings))
     for weights in (tmp_path / "m" / "best.pt", tmp_path / "legacy.pt"):
@@ -261,7 +261,7 @@ def test_no_estimates_in_the_water_column(data, tmp_path: Path, sidescan_only: b
     line = sorted((survey / "lines").glob("*.npz"))[0]
     swath = load_swath(line)
     truth = load_truth(survey / "truth" / line.name)
-    ctx = RunContext(crs=swath.crs, resolution_m=1.0)
+    ctx = RunContext(crs=swath.crs)
     soundings = AltimeterSource(AltimeterOptions(), ctx).soundings(swath)
     estimate = FcnEstimator(FcnOptions(weights=str(tmp_path / "best.pt")), ctx).estimate(swath, SparseDepth(soundings, associate(swath, soundings)))
     r_s = (np.arange(swath.n_samples) + 0.5) * swath.sample_spacing_m[:, None]
@@ -288,7 +288,7 @@ def test_without_own_nadir_chooses_the_weights_of_lines_with_only_other_lines_so
     train(dataset, without, TrainSettings(epochs=1, zero_sparse=True, **FAST))
     paths = sorted((survey / "lines").glob("*.npz"))
     swaths = [load_swath(path) for path in paths]
-    ctx = RunContext(crs=swaths[0].crs, resolution_m=1.0)
+    ctx = RunContext(crs=swaths[0].crs)
     others = concat_soundings([AltimeterSource(AltimeterOptions(), ctx).soundings(s) for s in swaths[1:]])
     own = NoSparseSource(SparseOptions(), ctx).soundings(swaths[0])
     sparse = SparseDepth(own, associate(swaths[0], others))

@@ -16,7 +16,7 @@ from sssbathy.stages.base import RunContext
 
 
 def _reader(**options) -> XtfReader:
-    return XtfReader(XtfOptions(paths=["unused"], **options), RunContext(crs=None, resolution_m=0.5))
+    return XtfReader(XtfOptions(paths=["unused"], **options), RunContext(crs=None))
 
 
 @pytest.fixture

@@ -40,7 +40,7 @@ def test_xtf_opens_with_pyxtf_alone(survey) -> None:
 
 
 def test_xtf_reads_back_like_the_npz(survey) -> None:
-    reader = XtfReader(XtfOptions(paths=["x"], interpolate_held_nav=False), RunContext(crs=None, resolution_m=1.0))
+    reader = XtfReader(XtfOptions(paths=["x"], interpolate_held_nav=False), RunContext(crs=None))
     from_xtf = reader.read(survey.lines_xtf[0]).to_crs(survey.crs)
     from_npz = load_swath(survey.lines_npz[0])
     np.testing.assert_array_equal(from_xtf.port, from_npz.port)

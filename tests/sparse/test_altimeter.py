@@ -12,7 +12,7 @@ from tests.helpers import flat_swath
 def test_soundings_at_nadir_with_dropouts() -> None:
     swath = flat_swath(pings=10, altitude_m=8.0, sensor_depth_m=3.0)
     swath.altitude_m[[2, 5]] = [np.nan, 0.05]  # dropout and a below-minimum reading
-    source = AltimeterSource(AltimeterOptions(sigma_m=0.2), RunContext(crs=swath.crs, resolution_m=1.0))
+    source = AltimeterSource(AltimeterOptions(sigma_m=0.2), RunContext(crs=swath.crs))
     s = source.soundings(swath)
     assert s.count == 8
     np.testing.assert_array_equal(s.ping, [0, 1, 3, 4, 6, 7, 8, 9])
@@ -35,7 +35,7 @@ def test_lines_without_altimeter_can_be_bottom_tracked(tmp_path) -> None:
     settings, _ = resolve_settings("tiny", {"beam_tilt_deg": 30.0, "beam_width_deg": 60.0, "noise_level": 0.05}, seed=3)
     survey = simulate_survey(settings, tmp_path, seed=3)
     lines = [(load_swath(npz), load_truth(truth)) for npz, truth in zip(survey.lines_npz, survey.truth)]
-    context = RunContext(crs=lines[0][0].crs, resolution_m=1.0)
+    context = RunContext(crs=lines[0][0].crs)
     assert len(lines) > 1
     for fill in ("none", "bottom-track"):
         source = AltimeterSource(AltimeterOptions(without_altimeter=fill), context)

@@ -41,7 +41,7 @@ def test_follows_the_recorded_altitude_on_the_real_file(scotsman) -> None:
 
 def test_with_the_sonars_beam_edge(scotsman) -> None:
     swath, recorded = scotsman
-    source = NadirSource(NadirOptions(beam_edge_depression_deg=65.7), RunContext(crs=swath.crs, resolution_m=1.0))
+    source = NadirSource(NadirOptions(beam_edge_depression_deg=65.7), RunContext(crs=swath.crs))
     soundings = source.soundings(swath)
     assert soundings.count == swath.n_pings
     agreement = compare_with_recorded(soundings.nadir_depth_m - swath.sensor_depth_m, recorded)
@@ -72,5 +72,5 @@ def test_logs_agreement_when_an_altimeter_is_present(scotsman, caplog: pytest.Lo
     swath = swath.subset(np.arange(swath.n_pings))
     swath.altitude_m = recorded
     with caplog.at_level(logging.INFO):
-        NadirSource(NadirOptions(), RunContext(crs=swath.crs, resolution_m=1.0)).soundings(swath)
+        NadirSource(NadirOptions(), RunContext(crs=swath.crs)).soundings(swath)
     assert "bottom track vs recorded altitude over 460 pings" in caplog.text

@@ -20,7 +20,7 @@ from sssbathy.sparse.none import NoSparseSource
 from sssbathy.stages.base import RunContext
 from tests.helpers import flat_swath
 
-CTX = RunContext(crs=None, resolution_m=1.0)
+CTX = RunContext(crs=None)
 DVL_NOISE = 0.02
 
 

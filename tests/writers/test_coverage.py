@@ -38,7 +38,7 @@ def _track(kind: str, pings: int = 400):
 @pytest.mark.parametrize("kind", ["u-turn", "loop"])
 def test_footprints_of_turning_and_crossing_lines_are_valid(kind: str) -> None:
     swath = _track(kind)
-    context = RunContext(crs=UTM33, resolution_m=1.0)
+    context = RunContext(crs=UTM33)
     soundings = AltimeterSource(AltimeterOptions(), context).soundings(swath)
     estimate = FlatEstimator(FlatOptions(), context).estimate(swath, SparseDepth(soundings, None))  # type: ignore[arg-type]
     footprint = valid_multipolygon(line_footprint(swath, estimate))
