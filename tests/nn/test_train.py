@@ -115,7 +115,7 @@ def test_line_without_any_sparse_depth_uses_the_no_sparse_weights(data, tmp_path
     sparse = SparseDepth(nothing, associate(swath, nothing))
     assert nothing.count == 0 and sparse.image.count == 0
     fallback = FcnEstimator(FcnOptions(weights=str(with_sparse / "best.pt"), no_sparse_weights=str(without / "best.pt")), ctx)
-    with caplog.at_level(logging.WARNING):  # an earlier CLI test may have set the root level to ERROR (-q)
+    with caplog.at_level(logging.WARNING):
         estimate = fallback.estimate(swath, sparse)
     direct = FcnEstimator(FcnOptions(weights=str(without / "best.pt")), ctx).estimate(swath, sparse)
     np.testing.assert_array_equal(np.nan_to_num(estimate.port_depth_m), np.nan_to_num(direct.port_depth_m))
@@ -134,7 +134,7 @@ def test_training_on_two_datasets_and_resuming_on_other_ones(data, tmp_path: Pat
     train([dataset, other], out, TrainSettings(epochs=1, **FAST))
     meta = load_checkpoint(out / "best.pt", bins=64).meta
     assert meta["provenance"]["lines"] == 6 and str(other) in meta["provenance"]["dataset"]
-    with caplog.at_level(logging.WARNING):  # as above: the root level may be ERROR after a -q CLI test
+    with caplog.at_level(logging.WARNING):
         resumed = train([dataset], out, TrainSettings(epochs=2, **FAST), resume=True)
     assert "other datasets" in caplog.text
     # The best NLL restarted on the new validation windows, so epoch 2 is the best so far.

@@ -119,7 +119,7 @@ def test_set_type_swaps_the_stage_and_drops_the_old_types_options(tmp_path: Path
     path = tmp_path / "p.yaml"
     path.write_text(PIPELINE.replace("estimator: {type: estimators.flat}",
                                      "estimator:\n  type: estimators.flat\n  options: {slope_prior_deg: 3}"))
-    with caplog.at_level("WARNING"):  # a CLI test earlier may have raised the root level
+    with caplog.at_level("WARNING"):
         spec = load_pipeline(path, ["estimator.type=estimators.sparse_interp"])
     assert spec.estimator.cls.name == "estimators.sparse_interp"
     assert "slope_prior_deg" in caplog.text and "estimators.flat" in caplog.text

@@ -42,6 +42,6 @@ def test_an_entry_from_before_the_reasons_were_kept_is_read_again(tmp_path: Path
         arrays = dict(data)
     arrays["dropped"] = np.array(2)  # the count alone, as entries were written before
     np.savez(entry, **arrays)
-    with caplog.at_level(logging.WARNING):  # an earlier CLI test may have raised the root level (-q)
+    with caplog.at_level(logging.WARNING):
         assert work.load_soundings(line) is None
     assert "unreadable cache entry" in caplog.text
