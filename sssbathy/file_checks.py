@@ -17,6 +17,9 @@ from pathlib import Path
 # /dev is not one of them: its devices are caught as not regular, and /dev/shm is a tmpfs for files.
 SYSTEM_TREES = (Path("/proc"), Path("/sys"))
 
+NOT_FOUND = "file not found"
+"""What :func:`input_file_problem` says of a path with nothing there (callers word that case themselves)."""
+
 
 def is_file(path: Path | str) -> bool:
     """True for an existing regular file (following links); False for anything else, never an error."""
@@ -53,7 +56,7 @@ def input_file_problem(path: Path | str) -> str | None:
         return "not a valid file name (it holds a NUL character)"
     except OSError as error:
         if error.errno in (errno.ENOENT, errno.ENOTDIR):
-            return "file not found"
+            return NOT_FOUND
         return f"cannot open it: {error.strerror or error}"
     if stat.S_ISDIR(status.st_mode):
         return "is a folder, expected a file"

@@ -21,7 +21,7 @@ from sssbathy import __version__
 from sssbathy.atomic import atomic_path
 from sssbathy.digests import sha256_of  # noqa: F401 (also this module's name for it)
 from sssbathy.errors import DataFileError
-from sssbathy.file_checks import input_file_problem, shown
+from sssbathy.file_checks import NOT_FOUND, input_file_problem, shown
 from sssbathy.nn.inputs import IN_CHANNELS, OUTPUT_MEANING, PRIORS, recorded_prior
 from sssbathy.nn.model import Architecture, DepthFCN
 
@@ -118,7 +118,7 @@ def load_checkpoint(path: Path, expected_sha256: str | None = None, window: int 
     sha256 recorded beside it by :func:`save_checkpoint` when there is such a record."""
     problem = input_file_problem(path)
     if problem is not None:
-        raise DataFileError(f"{shown(path)}: weights file not found" if problem == "file not found"
+        raise DataFileError(f"{shown(path)}: weights file not found" if problem == NOT_FOUND
                             else f"{shown(path)}: cannot be used as weights: {problem}")
     try:
         digest = sha256_of(path)

@@ -29,7 +29,7 @@ from shapely.geometry.base import BaseGeometry
 
 from sssbathy.crs import AUTO, INSTANTANEOUS_WATER_LEVEL, parse_crs, vertical_direction
 from sssbathy.errors import ConfigError
-from sssbathy.file_checks import input_file_problem, shown
+from sssbathy.file_checks import NOT_FOUND, input_file_problem, shown
 from sssbathy.fusers.accumulator import MAX_GRID_CELLS
 from sssbathy.options import StageOptions, field_suffixes, path_role
 from sssbathy.pipeline.document import SINGLE_SLOTS, Grid, StageEntry, did_you_mean, read_document
@@ -336,7 +336,7 @@ def _check_paths(options: StageOptions, location: Location, problems: _Problems,
             for skipped in matched.skipped:
                 log.warning("%s: skipped: not a %s file", skipped, kinds)
         elif role == "input" and (problem := input_file_problem(value)) is not None:
-            problems.add(where, f"input file not found: {shown(value)}" if problem == "file not found" else f"{shown(value)}: {problem}")
+            problems.add(where, f"input file not found: {shown(value)}" if problem == NOT_FOUND else f"{shown(value)}: {problem}")
         elif role == "output":
             suffixes = field_suffixes(info)
             if suffixes and Path(value).suffix.lower() not in suffixes:
@@ -430,7 +430,7 @@ def parse_aoi(value: str, base_dir: Path) -> tuple[BaseGeometry, CRS | None]:
     candidate = _absolute(value, base_dir)
     if candidate.suffix.lower() in (".geojson", ".json"):
         problem = input_file_problem(candidate)
-        if problem == "file not found":
+        if problem == NOT_FOUND:
             raise ConfigError(f"area-of-interest file not found: {candidate}")
         if problem is not None:
             raise ConfigError(f"area-of-interest file {candidate}: {problem}")

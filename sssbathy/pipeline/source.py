@@ -9,7 +9,7 @@ from typing import Any
 import yaml
 
 from sssbathy.errors import ConfigError
-from sssbathy.file_checks import input_file_problem, shown
+from sssbathy.file_checks import NOT_FOUND, input_file_problem, shown
 
 Location = tuple[str | int, ...]
 
@@ -49,7 +49,7 @@ class PipelineSource:
             return cls.from_text(sys.stdin.read(), path)
         kind = DATA_SUFFIXES.get(path.suffix.lower())
         problem = input_file_problem(path)
-        if problem is not None and problem != "file not found":
+        if problem is not None and problem != NOT_FOUND:
             # A FIFO or /dev/zero would be read for ever; a name too long would raise from stat.
             raise ConfigError(f"{shown(path)}: cannot read pipeline: {problem}")
         if kind is not None and problem is None:

@@ -87,11 +87,6 @@ class Survey:
     soundings: Soundings
     failed: tuple[tuple[Path, str], ...] = ()
 
-    @property
-    def aoi(self) -> BaseGeometry | None:
-        """The area of interest in :attr:`crs`, or None."""
-        return self.grid.aoi
-
     def others(self, line: SurveyLine) -> list[Soundings]:
         """The soundings of every other line, one entry per line (the survey check hides them by line)."""
         return [other.soundings for other in self.lines if other.index != line.index]
