@@ -92,6 +92,9 @@ class Swath:
         extra: reader-specific per-ping arrays (e.g. DVL ranges), carried along untouched.
         dropped_pings: pings the reader read but could not use, as reason -> count (e.g. zero
             navigation before a GPS fix); shown by ``sssbathy info`` and the run summary.
+        source_sha256: hex sha256 of the bytes of ``source`` as the reader read them ("" when the
+            reader does not say): what the run's work folder names the line's entries by, so that
+            the file need not be opened a second time to checksum it.
     """
 
     source: Path
@@ -111,6 +114,7 @@ class Swath:
     frequency_hz: float = 0.0
     extra: dict[str, np.ndarray] = field(default_factory=dict)
     dropped_pings: dict[str, int] = field(default_factory=dict)
+    source_sha256: str = ""
 
     def __post_init__(self) -> None:
         n = self.port.shape[0]

@@ -27,14 +27,15 @@ key                           unit            meaning
 from __future__ import annotations
 
 import logging
-
 import zipfile
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 from pyproj import CRS
 
 from sssbathy.atomic import atomic_path
+from sssbathy.digests import sha256_of_stream
 from sssbathy.errors import DataFileError
 from sssbathy.swath import PER_PING_FIELDS, Swath, check_line_size, drop_unusable_pings
 
@@ -65,9 +66,10 @@ def save_swath(swath: Swath, path: Path, compressed: bool = True) -> None:
         (np.savez_compressed if compressed else np.savez)(handle, **arrays)
 
 
-def declared_bytes(path: Path) -> int:
-    """Bytes the arrays of an npz file declare in their headers, read without loading them (a
-    compressed file can declare far more than its size). ValueError or BadZipFile if unreadable."""
+def declared_bytes(path: Path | BinaryIO) -> int:
+    """Bytes the arrays of an npz file (a path or an open file) declare in their headers, read
+    without loading them (a compressed file can declare far more than its size). ValueError or
+    BadZipFile if unreadable."""
     total = 0
     with zipfile.ZipFile(path) as archive:
         for member in archive.infolist():
@@ -89,15 +91,18 @@ def load_swath(path: Path, max_line_gb: float | None = None) -> Swath:
     """Read a swath written by :func:`save_swath`; DataFileError naming the file if it is not one.
 
     ``max_line_gb`` refuses, before loading, a file whose arrays would take more memory than that.
+    The file is opened once: checksummed (:attr:`Swath.source_sha256`), its headers checked and
+    its arrays loaded through the same handle.
     """
     try:
-        declared = declared_bytes(path) if max_line_gb is not None else 0
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as error:
-        raise DataFileError(f"{path}: not a readable npz file ({error})") from error
-    check_line_size(path, declared, max_line_gb, "the arrays")
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {key: data[key] for key in data.files}
+        with open(path, "rb") as handle:
+            declared = declared_bytes(handle) if max_line_gb is not None else 0
+            check_line_size(path, declared, max_line_gb, "the arrays")
+            handle.seek(0)
+            digest = sha256_of_stream(handle)
+            handle.seek(0)
+            with np.load(handle, allow_pickle=False) as data:
+                arrays = {key: data[key] for key in data.files}
     except (OSError, ValueError, zipfile.BadZipFile, EOFError) as error:
         raise DataFileError(f"{path}: not a readable npz file ({error})") from error
     if str(arrays.get("format", "")) != FORMAT_NAME:
@@ -126,6 +131,7 @@ def load_swath(path: Path, max_line_gb: float | None = None) -> Swath:
             crs=crs,
             frequency_hz=float(arrays.get("frequency_hz", 0.0)),
             extra={k[len(EXTRA_PREFIX):]: v for k, v in arrays.items() if k.startswith(EXTRA_PREFIX)},
+            source_sha256=digest,
             **{name: arrays[name] for name in PER_PING_FIELDS},
         )
     except (ValueError, TypeError) as error:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import ctypes
 import datetime as dt
+import hashlib
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -67,6 +68,8 @@ class XtfSonar:
     fields: dict[str, np.ndarray]
     channels: dict[int, XtfChannel]
     packet_counts: Counter[str]
+    sha256: str = ""
+    """Hex sha256 of the file's bytes as they were parsed."""
 
 
 def _channel_type_name(kind: int) -> str:
@@ -185,6 +188,7 @@ def read_sonar(path: Path, max_line_gb: float | None = None) -> XtfSonar:
         fields={name: np.asarray(v, dtype=np.float64) for name, v in values.items()},
         channels=channels,
         packet_counts=counts,
+        sha256=hashlib.sha256(data).hexdigest(),
     )
 
 

@@ -73,10 +73,13 @@ class WorkFolder:
         self._settings = settings_digest(settings)
         self._keys: dict[Path, str] = {}
 
-    def key(self, path: Path) -> str:
-        """The cache key of an input file under this run's settings."""
+    def key(self, path: Path, sha256: str = "") -> str:
+        """The cache key of an input file under this run's settings. ``sha256``: the file's, from
+        the read that parsed it (:attr:`~sssbathy.swath.Swath.source_sha256`), so that it is not
+        opened again to checksum it; without it (resuming, before any read) the file is checksummed."""
         if path not in self._keys:
-            self._keys[path] = hashlib.sha256(f"{sha256_of(path)}:{self._settings}".encode()).hexdigest()[:32]
+            digest = sha256 or sha256_of(path)
+            self._keys[path] = hashlib.sha256(f"{digest}:{self._settings}".encode()).hexdigest()[:32]
         return self._keys[path]
 
     def copy_path(self, path: Path) -> Path:
@@ -96,8 +99,10 @@ class WorkFolder:
     def load_soundings(self, path: Path) -> tuple[Soundings, int, dict[str, int], CRS, tuple[float, float, float, float]] | None:
         """The cached soundings, pings, dropped pings by reason, output CRS and reach (see
         :class:`~sssbathy.pipeline.survey.SurveyLine`) of ``path`` (None: not there, or not resuming)."""
+        if not self.resume:  # the key checksums the file: not before it is read, unless resuming
+            return None
         entry = self.folder / f"{self.key(path)}.soundings.npz"
-        if not self.resume or not entry.is_file() or not self.copy_path(path).is_file():
+        if not entry.is_file() or not self.copy_path(path).is_file():
             return None
         try:
             with np.load(entry, allow_pickle=False) as data:

@@ -145,6 +145,7 @@ def build_survey(reader: Reader, sparse: SparseSource, context: RunContext, path
         with step(swath, f"soundings ({sparse.name})") as note:
             soundings = sparse.soundings(swath)
             note(f"{soundings.count} soundings")
+        work.key(Path(path), swath.source_sha256)  # the checksum of the bytes just parsed: no second open
         copy = work.copy_path(Path(path))
         save_swath(swath, copy, compressed=False)
         reasons = dict(swath.dropped_pings)

@@ -15,7 +15,7 @@ from sssbathy.errors import ConfigError, DataFileError
 from sssbathy.formats.xtf import PORT, STARBOARD, XtfChannel, XtfSonar, describe_channels, read_sonar
 from sssbathy.options import InputGlobs, StageOptions, field_suffixes, option
 from sssbathy.readers.paths import expand
-from sssbathy.stages.base import Reader, RunContext
+from sssbathy.stages.base import Reader
 from sssbathy.swath import DEFAULT_MAX_LINE_GB, Swath, check_line_size, describe_dropped, drop_unusable_pings, dropped_log_level, interpolate_held_positions
 
 log = logging.getLogger(__name__)
@@ -83,10 +83,6 @@ class XtfReader(Reader):
     Options = XtfOptions
     options: XtfOptions
 
-    def __init__(self, options: XtfOptions, context: RunContext) -> None:
-        super().__init__(options, context)
-        self._noted: set[tuple[Path, str]] = set()  # (file, message) already logged, see _note
-
     @classmethod
     def check_options(cls, options: XtfOptions, base_dir: Path) -> list[tuple[str, str]]:  # type: ignore[override]
         """``nav_crs``, when given, must be a CRS pyproj knows."""
@@ -104,13 +100,6 @@ class XtfReader(Reader):
     def read(self, path: Path) -> Swath:
         sonar = read_sonar(path, self.options.max_line_gb)
         return self.to_swath(sonar)
-
-    def _note(self, level: int, path: Path, message: str, *args: object) -> None:
-        """Log what reading ``path`` found, once per file: the runner reads every line twice (its
-        soundings first, then the whole line), and the second time says nothing new (debug level)."""
-        key = (Path(path), message)
-        log.log(level if key not in self._noted else logging.DEBUG, "%s: " + message, path, *args)
-        self._noted.add(key)
 
     def to_swath(self, sonar: XtfSonar) -> Swath:
         """Convert parsed XTF pings into a :class:`Swath` (navigation in the file's CRS)."""
@@ -145,8 +134,8 @@ class XtfReader(Reader):
                 raise DataFileError(f"{path}: no ping has a usable sample count ({n_pings} pings read)")
         if dropped_pings:
             level = logging.WARNING if odd.any() else dropped_log_level(n_pings - int(keep.sum()), n_pings)
-            self._note(level, path, "dropped %d of %d pings: %s",
-                       n_pings - int(keep.sum()), n_pings, describe_dropped(dropped_pings))
+            log.log(level, "%s: dropped %d of %d pings: %s", path,
+                    n_pings - int(keep.sum()), n_pings, describe_dropped(dropped_pings))
 
         half_speed = self._half_sound_speed(f["SoundVelocity"])
         # Any recorded delay, including an invalid one (negative, NaN), goes through the checks of _undelay.
@@ -192,17 +181,18 @@ class XtfReader(Reader):
             crs=crs,
             frequency_hz=frequency,
             dropped_pings=dropped_pings,
+            source_sha256=sonar.sha256,
         )
         swath = swath.subset(keep)
         if self.options.interpolate_held_nav:
             swath.x, swath.y, changed = interpolate_held_positions(swath.time_s, swath.x, swath.y)
             if changed:
-                self._note(logging.INFO, path, "interpolated %d pings that repeated the previous navigation fix", changed)
+                log.info("%s: interpolated %d pings that repeated the previous navigation fix", path, changed)
         layback = self._layback(f["Layback"][keep])
         if np.any(layback > 0):
             swath.x, swath.y = behind_along_track(swath.x, swath.y, layback, crs)
-            self._note(logging.INFO, path, "sonar placed %.1f-%.1f m behind the recorded positions along the track (layback)",
-                       float(layback.min()), float(layback.max()))
+            log.info("%s: sonar placed %.1f-%.1f m behind the recorded positions along the track (layback)", path,
+                     float(layback.min()), float(layback.max()))
         return drop_unusable_pings(swath, path)
 
     def _layback(self, recorded: np.ndarray) -> np.ndarray:
@@ -252,8 +242,8 @@ class XtfReader(Reader):
                 if channel is starboard:
                     slant[k] = (pad + samples.size) * interval * half_speed[k]
             padded[channel.kind] = rows
-        self._note(logging.INFO, path, "TimeDelay of %.1f-%.1f ms; the unrecorded near range is padded with zero samples",
-                   1e3 * min(port.time_delay + starboard.time_delay), 1e3 * max(port.time_delay + starboard.time_delay))
+        log.info("%s: TimeDelay of %.1f-%.1f ms; the unrecorded near range is padded with zero samples", path,
+                 1e3 * min(port.time_delay + starboard.time_delay), 1e3 * max(port.time_delay + starboard.time_delay))
         return slant, padded[PORT], padded[STARBOARD]
 
     def _check_waterfall(self, path: Path, samples: list[np.ndarray], keep: np.ndarray,
@@ -285,8 +275,8 @@ class XtfReader(Reader):
         else:
             chosen = int(np.nanargmin(np.abs(np.asarray(khz) - float(choice))))
         listed = ", ".join(f"{f:.0f} kHz (channels {p.index}/{s.index})" for f, (p, s) in zip(khz, pairs))
-        self._note(logging.INFO, path, "sidescan pairs at %s; reading %.0f kHz (readers.xtf option frequency: %s)",
-                   listed, khz[chosen], choice)
+        log.info("%s: sidescan pairs at %s; reading %.0f kHz (readers.xtf option frequency: %s)", path,
+                 listed, khz[chosen], choice)
         return pairs[chosen]
 
     def _nav_crs(self, sonar: XtfSonar) -> CRS:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import builtins
+import io
 import shutil
 import subprocess
 from dataclasses import replace
@@ -104,6 +106,37 @@ def test_each_input_file_is_read_once(six_lines: Path, tmp_path: Path, monkeypat
     summary = run_pipeline(load_pipeline(six_lines, out_dir=tmp_path), Execution(executor="local"))
     assert len(reads) == 6 and len(set(reads)) == 6
     assert summary.survey_check is not None and summary.survey_check.checked and made_reference
+
+
+def _count_opens(monkeypatch: pytest.MonkeyPatch, inputs: set[Path]) -> list[Path]:
+    """Every open of one of ``inputs`` from now on (builtins.open and io.open, which pathlib uses)."""
+    opens: list[Path] = []
+    original = io.open
+
+    def counting(file, *args, **kwargs):  # type: ignore[no-untyped-def]
+        if isinstance(file, (str, Path)) and Path(file).resolve() in inputs:
+            opens.append(Path(file).resolve())
+        return original(file, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "open", counting)
+    monkeypatch.setattr(io, "open", counting)
+    return opens
+
+
+def test_each_input_file_is_opened_once(six_lines: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Parsed once and checksummed from the same read (the work folder's names): one open per file,
+    and a resumed run that holds every line opens each once, to checksum it, and parses none."""
+    inputs = {path.resolve() for path in (six_lines.parent / "sim" / "lines").glob("*.xtf")}
+    assert len(inputs) == 6
+    work = tmp_path / "work"
+    pipeline = load_pipeline(six_lines, out_dir=tmp_path / "out", overrides=["estimator.type=estimators.flat"])
+    opens = _count_opens(monkeypatch, inputs)
+    run_pipeline(pipeline, Execution(executor="local", work_dir=work))
+    assert sorted(opens) == sorted(inputs)
+    opens.clear()
+    monkeypatch.setattr(XtfReader, "read", lambda self, path: pytest.fail(f"{path} parsed again on resume"))
+    run_pipeline(pipeline, Execution(executor="local", work_dir=work, resume=True))
+    assert sorted(opens) == sorted(inputs)
 
 
 @pytest.mark.parametrize("executor", ["processes", "dask"])
