@@ -205,6 +205,22 @@ class ProcessExecutor(Executor):
             self._pool = None
 
 
+TRIM_THRESHOLD = "MALLOC_TRIM_THRESHOLD_"
+"""glibc's setting that dask's nanny puts in each worker's environment (to give memory back to the
+system sooner). Any value of it also turns off glibc's adaptive mmap threshold, so every large
+array the network allocates is mapped and unmapped again: its forward pass ran 1.9 times slower
+(docs/lab.md, "Dask workers and glibc's trim threshold"). Workers sssbathy starts go without it."""
+
+UNSET_TRIM_THRESHOLD = "DASK_DISTRIBUTED__NANNY__PRE_SPAWN_ENVIRON__MALLOC_TRIM_THRESHOLD_"
+"""The dask configuration variable that, set to ``None`` where ``dask worker`` starts, leaves the
+trim threshold out of the workers' environment."""
+
+
+def worker_trim_threshold() -> str | None:
+    """:data:`TRIM_THRESHOLD` in this process's environment (run on each dask worker)."""
+    return os.environ.get(TRIM_THRESHOLD)
+
+
 class DaskExecutor(Executor):
     """A dask.distributed cluster: an existing scheduler, or a LocalCluster started for the run."""
 
@@ -224,9 +240,17 @@ class DaskExecutor(Executor):
                 self._client = Client(address, timeout="20s")
             except (OSError, TimeoutError) as error:
                 raise DataError(f"dask scheduler {address}: cannot connect ({error})") from None
+            slowed = sorted(worker for worker, value in self._client.run(worker_trim_threshold).items() if value is not None)
+            if slowed:
+                log.warning("%d dask worker(s) run with %s set (dask's default for the workers it starts), which makes the "
+                            "network about twice as slow; start them with %s=None in their environment", len(slowed),
+                            TRIM_THRESHOLD, UNSET_TRIM_THRESHOLD)
         else:
-            self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                         dashboard_address=None)
+            import dask  # noqa: PLC0415
+
+            with dask.config.set({f"distributed.nanny.pre-spawn-environ.{TRIM_THRESHOLD}": None}):
+                self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                             dashboard_address=None)
             self._client = Client(self._cluster)
         self._shared: Any = None
         self._shared_future: Any = None

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import builtins
+import logging
 import io
 import shutil
 import subprocess
@@ -239,3 +240,17 @@ def test_a_second_run_of_the_same_pipeline_is_refused_while_the_first_runs(six_l
     # The first run was killed: its lock is taken over, and released at the end.
     assert run_pipeline(pipeline, Execution(executor="local", work_dir=work)).grid is not None
     assert not (work / "run.lock").exists()
+
+
+def test_dask_workers_run_without_the_trim_threshold_and_others_are_named(caplog: pytest.LogCaptureFixture) -> None:
+    """The LocalCluster's workers lack MALLOC_TRIM_THRESHOLD_ (the network runs twice as slow with
+    it); a scheduler whose workers have it, as dask starts them by default, gets one warning."""
+    distributed = pytest.importorskip("dask.distributed")
+    from sssbathy.pipeline.executors import TRIM_THRESHOLD, DaskExecutor, worker_trim_threshold
+
+    with DaskExecutor(None, 1) as ours:
+        assert set(ours._client.run(worker_trim_threshold).values()) == {None}
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as theirs:
+        with caplog.at_level(logging.WARNING, logger="sssbathy"), DaskExecutor(theirs.scheduler_address, 1):
+            pass
+    assert f"1 dask worker(s) run with {TRIM_THRESHOLD} set" in caplog.text
