@@ -209,7 +209,7 @@ TRIM_THRESHOLD = "MALLOC_TRIM_THRESHOLD_"
 """glibc's setting that dask's nanny puts in each worker's environment (to give memory back to the
 system sooner). Any value of it also turns off glibc's adaptive mmap threshold, so every large
 array the network allocates is mapped and unmapped again: its forward pass ran 1.9 times slower
-(docs/lab.md, "Dask workers and glibc's trim threshold"). Workers sssbathy starts go without it."""
+(measured: docs/pipeline.md, "Where the lines run"). Workers sssbathy starts go without it."""
 
 UNSET_TRIM_THRESHOLD = "DASK_DISTRIBUTED__NANNY__PRE_SPAWN_ENVIRON__MALLOC_TRIM_THRESHOLD_"
 """The dask configuration variable that, set to ``None`` where ``dask worker`` starts, leaves the
