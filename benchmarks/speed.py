@@ -2,7 +2,6 @@
 
     python -m benchmarks.speed [--lines 8] [--samples 2048] [--weights builtin]
     python -m benchmarks.speed --campaign docs/results/campaign.json --lines 32 [--samples 1024] [--survey-check off]
-        [--executors local,processes,dask] [--compile off|on|both]
 
 Simulates a survey (flat-lake terrain, 50 m range, --samples per side), then in this process:
 XTF read (pings/s), association (soundings/s), FCN inference (windows/s), fusion (points/s),
@@ -41,7 +40,7 @@ PIPELINE = """version: 1
 crs: auto
 reader: {{type: readers.xtf, options: {{paths: ["{lines}/*.xtf"]}}}}
 sparse_depth: {{type: sparse.altimeter}}
-estimator: {{type: estimators.fcn, options: {{weights: {weights}, compile: {compile}}}}}
+estimator: {{type: estimators.fcn, options: {{weights: {weights}}}}}
 fuser: {{type: fusers.weighted}}
 grid: {{resolution_m: 0.5}}
 survey_check: {survey_check}
@@ -74,13 +73,12 @@ if __name__ == "__main__":  # worker processes import this module again
 
 
 def whole_run(survey: Path, weights: str, out: Path, survey_check: str = "blend", executor: str = "local",
-              workers: int = 0, compiled: bool = False) -> dict:
+              workers: int = 0) -> dict:
     """``sssbathy run`` of the survey in a fresh process: seconds, peak memory (the run's process
-    and, with workers, the largest worker), real-time factor; ``compiled``: the network compiled."""
+    and, with workers, the largest worker), real-time factor."""
     out.mkdir(parents=True, exist_ok=True)
     pipeline = out / "pipeline.yaml"
-    pipeline.write_text(PIPELINE.format(lines=survey / "lines", weights=weights, out=out, survey_check=survey_check,
-                                        compile=str(compiled).lower()))
+    pipeline.write_text(PIPELINE.format(lines=survey / "lines", weights=weights, out=out, survey_check=survey_check))
     script = out / "whole_run.py"
     script.write_text(WHOLE_RUN)
     result = subprocess.run([sys.executable, str(script), str(pipeline), executor, str(workers)], capture_output=True,
@@ -94,24 +92,18 @@ def whole_run(survey: Path, weights: str, out: Path, survey_check: str = "blend"
 
 
 def campaign(args: argparse.Namespace) -> None:
-    """The whole run on a survey of ``--lines`` lines with each executor of ``--executors`` (the
-    network eager, compiled, or each in turn: ``--compile``), and with processes on one of twice
-    the lines (memory per worker bounded by a line, not the survey)."""
-    modes = {"off": [False], "on": [True], "both": [False, True]}[args.compile]
+    """The whole run on a survey of ``--lines`` lines with each executor, and with processes on one
+    of twice the lines (memory per worker bounded by a line, not the survey)."""
     with tempfile.TemporaryDirectory() as tmp:
         keep = args.work or Path(tmp)
         survey = keep / "campaign" if (keep / "campaign" / "manifest.json").is_file() else simulate(keep / "campaign", args.lines, args.samples)
         report: dict = {"lines": args.lines, "samples_per_side": args.samples, "survey_check": args.survey_check, "runs": {}}
-        for compiled in modes:
-            for executor in args.executors.split(","):
-                workers = 0 if executor == "local" else 2
-                label = (executor if executor == "local" else f"{executor} ({workers} workers)") + (", compiled" if compiled else "")
-                report["runs"][label] = whole_run(survey, args.weights, Path(tmp) / label.replace(" ", "_"), args.survey_check,
-                                                  executor, workers, compiled)
-                print(label, json.dumps(report["runs"][label]), flush=True)
+        for executor, workers in (("local", 0), ("processes", 2), ("dask", 2)):
+            label = executor if executor == "local" else f"{executor} ({workers} workers)"
+            report["runs"][label] = whole_run(survey, args.weights, Path(tmp) / executor, args.survey_check, executor, workers)
+            print(label, json.dumps(report["runs"][label]), flush=True)
         bigger = keep / "campaign2" if (keep / "campaign2" / "manifest.json").is_file() else simulate(keep / "campaign2", 2 * args.lines, args.samples)
-        label = "processes, twice the lines" + (", compiled" if modes[-1] else "")
-        report[label] = whole_run(bigger, args.weights, Path(tmp) / "twice", args.survey_check, "processes", 2, modes[-1])
+        report["processes, twice the lines"] = whole_run(bigger, args.weights, Path(tmp) / "twice", args.survey_check, "processes", 2)
     print(json.dumps(report, indent=1))
     args.campaign.write_text(json.dumps(report, indent=1) + "\n")
 
@@ -128,10 +120,6 @@ def main() -> None:
                         help="only the whole run with each executor (local, processes, dask) on --lines lines, to JSON")
     parser.add_argument("--survey-check", default="blend", choices=["blend", "report", "off"],
                         help="the survey check in --campaign runs")
-    parser.add_argument("--executors", default="local,processes,dask", help="--campaign: the executors, in order")
-    parser.add_argument("--compile", default="off", choices=["off", "on", "both"],
-                        help="--campaign: the network eager, compiled (estimators.fcn compile: true), or each (the "
-                             "survey twice as large runs the last)")
     args = parser.parse_args()
     if args.campaign is not None:
         campaign(args)

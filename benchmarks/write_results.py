@@ -121,12 +121,13 @@ def main() -> None:
     campaign = DOCS / "results" / "campaign.json"
     if campaign.is_file():
         c = json.loads(campaign.read_text())
-        parts += [f"### A campaign on each executor (`python -m benchmarks.speed --campaign docs/results/campaign.json --lines {c['lines']} "
-                  f"--samples {c['samples_per_side']} --survey-check {c['survey_check']}`)", "",
+        command = (f"python -m benchmarks.speed --campaign docs/results/campaign.json --lines {c['lines']} "
+                   f"--samples {c['samples_per_side']} --survey-check {c['survey_check']}")
+        parts += [f"### A campaign on each executor (`{command}`)", "",
                   f"The whole run on a simulated survey of {c['lines']} lines (flat-lake terrain, 50 m range, {c['samples_per_side']} samples",
                   f"per side, survey check {c['survey_check']}), with each executor on this 2-core machine; the same grid from each",
-                  "(tests/pipeline/test_executors.py). Peak memory: the run's own process, and the largest worker (upper bounds: see",
-                  "the note under the table above).", "",
+                  "(tests/pipeline/test_executors.py). Peak memory: each process's own high-water mark, the run's process and",
+                  "the largest worker.", "",
                   "| executor | survey | processing | real-time factor | peak memory | largest worker |", "| --- | --- | --- | --- | --- | --- |"]
         runs = dict(c["runs"])
         if "processes, twice the lines" in c:
@@ -134,8 +135,8 @@ def main() -> None:
         for label, r in runs.items():
             worker = f"{r['worker_peak_mb']:.0f} MB" if "worker_peak_mb" in r else "-"
             parts.append(f"| {label} | {r['survey_s']:.0f} s | {r['seconds']:.1f} s | {r['real_time_factor']:.1f}x | {r['peak_mb']:.0f} MB | {worker} |")
-        parts += ["", "Target for `processes`: 45x real time. The run's own peak is the final grid, assembled densely (it",
-                  "grows with the surveyed area); a worker's is one line and the network (the same for twice the lines).", ""]
+        parts += ["", "Target for `processes`: 45x real time. A worker's peak is one line and the network; the run's own",
+                  "process holds the survey's soundings and the fused tiles, and assembles the final grid at once.", ""]
     parts += [f"Ablation run time: {results['seconds'] / 60:.1f} min (`python -m benchmarks.ablation --weights {results['weights']}`)."]
     (DOCS / "results.md").write_text("\n".join(parts) + "\n")
     print("wrote", DOCS / "results.md")

@@ -37,10 +37,6 @@ class FcnOptions(StageOptions):
     overlap: float = option(0.5, description="along-track overlap of inference windows", ge=0, lt=1)
     batch: int = option(8, description="windows per forward pass", unit="windows", ge=1)
     threads: int = option(0, description="CPU threads for torch (0: torch's default)", unit="threads", ge=0)
-    compile: bool = option(
-        False, description="run the network compiled by torch.compile (about twice as fast on a CPU, the same map to "
-        "float32 rounding; compiling takes minutes the first time on a machine, seconds from inductor's cache, and "
-        "needs a C++ compiler: without one the network runs as usual)")
     use_sparse: bool = option(True, description="feed the associated sparse depth (false: zero it, the no-sparse ablation)")
     no_sparse_weights: str = option(
         "builtin-sidescan-only",
@@ -143,8 +139,7 @@ class FcnEstimator(Estimator):
             from sssbathy.nn.infer import predict_side  # noqa: PLC0415 (imports torch)
 
             mean, std = predict_side([m.model for m in members], x, window=window, overlap=self.options.overlap,
-                                     batch=self.options.batch, on_pings=lambda n: advance(n / 2),
-                                     compiled=self.options.compile)  # two sides per ping
+                                     batch=self.options.batch, on_pings=lambda n: advance(n / 2))  # two sides per ping
             dz = to_metres(mean, swath.slant_range_m)
             sd = to_metres(std, swath.slant_range_m)
             # Back to the line's own samples across range.

@@ -14,7 +14,6 @@ from collections.abc import Callable
 import numpy as np
 import torch
 
-from sssbathy.nn.compiled import forward_of
 from sssbathy.nn.model import DepthFCN
 
 LAPLACE_STD = float(np.sqrt(2.0))  # standard deviation of a Laplace distribution per unit scale
@@ -31,14 +30,11 @@ def window_starts(pings: int, window: int, step: int) -> list[int]:
 
 
 def predict_side(models: list[DepthFCN], inputs: np.ndarray, window: int = 256, overlap: float = 0.5,
-                 batch: int = 8, on_pings: Callable[[int], None] | None = None,
-                 compiled: bool = False) -> tuple[np.ndarray, np.ndarray]:
+                 batch: int = 8, on_pings: Callable[[int], None] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Mixture mean and standard deviation ``(pings, bins)`` (network units) for inputs ``(C, pings, bins)``.
 
     ``on_pings``, when given, is called after each batch of windows with the number of pings it
-    finished (they add up to ``pings``), for progress. ``compiled``: the networks run compiled
-    (:mod:`sssbathy.nn.compiled`) where compiling works; every batch then has ``batch`` windows (the last one filled up
-    with copies of its last window, whose outputs are not used), so that they compile once.
+    finished (they add up to ``pings``), for progress.
     """
     channels, pings, bins = inputs.shape
     pad = max(0, window - pings)
@@ -52,17 +48,12 @@ def predict_side(models: list[DepthFCN], inputs: np.ndarray, window: int = 256, 
     mean_sum = np.zeros((len(models), total, bins))
     second_sum = np.zeros((len(models), total, bins))
     reported = 0
-    forwards = [forward_of(model, compiled) for model in models]
-    fill = any(forward != model.depth for forward, model in zip(forwards, models))  # compiled ones
     with torch.inference_mode():
         for b in range(0, len(starts), batch):
             chunk = starts[b : b + batch]
-            windows = [data[:, s : s + window] for s in chunk]
-            if fill:  # one input shape: each window is normalised on its own, so the copies change nothing
-                windows += [windows[-1]] * (batch - len(windows))
-            x = torch.from_numpy(np.stack(windows).astype(np.float32))
-            for m, forward in enumerate(forwards):
-                mean, scale = forward(x)
+            x = torch.from_numpy(np.stack([data[:, s : s + window] for s in chunk]).astype(np.float32))
+            for m, model in enumerate(models):
+                mean, scale = model.depth(x)
                 mean = mean[:, 0].double().numpy()
                 var = (LAPLACE_STD * scale[:, 0].double().numpy()) ** 2
                 for j, s in enumerate(chunk):
