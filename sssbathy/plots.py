@@ -10,6 +10,7 @@ matplotlib.use("Agg")  # files only; never needs a display
 import matplotlib.pyplot as plt  # noqa: E402
 import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
+from affine import Affine  # noqa: E402
 
 from sssbathy.atomic import atomic_path  # noqa: E402
 from sssbathy.swath import Swath  # noqa: E402
@@ -149,16 +150,51 @@ def plot_evaluation(comparison, result: dict, path: Path, title: str = "") -> No
     plt.close(fig)
 
 
+QUICKLOOK_MAX_CELLS = 2000
+"""Cells on the longer side of the grid a quicklook draws: a panel is about 500 pixels wide, so a
+larger grid is drawn from block means (which also bounds the memory of drawing a 10^8-cell grid)."""
+
+
+def block_mean(values: np.ndarray, factor: int) -> np.ndarray:
+    """Mean of the finite values in each ``factor x factor`` block (NaN for a block without any),
+    band by band so that a large grid is never copied whole; the last blocks may be partial."""
+    rows, cols = values.shape
+    out = np.full((-(-rows // factor), -(-cols // factor)), np.nan, dtype=np.float32)
+    padded_cols = out.shape[1] * factor
+    for row in range(out.shape[0]):
+        band = np.full((factor, padded_cols), np.nan)
+        part = values[row * factor:(row + 1) * factor]
+        band[: part.shape[0], :cols] = part
+        blocks = band.reshape(factor, out.shape[1], factor)
+        finite = np.isfinite(blocks)
+        n = finite.sum(axis=(0, 2))
+        total = np.where(finite, blocks, 0.0).sum(axis=(0, 2))
+        out[row] = np.where(n > 0, total / np.maximum(n, 1), np.nan)
+    return out
+
+
 def plot_quicklook(grid, footprints: list, tracks: list, path: Path, title: str = "") -> None:
-    """Hillshaded depth with a colour bar, the uncertainty map (metres), tracks and footprints, scale bar, north arrow."""
-    extent = _extent(grid.transform, grid.depth_m.shape)
+    """Hillshaded depth with a colour bar, the uncertainty map (metres), tracks and footprints, scale bar, north arrow.
+
+    A grid of more than :data:`QUICKLOOK_MAX_CELLS` cells on a side is drawn from block means of
+    its depth and confidence, at the block size (the caption says so).
+    """
+    factor = max(1, -(-max(grid.depth_m.shape) // QUICKLOOK_MAX_CELLS))
+    if factor > 1:
+        depth = block_mean(grid.depth_m, factor).astype(np.float64)
+        confidence = block_mean(grid.confidence, factor)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            sigma = np.where(confidence > 0, 1.0 / np.sqrt(confidence), np.nan)
+    else:
+        depth = grid.depth_m.astype(np.float64)
+        sigma = grid.uncertainty_m
+    cell_m = grid.resolution_m * factor
+    extent = _extent(grid.transform @ Affine.scale(factor), depth.shape)
     fig, axes = plt.subplots(1, 2, figsize=(14, 6.5), sharex=True, sharey=True)
-    depth = grid.depth_m.astype(np.float64)
-    axes[0].imshow(hillshade(depth, grid.resolution_m), extent=extent, cmap="gray", vmin=0, vmax=1)
+    axes[0].imshow(hillshade(depth, cell_m), extent=extent, cmap="gray", vmin=0, vmax=1)
     shown = axes[0].imshow(depth, extent=extent, cmap="viridis_r", alpha=0.65)
     fig.colorbar(shown, ax=axes[0], label="depth below surface (m)", shrink=0.8)
-    axes[0].set_title("hillshaded depth")
-    sigma = grid.uncertainty_m
+    axes[0].set_title("hillshaded depth" if factor == 1 else f"hillshaded depth ({cell_m:g} m block means)")
     finite = sigma[np.isfinite(sigma)]
     top = float(np.percentile(finite, 98)) if finite.size else 1.0
     shown = axes[1].imshow(sigma, extent=extent, cmap="magma_r", vmin=0.0, vmax=top)

@@ -211,9 +211,10 @@ system sooner). Any value of it also turns off glibc's adaptive mmap threshold, 
 array the network allocates is mapped and unmapped again: its forward pass ran 1.9 times slower
 (measured: docs/pipeline.md, "Where the lines run"). Workers sssbathy starts go without it."""
 
-UNSET_TRIM_THRESHOLD = "DASK_DISTRIBUTED__NANNY__PRE_SPAWN_ENVIRON__MALLOC_TRIM_THRESHOLD_"
-"""The dask configuration variable that, set to ``None`` where ``dask worker`` starts, leaves the
-trim threshold out of the workers' environment."""
+UNSET_TRIM_THRESHOLD = "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_: null"
+"""The dask configuration (a YAML file in ``~/.config/dask/`` or ``$DASK_CONFIG`` where ``dask
+worker`` starts) that leaves the trim threshold out of the workers' environment. A ``DASK_...``
+environment variable cannot say it: dask lowercases the keys it reads from the environment."""
 
 
 def worker_trim_threshold() -> str | None:
@@ -243,7 +244,7 @@ class DaskExecutor(Executor):
             slowed = sorted(worker for worker, value in self._client.run(worker_trim_threshold).items() if value is not None)
             if slowed:
                 log.warning("%d dask worker(s) run with %s set (dask's default for the workers it starts), which makes the "
-                            "network about twice as slow; start them with %s=None in their environment", len(slowed),
+                            "network about twice as slow; start them with the dask configuration %s (docs/pipeline.md)", len(slowed),
                             TRIM_THRESHOLD, UNSET_TRIM_THRESHOLD)
         else:
             import dask  # noqa: PLC0415

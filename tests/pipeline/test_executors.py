@@ -246,11 +246,11 @@ def test_dask_workers_run_without_the_trim_threshold_and_others_are_named(caplog
     """The LocalCluster's workers lack MALLOC_TRIM_THRESHOLD_ (the network runs twice as slow with
     it); a scheduler whose workers have it, as dask starts them by default, gets one warning."""
     distributed = pytest.importorskip("dask.distributed")
-    from sssbathy.pipeline.executors import TRIM_THRESHOLD, DaskExecutor, worker_trim_threshold
+    from sssbathy.pipeline.executors import TRIM_THRESHOLD, UNSET_TRIM_THRESHOLD, DaskExecutor, worker_trim_threshold
 
     with DaskExecutor(None, 1) as ours:
         assert set(ours._client.run(worker_trim_threshold).values()) == {None}
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as theirs:
         with caplog.at_level(logging.WARNING, logger="sssbathy"), DaskExecutor(theirs.scheduler_address, 1):
             pass
-    assert f"1 dask worker(s) run with {TRIM_THRESHOLD} set" in caplog.text
+    assert f"1 dask worker(s) run with {TRIM_THRESHOLD} set" in caplog.text and UNSET_TRIM_THRESHOLD in caplog.text
