@@ -27,7 +27,7 @@ import numpy as np
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
 from sssbathy.sparse.calibration import edge_from_ratio
 from sssbathy.sparse.nadir import compare_with_recorded
-from sssbathy.readers import read_swath
+from sssbathy.formats import read_swath
 
 
 def main() -> None:

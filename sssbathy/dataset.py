@@ -49,7 +49,7 @@ from sssbathy.nn.inputs import DEFAULT_PRIOR, check_prior, side_inputs
 from sssbathy.products import SparseDepth
 from sssbathy.sparse.base import empty_soundings
 from sssbathy.stages.base import SparseSource
-from sssbathy.readers import read_swath
+from sssbathy.formats import read_swath
 from sssbathy.swath import Swath
 
 log = logging.getLogger(__name__)
@@ -125,7 +125,7 @@ def build_dataset(surveys: list[SurveyInput], sparse: SparseSource, out_dir: Pat
                   reader_options: dict | None = None) -> dict:
     """Build a dataset folder (see the module docs); returns its metadata.
 
-    ``reader_options``: options for reading the line files (:func:`sssbathy.readers.read_swath`).
+    ``reader_options``: options for reading the line files (:func:`sssbathy.formats.read_swath`).
 
     ``without_own_share``: this share of the lines (chosen with ``seed``) is cut a second time as if
     its own sparse depth had failed: no soundings of its own, only the other lines' associated. The

@@ -73,7 +73,7 @@ def _facts(path: Path) -> LineFacts:
         return LineFacts(path, swath.n_pings, _altitude_share(swath.altitude_m), _spacing(swath.x, swath.y),
                          float(np.nanmax(swath.slant_range_m)))
     from sssbathy.formats.xtf import read_sonar  # noqa: PLC0415
-    from sssbathy.readers.xtf import NAV_UNITS_LONLAT, channel_khz, sidescan_pairs  # noqa: PLC0415
+    from sssbathy.formats.xtf_swath import NAV_UNITS_LONLAT, channel_khz, sidescan_pairs  # noqa: PLC0415
 
     sonar = read_sonar(path)
     pairs = sidescan_pairs(sonar)

@@ -38,9 +38,11 @@ def _type_name(annotation: object) -> str:
 
 
 def option_rows(cls: type[Stage]) -> list[tuple[str, str, str, str, str]]:
-    """(option, type, default, unit, description) for each option of ``cls``."""
+    """(option, type, default, unit, description) for each option of ``cls``, the required ones first
+    (a reader's ``paths`` is declared after the options it shares with its format)."""
     rows = []
-    for name, info in cls.Options.model_fields.items():
+    fields = cls.Options.model_fields.items()
+    for name, info in sorted(fields, key=lambda item: not item[1].is_required()):
         default = "required" if info.is_required() else repr(info.get_default())
         rows.append((name, _type_name(info.annotation), default, field_unit(info), info.description or ""))
     return rows

@@ -10,9 +10,9 @@ from pyproj import Transformer
 
 from sssbathy.errors import DataFileError
 from sssbathy.file_checks import input_file_problem
+from sssbathy.formats import read_options, read_swath
 from sssbathy.formats.xtf import read_sonar
-from sssbathy.readers import make_reader
-from sssbathy.readers.xtf import XtfReader, channel_khz, sidescan_pairs
+from sssbathy.formats.xtf_swath import XtfReadOptions, XtfToSwath, channel_khz, sidescan_pairs
 from sssbathy.swath import Swath, describe_dropped
 from sssbathy.timestamps import iso_utc
 
@@ -123,12 +123,12 @@ def describe_file(path: Path, **options: Any) -> dict[str, Any]:
     problem = input_file_problem(path)
     if problem is not None:
         raise DataFileError(f"{path}: {problem}")
-    reader = make_reader(path, **options)
-    if not isinstance(reader, XtfReader):
-        return describe(reader.read(path))
+    validated = read_options(path, **options)
+    if not isinstance(validated, XtfReadOptions):
+        return describe(read_swath(path, **options))
     # Parsed once, for the swath and for what only the file's channels tell.
-    sonar = read_sonar(path)
-    summary = describe(reader.to_swath(sonar))
+    sonar = read_sonar(path, validated.max_line_gb)
+    summary = describe(XtfToSwath(validated).to_swath(sonar))
     pairs = sidescan_pairs(sonar)
     summary["sidescan_pairs"] = [{"frequency_khz": round(channel_khz(port), 1) if np.isfinite(channel_khz(port)) else None,
                                   "port_channel": port.index, "starboard_channel": starboard.index}

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from sssbathy.intensity import CLIP, downsample_bins, downsample_mean_valid, normalize
-from sssbathy.readers import read_swath
+from sssbathy.formats import read_swath
 from tests.helpers import flat_swath
 
 

@@ -10,7 +10,7 @@ import click
 from sssbathy.sparse.bottom_track import TRACKER_METHODS, TrackerSettings
 from sssbathy.sparse.calibration import calibrate_beam_edge
 from sssbathy.cli.reader_options import parse_reader_options, reader_options
-from sssbathy.readers import read_swath
+from sssbathy.formats import read_swath
 
 
 @click.command("calibrate-nadir")

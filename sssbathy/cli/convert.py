@@ -8,7 +8,7 @@ import click
 
 from sssbathy.formats.npz import save_swath
 from sssbathy.cli.reader_options import parse_reader_options, reader_options
-from sssbathy.readers import read_swath
+from sssbathy.formats import read_swath
 
 
 @click.command("convert")

@@ -11,7 +11,7 @@ from sssbathy.atomic import atomic_path
 from sssbathy.drape import SEABED, SHADOW, WATER_COLUMN, drape_line
 from sssbathy.raster import Raster
 from sssbathy.cli.reader_options import parse_reader_options, reader_options
-from sssbathy.readers import read_swath
+from sssbathy.formats import read_swath
 
 
 @click.command("drape")

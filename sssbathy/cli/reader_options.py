@@ -14,7 +14,7 @@ from sssbathy.errors import ConfigError
 def reader_options(command: Callable[..., Any]) -> Callable[..., Any]:
     """Add ``-r/--reader-option KEY=VALUE`` (repeatable) and ``--nav-crs`` to a command.
 
-    The command receives ``reader_options``: a dict for :func:`sssbathy.readers.read_swath`, the
+    The command receives ``reader_options``: a dict for :func:`sssbathy.formats.read_swath`, the
     same options a pipeline's ``reader.options`` take (``frequency``, ``layback``, ``port_order``, ...).
     """
     command = click.option("-r", "--reader-option", "raw_reader_options", multiple=True, metavar="KEY=VALUE",

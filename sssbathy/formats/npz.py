@@ -29,17 +29,27 @@ from __future__ import annotations
 import logging
 import zipfile
 from pathlib import Path
-from typing import BinaryIO
+from typing import Annotated, BinaryIO
 
 import numpy as np
+from pydantic import Field
 from pyproj import CRS
 
 from sssbathy.atomic import atomic_path
 from sssbathy.digests import sha256_of_stream
 from sssbathy.errors import DataFileError
-from sssbathy.swath import PER_PING_FIELDS, Swath, check_line_size, drop_unusable_pings
+from sssbathy.options import StageOptions, option
+from sssbathy.swath import DEFAULT_MAX_LINE_GB, PER_PING_FIELDS, Swath, check_line_size, drop_unusable_pings
 
 log = logging.getLogger(__name__)
+
+
+class NpzReadOptions(StageOptions):
+    """How an npz swath file is read (the ``readers.npz`` stage's options but ``paths``)."""
+
+    max_line_gb: Annotated[float, Field(gt=0)] = option(
+        DEFAULT_MAX_LINE_GB, description="refuse a file whose arrays would take more memory than this, before "
+        "loading it (a compressed file can hold far more than its size)", unit="GB")
 
 FORMAT_NAME = "sssbathy-swath"
 FORMAT_VERSION = 1

@@ -4,23 +4,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from typing import Annotated
-
-from pydantic import Field
-
-from sssbathy.formats.npz import load_swath
-from sssbathy.options import InputGlobs, StageOptions, field_suffixes, option
+from sssbathy.formats.npz import NpzReadOptions, load_swath
+from sssbathy.options import InputGlobs, field_suffixes, option
 from sssbathy.readers.paths import expand
 from sssbathy.stages.base import Reader
-from sssbathy.swath import DEFAULT_MAX_LINE_GB, Swath
+from sssbathy.swath import Swath
 
 
-class NpzOptions(StageOptions):
+class NpzOptions(NpzReadOptions):
     paths: InputGlobs = option(description="npz swath files, folders or glob patterns, one file per survey line (other "
                                "files in a folder are skipped)", suffixes=(".npz",))
-    max_line_gb: Annotated[float, Field(gt=0)] = option(
-        DEFAULT_MAX_LINE_GB, description="refuse a file whose arrays would take more memory than this, before "
-        "loading it (a compressed file can hold far more than its size)", unit="GB")
 
 
 class NpzReader(Reader):

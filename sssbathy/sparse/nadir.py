@@ -99,7 +99,7 @@ def nadir_report(xtf: Path, figure: Path, settings: TrackerSettings | None = Non
     """
     from sssbathy.plots import plot_altitude_series
     from sssbathy.sparse.calibration import edge_from_ratio
-    from sssbathy.readers import read_swath
+    from sssbathy.formats import read_swath
 
     swath = read_swath(xtf)
     recorded = swath.altitude_m

@@ -51,7 +51,7 @@ def read_xtf(path: Path) -> Outcome:
 
     def call() -> None:
         from sssbathy.formats.xtf import read_sonar
-        from sssbathy.readers import read_swath
+        from sssbathy.formats import read_swath
 
         swath = read_swath(path)
         parsed = len(read_sonar(path).time_s)
@@ -87,7 +87,7 @@ def read_npz(path: Path) -> Outcome:
     """``read_swath`` on an npz swath file."""
 
     def call() -> None:
-        from sssbathy.readers import read_swath
+        from sssbathy.formats import read_swath
 
         read_swath(path)
 
@@ -141,7 +141,7 @@ def example_npz(path: Path) -> Path:
     """The example XTF line as an uncompressed npz swath file at ``path`` (made once)."""
     if not path.exists():
         from sssbathy.formats.npz import save_swath
-        from sssbathy.readers import read_swath
+        from sssbathy.formats import read_swath
 
         save_swath(read_swath(EXAMPLE_XTF), path, compressed=False)
     return path

@@ -11,7 +11,8 @@ import pyxtf
 from pyproj import CRS, Transformer
 
 from sssbathy.errors import DataFileError
-from sssbathy.readers.xtf import XtfOptions, XtfReader, sidescan_pairs
+from sssbathy.formats.xtf_swath import sidescan_pairs
+from sssbathy.readers.xtf import XtfOptions, XtfReader
 from sssbathy.stages.base import RunContext
 
 
@@ -152,7 +153,7 @@ def _dual_frequency_file(scotsman_xtf: Path, tmp_path: Path) -> tuple[Path, np.n
 def test_multi_frequency_pair_chosen_by_option(scotsman_xtf: Path, tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
     path, low_port, low_starboard = _dual_frequency_file(scotsman_xtf, tmp_path)
     original = _reader().read(scotsman_xtf)
-    with caplog.at_level("INFO", logger="sssbathy.readers.xtf"):
+    with caplog.at_level("INFO", logger="sssbathy.formats.xtf_swath"):
         first = _reader().read(path)
     assert "850 kHz (channels 0/1), 410 kHz (channels 2/3)" in caplog.text
     np.testing.assert_array_equal(first.port, original.port)

@@ -14,7 +14,7 @@ from sssbathy.errors import DataFileError
 from sssbathy.formats.npz import save_swath
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
 from sssbathy.sparse.calibration import calibrate_beam_edge
-from sssbathy.readers import read_swath
+from sssbathy.formats import read_swath
 from tests.conftest import EXAMPLE_XTF, SHARED_XTF
 from tests.helpers import flat_swath
 

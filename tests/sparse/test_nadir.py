@@ -13,7 +13,7 @@ from sssbathy.sim.simulate import load_truth, simulate_survey
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
 from sssbathy.sparse.nadir import NadirOptions, NadirSource, compare_with_recorded
 from sssbathy.stages.base import RunContext
-from sssbathy.readers import read_swath
+from sssbathy.formats import read_swath
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import load_truth, simulate_survey
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
 from sssbathy.sparse.surface_echo import MIN_AT_SURFACE, SurfaceFinding
-from sssbathy.readers import read_swath
+from sssbathy.formats import read_swath
 
 
 def _towed_line(tmp: Path, sonar_depth: float, altitude: float, surface_echo: float = 0.5):
