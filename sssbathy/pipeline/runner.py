@@ -35,6 +35,7 @@ from sssbathy.pipeline.config import Pipeline
 from sssbathy.pipeline.executors import Execution, Executor, make_executor, resolve_auto
 from sssbathy.pipeline.lines import LineFailure, LineResult, LineStages, reference_line, run_line, run_line_or_failure, takes_lines
 from sssbathy.pipeline.resume import WorkFolder, one_run_at_a_time
+from sssbathy.pipeline.steps import step
 from sssbathy.pipeline.survey import build_survey
 from sssbathy.products import RunSummary
 from sssbathy.progress import Meter
@@ -96,7 +97,10 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
                     log.info("lines on %s (%s workers)", executor.name, getattr(executor, "workers", "?"))
                 _run_lines(executor, stages, fuser, check, writers, summary, work, execution.on_error == "skip")
                 summary.phase_seconds["lines"] = time.perf_counter() - lines_started
-                summary.grid = fuser.result()
+                with step("survey", f"grid ({fuser.name})") as note:
+                    summary.grid = fuser.result()
+                    note("no cell with data" if summary.grid is None else
+                         f"{summary.grid.shape[1]} x {summary.grid.shape[0]} cells of {summary.grid.resolution_m:g} m")
                 if check is not None:
                     checked = time.perf_counter()
                     if check.needs_reference_map():
@@ -112,7 +116,10 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
             written = time.perf_counter()
             with output_set():  # the run's outputs replace the previous ones together, or not at all
                 for writer in writers:
-                    summary.outputs.extend(writer.finish(summary.grid, summary))
+                    with step("survey", f"output ({writer.name})") as note:
+                        files = writer.finish(summary.grid, summary)
+                        note(", ".join(path.name for path in files) or "nothing written")
+                    summary.outputs.extend(files)
             summary.phase_seconds["writing"] = time.perf_counter() - written
     except BaseException:
         for writer in writers:

@@ -1,4 +1,4 @@
-"""The log line of one step of one line (``sssbathy run -v``): what it made and how long it took."""
+"""The log line of one step of the run (``sssbathy run -v``): what it made and how long it took."""
 
 from __future__ import annotations
 
@@ -13,9 +13,11 @@ log = logging.getLogger("sssbathy.pipeline.runner")  # one logger for the run's 
 
 
 @contextmanager
-def step(swath: Swath, name: str) -> Iterator[Callable[[str], None]]:
-    """Log one step of a line: ``FILE: NAME: what it made (seconds)``; the caller adds what it made."""
+def step(subject: Swath | str, name: str) -> Iterator[Callable[[str], None]]:
+    """Log one step: ``FILE: NAME: what it made (seconds)`` for a line's swath, ``SUBJECT: NAME: ...``
+    for a survey-wide step (``"survey"``); the caller adds what it made."""
     said: list[str] = []
     started = time.perf_counter()
     yield said.append
-    log.info("%s: %s: %s (%.2f s)", swath.source, name, "; ".join(said) or "done", time.perf_counter() - started)
+    where = subject if isinstance(subject, str) else subject.source
+    log.info("%s: %s: %s (%.2f s)", where, name, "; ".join(said) or "done", time.perf_counter() - started)

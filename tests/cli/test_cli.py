@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -219,3 +220,8 @@ def test_run_verbose_shows_every_step_of_every_line(runner: CliRunner, pipeline_
         for step in ("soundings (sparse.altimeter): 80 soundings", "association: ", "estimate (estimators.flat): ",
                      "placement: ", "fusion (fusers.weighted): "):
             assert f"{line}: {step}" in result.stderr, (line, step)
+    # Then the survey's: the grid, and each writer with the files it wrote.
+    assert re.search(r"survey: grid \(fusers.weighted\): \d+ x \d+ cells of 1 m \(\d+\.\d\d s\)", result.stderr)
+    for writer in ("writers.geotiff", "writers.pointcloud"):
+        assert f"survey: output ({writer}): " in result.stderr, writer
+    assert "survey: output (writers.pointcloud): points.ply (" in result.stderr
