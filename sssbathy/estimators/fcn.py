@@ -37,7 +37,6 @@ class FcnOptions(StageOptions):
     overlap: float = option(0.5, description="along-track overlap of inference windows", ge=0, lt=1)
     batch: int = option(8, description="windows per forward pass", unit="windows", ge=1)
     threads: int = option(0, description="CPU threads for torch (0: torch's default)", unit="threads", ge=0)
-    use_sparse: bool = option(True, description="feed the associated sparse depth (false: zero it, the no-sparse ablation)")
     no_sparse_weights: str = option(
         "builtin-sidescan-only",
         description="weights for a line with no sparse depth at all (none of its own, none associated) when the main "
@@ -103,7 +102,7 @@ class FcnEstimator(Estimator):
     def estimate(self, swath: Swath, sparse: SparseDepth) -> DepthEstimate:
         members = self.members()
         fallback = self.options.no_sparse_weights
-        plan = choose_weights(zero_sparse=not self.options.use_sparse or members[0].meta.get("sparse_channel") == "zeroed",
+        plan = choose_weights(zero_sparse=members[0].meta.get("sparse_channel") == "zeroed",
                               has_own_nadir=sparse.has_own_nadir, has_other=sparse.has_any,
                               without_own_nadir=self.options.without_own_nadir, fallback=fallback)
         if plan in ("main", "main, sparse zeroed"):
@@ -161,8 +160,8 @@ def choose_weights(*, zero_sparse: bool, has_own_nadir: bool, has_other: bool, w
                    fallback: str) -> WeightPlan:
     """Which networks estimate a line, from what sparse depth it has and the estimator's options.
 
-    - ``"main, sparse zeroed"``: the main weights with the sparse channel zeroed (``use_sparse:
-      false``, or weights trained that way);
+    - ``"main, sparse zeroed"``: the main weights with the sparse channel zeroed (weights trained
+      that way);
     - ``"main"``: the main weights with the sparse depth: the line has a nadir depth of its own,
       or only other lines' soundings and ``without_own_nadir: main`` (or no fallback weights);
     - ``"none"``: no sparse depth at all and ``no_sparse_weights: none``: no estimate;

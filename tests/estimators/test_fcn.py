@@ -23,7 +23,7 @@ def test_combine_estimates_is_the_inverse_variance_mixture() -> None:
 
 
 @pytest.mark.parametrize("zero_sparse, own, other, without_own_nadir, fallback, plan", [
-    (True, True, True, "both", "builtin-sidescan-only", "main, sparse zeroed"),  # use_sparse: false wins over everything
+    (True, True, True, "both", "builtin-sidescan-only", "main, sparse zeroed"),  # weights trained without it: zeroed, whatever there is
     (False, True, True, "both", "builtin-sidescan-only", "main"),  # the line's own nadir depth: what the main weights know
     (False, True, False, "sidescan-only", "none", "main"),
     (False, False, True, "main", "builtin-sidescan-only", "main"),  # other lines' soundings, asked for the main weights
