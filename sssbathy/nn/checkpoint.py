@@ -10,6 +10,7 @@ untrusted checkpoint cannot run code.
 from __future__ import annotations
 
 import json
+import pickle
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -134,7 +135,10 @@ def load_checkpoint(path: Path, expected_sha256: str | None = None, window: int 
         blob = torch.load(path, map_location="cpu", weights_only=True)
         meta = json.loads(blob["meta"])
         state = blob["state_dict"]
-    except Exception as error:  # pickle, zip and key errors all mean "not our checkpoint"
+    except pickle.UnpicklingError as error:
+        # torch's own text for this suggests loading with weights_only=False: code from the file.
+        raise DataFileError(f"{path}: not an sssbathy checkpoint (not a file of plain torch weights)") from error
+    except Exception as error:  # zip and key errors, too, mean "not our checkpoint"
         raise DataFileError(f"{path}: not an sssbathy checkpoint ({type(error).__name__}: {_first_line(error)})") from error
     if not isinstance(meta, dict):
         raise DataFileError(f"{path}: checkpoint metadata is not a mapping")

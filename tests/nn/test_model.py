@@ -63,8 +63,9 @@ def test_checkpoint_round_trip_and_refusals(tmp_path: Path) -> None:
         load_checkpoint(path, bins=256)
     junk = tmp_path / "junk.pt"
     junk.write_bytes(b"not a checkpoint")
-    with pytest.raises(DataFileError, match="junk.pt: not an sssbathy checkpoint"):
+    with pytest.raises(DataFileError, match="junk.pt: not an sssbathy checkpoint") as refused:
         load_checkpoint(junk)
+    assert "weights_only" not in str(refused.value)  # torch's advice to load code from the file is not passed on
     with pytest.raises(DataFileError, match="weights file not found"):
         load_checkpoint(tmp_path / "missing.pt")
 
