@@ -9,7 +9,7 @@ import numpy as np
 from pyproj import Transformer
 
 from sssbathy.errors import DataFileError
-from sssbathy.file_checks import input_file_problem
+from sssbathy.file_checks import input_file_problem, shown as shown_path
 from sssbathy.formats import read_options, read_swath
 from sssbathy.formats.xtf import read_sonar
 from sssbathy.formats.xtf_swath import XtfReadOptions, XtfToSwath, channel_khz, sidescan_pairs
@@ -122,7 +122,7 @@ def describe_file(path: Path, **options: Any) -> dict[str, Any]:
     sidescan channel pair it holds, its time delay and recorded layback)."""
     problem = input_file_problem(path)
     if problem is not None:
-        raise DataFileError(f"{path}: {problem}")
+        raise DataFileError(f"{shown_path(path)}: {problem}")
     validated = read_options(path, **options)
     if not isinstance(validated, XtfReadOptions):
         return describe(read_swath(path, **options))

@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from sssbathy.errors import ConfigError, DataFileError
-from sssbathy.file_checks import input_file_problem
+from sssbathy.file_checks import input_file_problem, shown
 from sssbathy.options import StageOptions
 from sssbathy.swath import Swath
 
@@ -60,7 +60,7 @@ def read_swath(path: Path, **options: Any) -> Swath:
     validated = read_options(path, **options)
     problem = input_file_problem(path)
     if problem is not None:
-        raise DataFileError(f"{path}: {problem}")
+        raise DataFileError(f"{shown(path)}: {problem}")
     if isinstance(validated, XtfReadOptions):
         return read_xtf_swath(path, validated)
     return load_swath(path, validated.max_line_gb)  # type: ignore[attr-defined]

@@ -91,6 +91,18 @@ def test_a_pipeline_that_is_a_pipe_or_an_impossible_name_is_one_line(runner: Cli
     assert ("a device, pipe or socket" if name == "fifo" else "File name too long") in lines[0]
 
 
+@pytest.mark.parametrize("command", ["info", "convert"])
+def test_a_survey_file_with_an_impossible_name_is_one_short_line(runner: CliRunner, tmp_path: Path, command: str) -> None:
+    """A 300-character file name: one line, exit 1, the name cut in the middle (file_checks.shown)."""
+    path = tmp_path / ("y" * 300 + ".xtf")
+    args = [command, str(path)] + ([str(tmp_path / "out.npz")] if command == "convert" else [])
+    result = runner.invoke(cli, args)
+    assert result.exit_code == 1, result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "File name too long" in lines[0]
+    assert len(lines[0]) < 300, lines[0]
+
+
 def test_stages_list_and_table(runner: CliRunner) -> None:
     result = runner.invoke(cli, ["stages"])
     assert result.exit_code == 0
