@@ -100,7 +100,7 @@ def sparse_surface(swath: Swath, sparse: SparseDepth, side: str, r_s: np.ndarray
     """
     # scipy is imported here, not at the top: it takes a third of a second, and listing or
     # validating stages should not pay it.
-    from scipy.interpolate import LinearNDInterpolator, NearestNDInterpolator  # noqa: PLC0415
+    from scipy.interpolate import LinearNDInterpolator  # noqa: PLC0415
     from scipy.ndimage import median_filter  # noqa: PLC0415
     from scipy.spatial import cKDTree  # noqa: PLC0415
 
@@ -141,7 +141,11 @@ def sparse_surface(swath: Swath, sparse: SparseDepth, side: str, r_s: np.ndarray
             dz = LinearNDInterpolator(points, values)(query)
         except Exception:  # degenerate (collinear) layouts: nearest only
             pass
-    nearest = NearestNDInterpolator(points, values)(query)
+    # One tree and one query give both the nearest value (what scipy's NearestNDInterpolator
+    # gives: the same tree, so the same neighbour) and the distance channel.
+    distance, index = cKDTree(points).query(query, k=1)
+    found = np.isfinite(distance)  # a query point with a NaN coordinate has no neighbour
+    nearest = np.full(len(query), np.nan)
+    nearest[found] = values[index[found]]
     dz = np.where(np.isfinite(dz), dz, nearest).reshape(r_s.shape) + added
-    distance, _ = cKDTree(points).query(query, k=1)
     return dz, distance.reshape(r_s.shape)
