@@ -19,11 +19,11 @@ from pathlib import Path
 import numpy as np
 
 from sssbathy.errors import SssbathyError
+from sssbathy.formats import SUFFIXES
 from sssbathy.readers.paths import expand
 
 log = logging.getLogger(__name__)
 
-READABLE = {".xtf": "readers.xtf", ".npz": "readers.npz"}
 NAV_CRS_PLACEHOLDER = "REPLACE-WITH-THE-NAVIGATION-CRS"
 MIN_ALTITUDE_SHARE = 0.5  # a line with a valid altitude on fewer pings than this is treated as having none
 RESOLUTIONS_M = (0.25, 0.5, 1.0, 2.0)
@@ -53,7 +53,7 @@ class Inspection:
 
 def inspect(patterns: list[str], base_dir: Path) -> Inspection:
     """Inspect every file ``patterns`` match (folders stand for their files); unreadable ones are skipped."""
-    matched = expand(patterns, base_dir, tuple(READABLE))
+    matched = expand(patterns, base_dir, tuple(SUFFIXES))
     result = Inspection(skipped=[(p, "not a survey file sssbathy reads (.xtf, .npz)") for p in matched.skipped])
     for pattern in matched.unmatched:
         result.skipped.append((Path(pattern), "no .xtf or .npz file matches"))
@@ -124,7 +124,7 @@ def pipeline_text(inspection: Inspection, output: Path, out_dir: Path) -> str:
                             "run init on each kind")
     base = output.absolute().parent
     rel = lambda path: Path(os.path.relpath(path.absolute(), base)).as_posix()  # noqa: E731
-    reader = READABLE[suffixes.pop()]
+    reader = SUFFIXES[suffixes.pop()]
     n = len(lines)
     with_altitude = sum(line.altitude_share >= MIN_ALTITUDE_SHARE for line in lines)
     resolution = grid_resolution(lines)

@@ -177,7 +177,7 @@ def plot_quicklook(grid, footprints: list, tracks: list, path: Path, title: str 
     """Hillshaded depth with a colour bar, the uncertainty map (metres), tracks and footprints, scale bar, north arrow.
 
     A grid of more than :data:`QUICKLOOK_MAX_CELLS` cells on a side is drawn from block means of
-    its depth and confidence, at the block size (the caption says so).
+    its depth and confidence, at the block size (the depth panel's title says so).
     """
     factor = max(1, -(-max(grid.depth_m.shape) // QUICKLOOK_MAX_CELLS))
     if factor > 1:

@@ -97,19 +97,20 @@ def declared_bytes(path: Path | BinaryIO) -> int:
     return total
 
 
-def load_swath(path: Path, max_line_gb: float | None = None) -> Swath:
+def load_swath(path: Path, max_line_gb: float | None = None, checksum: bool = True) -> Swath:
     """Read a swath written by :func:`save_swath`; DataFileError naming the file if it is not one.
 
     ``max_line_gb`` refuses, before loading, a file whose arrays would take more memory than that.
-    The file is opened once: checksummed (:attr:`Swath.source_sha256`), its headers checked and
-    its arrays loaded through the same handle.
+    The file is opened once: its headers checked, checksummed (:attr:`Swath.source_sha256`; not
+    with ``checksum`` False, for a file sssbathy wrote itself) and its arrays loaded through the
+    same handle.
     """
     try:
         with open(path, "rb") as handle:
             declared = declared_bytes(handle) if max_line_gb is not None else 0
             check_line_size(path, declared, max_line_gb, "the arrays")
             handle.seek(0)
-            digest = sha256_of_stream(handle)
+            digest = sha256_of_stream(handle) if checksum else ""
             handle.seek(0)
             with np.load(handle, allow_pickle=False) as data:
                 arrays = {key: data[key] for key in data.files}

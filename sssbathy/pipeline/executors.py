@@ -241,10 +241,10 @@ class DaskExecutor(Executor):
                 self._client = Client(address, timeout="20s")
             except (OSError, TimeoutError) as error:
                 raise DataError(f"dask scheduler {address}: cannot connect ({error})") from None
-            slowed = sorted(worker for worker, value in self._client.run(worker_trim_threshold).items() if value is not None)
+            slowed = sum(value is not None for value in self._client.run(worker_trim_threshold).values())
             if slowed:
                 log.warning("%d dask worker(s) run with %s set (dask's default for the workers it starts), which makes the "
-                            "network about twice as slow; start them with the dask configuration %s (docs/pipeline.md)", len(slowed),
+                            "network about twice as slow; start them with the dask configuration %s (docs/pipeline.md)", slowed,
                             TRIM_THRESHOLD, UNSET_TRIM_THRESHOLD)
         else:
             import dask  # noqa: PLC0415

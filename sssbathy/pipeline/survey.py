@@ -63,7 +63,7 @@ class SurveyLine:
 
     def load(self) -> Swath:
         """The line in the output CRS, named by its input file."""
-        swath = load_swath(self.copy)
+        swath = load_swath(self.copy, checksum=False)  # the run's own copy: its input was checksummed
         return replace(swath, source=self.path)
 
 

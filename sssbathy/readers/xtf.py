@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from sssbathy.formats.xtf import XtfSonar, read_sonar
-from sssbathy.formats.xtf_swath import XtfReadOptions, XtfToSwath, nav_crs_problem
+from sssbathy.formats.xtf import XtfSonar
+from sssbathy.formats.xtf_swath import XtfReadOptions, XtfToSwath, nav_crs_problem, read_xtf_swath
 from sssbathy.options import InputGlobs, field_suffixes, option
 from sssbathy.readers.paths import expand
 from sssbathy.stages.base import Reader
@@ -40,7 +40,7 @@ class XtfReader(Reader):
         return expand(self.options.paths, self.context.base_dir, field_suffixes(type(self.options).model_fields["paths"])).files
 
     def read(self, path: Path) -> Swath:
-        return self.to_swath(read_sonar(path, self.options.max_line_gb))
+        return read_xtf_swath(path, self.options)
 
     def to_swath(self, sonar: XtfSonar) -> Swath:
         """Parsed XTF pings to a :class:`~sssbathy.swath.Swath` (navigation in the file's CRS)."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +30,13 @@ def test_round_trip_is_lossless(tmp_path: Path) -> None:
     assert back.frequency_hz == swath.frequency_hz
     np.testing.assert_array_equal(back.extra["dvl_range_m"], swath.extra["dvl_range_m"])
     assert not list(tmp_path.glob(".*"))  # no temporary file left
+
+
+def test_the_swath_carries_the_sha256_of_the_file_read(tmp_path: Path) -> None:
+    path = tmp_path / "line.npz"
+    save_swath(flat_swath(), path)
+    assert load_swath(path).source_sha256 == hashlib.sha256(path.read_bytes()).hexdigest()
+    assert load_swath(path, checksum=False).source_sha256 == ""  # a working copy sssbathy wrote itself
 
 
 def test_not_a_swath_file(tmp_path: Path) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import pickle
 import shutil
 from pathlib import Path
@@ -10,6 +11,7 @@ import numpy as np
 import pytest
 
 from sssbathy.errors import DataFileError
+from sssbathy.formats import read_swath
 from sssbathy.formats.xtf import FILE_HEADER_BYTES, read_sonar
 
 
@@ -22,6 +24,11 @@ def test_real_file_packets_and_channels(scotsman_xtf: Path) -> None:
     assert all(s.size == 1024 and s.dtype == np.uint16 for s in sonar.channels[0].samples)
     # SoundVelocity is stored as half the sound speed (one-way convention).
     assert np.allclose(sonar.fields["SoundVelocity"], 750.0)
+
+
+def test_the_sha256_is_that_of_the_bytes_parsed(scotsman_xtf: Path) -> None:
+    assert read_sonar(scotsman_xtf).sha256 == hashlib.sha256(scotsman_xtf.read_bytes()).hexdigest()
+    assert read_swath(scotsman_xtf).source_sha256 == read_sonar(scotsman_xtf).sha256  # through the conversion
 
 
 def test_truncated_file_names_file_and_offset(scotsman_xtf: Path, tmp_path: Path) -> None:
