@@ -41,12 +41,43 @@ class Architecture:
         return asdict(self)
 
 
+class InstanceNorm(nn.InstanceNorm2d):
+    """Instance normalisation with affine weights, computed as a group norm of one channel per group.
+
+    The same statistics (mean and biased variance over each sample's channel) and the same
+    parameters as ``nn.InstanceNorm2d(affine=True)``, whose checkpoints it loads; torch's CPU group
+    norm kernel is four to six times faster than its instance norm on the network's feature maps
+    (docs/lab.md, "The network's speed on one core").
+    """
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return F.group_norm(x, self.num_features, self.weight, self.bias, self.eps)
+
+
 def _conv_norm_relu(cin: int, cout: int, kernel: int, stride: int) -> nn.Sequential:
     return nn.Sequential(
         nn.Conv2d(cin, cout, kernel, stride=stride, padding=kernel // 2, padding_mode="reflect" if stride == 1 else "zeros"),
-        nn.InstanceNorm2d(cout, affine=True),
+        InstanceNorm(cout, affine=True),
         nn.ReLU(inplace=True),
     )
+
+
+def wide_conv(conv: nn.Conv2d, x: torch.Tensor) -> torch.Tensor:
+    """``conv(x)`` computed in channels-last layout, returned in the usual (contiguous) layout.
+
+    For the network's two 7x7 convolutions at full resolution, with few channels in or out
+    (5 -> width, width -> 2), oneDNN's channels-last kernels on the CPU take half the time of its
+    NCHW ones (docs/lab.md, "The network's speed on one core"); the smaller convolutions gain
+    less than the layout changes cost. Same weights, same sums in another order: float32 rounding.
+    """
+    if conv.padding_mode != "zeros":
+        pad = [p for p in reversed(conv.padding) for _ in range(2)]  # type: ignore[union-attr]
+        x, padding = F.pad(x, pad, mode=conv.padding_mode), 0
+    else:
+        padding = conv.padding  # type: ignore[assignment]
+    out = F.conv2d(x.contiguous(memory_format=torch.channels_last), conv.weight.contiguous(memory_format=torch.channels_last),
+                   conv.bias, conv.stride, padding, conv.dilation, conv.groups)
+    return out.contiguous()
 
 
 class ResidualBlock(nn.Module):
@@ -56,10 +87,10 @@ class ResidualBlock(nn.Module):
         super().__init__()
         self.body = nn.Sequential(
             nn.Conv2d(channels, channels, 3, padding=1, padding_mode="reflect"),
-            nn.InstanceNorm2d(channels, affine=True),
+            InstanceNorm(channels, affine=True),
             nn.ReLU(inplace=True),
             nn.Conv2d(channels, channels, 3, padding=1, padding_mode="reflect"),
-            nn.InstanceNorm2d(channels, affine=True),
+            InstanceNorm(channels, affine=True),
         )
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -81,10 +112,10 @@ class DepthFCN(nn.Module):
         self.blocks = nn.Sequential(*[ResidualBlock(4 * w) for _ in range(arch.blocks)])
         self.up = nn.Sequential(
             nn.ConvTranspose2d(4 * w, 2 * w, 3, stride=2, padding=1, output_padding=1),
-            nn.InstanceNorm2d(2 * w, affine=True),
+            InstanceNorm(2 * w, affine=True),
             nn.ReLU(inplace=True),
             nn.ConvTranspose2d(2 * w, w, 3, stride=2, padding=1, output_padding=1),
-            nn.InstanceNorm2d(w, affine=True),
+            InstanceNorm(w, affine=True),
             nn.ReLU(inplace=True),
         )
         self.head = nn.Conv2d(w, 2, 7, padding=3, padding_mode="reflect")
@@ -103,7 +134,12 @@ class DepthFCN(nn.Module):
 
     def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Mean (the correction to the prior) and Laplace scale, both in units of the slant range."""
-        out = self.head(self.up(self.blocks(self.down(x))))
+        first, *rest = self.down[0]
+        x = first(x) if x.is_cuda else wide_conv(first, x)
+        for module in rest:
+            x = module(x)
+        x = self.up(self.blocks(self.down[1:](x)))
+        out = self.head(x) if x.is_cuda else wide_conv(self.head, x)
         unit = self.arch.output_unit
         mean = out[:, :1] * unit
         scale = (F.softplus(out[:, 1:]) + EPS) * unit

@@ -13,7 +13,7 @@ from sssbathy.errors import DataFileError
 from sssbathy.nn.checkpoint import load_checkpoint, save_checkpoint, sha256_of
 from sssbathy.nn.infer import LAPLACE_STD, predict_side, window_starts
 from sssbathy.nn.inputs import IN_CHANNELS
-from sssbathy.nn.model import Architecture, DepthFCN, laplace_nll
+from sssbathy.nn.model import Architecture, DepthFCN, InstanceNorm, laplace_nll, wide_conv
 
 TINY = Architecture(width=4, blocks=2)
 META = {"bins": 64, "window_pings": 32}
@@ -31,6 +31,43 @@ def test_paper_architecture_layers() -> None:
     assert len(model.down) == 3 and len(model.blocks) == 7
     assert sum(isinstance(m, torch.nn.ConvTranspose2d) for m in model.up) == 2
     assert sum(isinstance(m, torch.nn.InstanceNorm2d) for m in model.down.modules()) == 3
+
+
+def test_instance_norm_is_torchs_with_the_same_parameters() -> None:
+    torch.manual_seed(3)
+    ours, torchs = InstanceNorm(6, affine=True), torch.nn.InstanceNorm2d(6, affine=True)
+    with torch.no_grad():
+        torchs.weight.normal_()
+        torchs.bias.normal_()
+    ours.load_state_dict(torchs.state_dict())  # a checkpoint of nn.InstanceNorm2d loads as it is
+    x = torch.randn(3, 6, 20, 30) * 5 + 2
+    assert torch.allclose(ours(x), torchs(x), atol=1e-5)
+
+
+@pytest.mark.parametrize(("cin", "cout", "kernel", "stride", "mode"), [(5, 8, 7, 1, "reflect"), (8, 2, 7, 1, "reflect"),
+                                                                       (4, 6, 3, 2, "zeros")])
+def test_wide_conv_is_the_convolution(cin: int, cout: int, kernel: int, stride: int, mode: str) -> None:
+    torch.manual_seed(4)
+    conv = torch.nn.Conv2d(cin, cout, kernel, stride=stride, padding=kernel // 2, padding_mode=mode)
+    x = torch.randn(2, cin, 24, 32)
+    with torch.inference_mode():
+        expected, got = conv(x), wide_conv(conv, x)
+    assert got.shape == expected.shape and got.is_contiguous()
+    assert torch.allclose(got, expected, atol=1e-5, rtol=1e-5)
+
+
+def test_forward_on_the_cpu_is_the_plain_module_chain() -> None:
+    """The CPU path (wide_conv for the 7x7 convolutions) computes what the modules in order compute."""
+    torch.manual_seed(5)
+    model = DepthFCN(TINY).eval()
+    with torch.no_grad():
+        model.head.weight.normal_(std=0.1)  # the mean head starts at zero: give it something to carry
+    x = torch.randn(2, IN_CHANNELS, 32, 64)
+    with torch.inference_mode():
+        mean, scale = model(x)
+        out = model.head(model.up(model.blocks(model.down(x))))
+    assert torch.allclose(mean, out[:, :1] * TINY.output_unit, atol=1e-6)
+    assert torch.allclose(scale, (torch.nn.functional.softplus(out[:, 1:]) + 1e-6) * TINY.output_unit, atol=1e-6)
 
 
 def test_laplace_nll_matches_hand_computation_and_masks() -> None:
