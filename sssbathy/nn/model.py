@@ -70,12 +70,13 @@ def wide_conv(conv: nn.Conv2d, x: torch.Tensor) -> torch.Tensor:
     NCHW ones (docs/lab.md, "The network's speed on one core"); the smaller convolutions gain
     less than the layout changes cost. Same weights, same sums in another order: float32 rounding.
     """
+    x = x.contiguous(memory_format=torch.channels_last)  # before padding: the pad keeps the layout
     if conv.padding_mode != "zeros":
         pad = [p for p in reversed(conv.padding) for _ in range(2)]  # type: ignore[union-attr]
         x, padding = F.pad(x, pad, mode=conv.padding_mode), 0
     else:
         padding = conv.padding  # type: ignore[assignment]
-    out = F.conv2d(x.contiguous(memory_format=torch.channels_last), conv.weight.contiguous(memory_format=torch.channels_last),
+    out = F.conv2d(x, conv.weight.contiguous(memory_format=torch.channels_last),
                    conv.bias, conv.stride, padding, conv.dilation, conv.groups)
     return out.contiguous()
 
