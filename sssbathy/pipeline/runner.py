@@ -1,7 +1,8 @@
 """Running a validated pipeline, in two phases: the survey, then its lines as independent tasks.
 
 1. **Survey** (:mod:`sssbathy.pipeline.survey`): every input file read once, the output CRS and
-   AOI resolved, every line's soundings measured, each line kept as a working copy.
+   AOI resolved, every line's soundings measured, each line kept as a working copy; the files are
+   tasks on the chosen executor too (the bottom tracker's soundings take a second a line).
 2. **Lines** (:mod:`sssbathy.pipeline.lines`): each line associated with all soundings,
    estimated, placed and fused into a fuser of its own (and checked, for a learned estimator),
    on the chosen executor (:mod:`sssbathy.pipeline.executors`); the results are merged into the
@@ -74,27 +75,27 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
         with outputs_held(outputs), _work_folder(pipeline, execution) as folder, one_run_at_a_time(folder):
             work = WorkFolder(folder, pipeline.settings, execution.resume)
             grid = GridSpec(pipeline.resolution_m, max_cells=pipeline.max_grid_cells)  # its AOI: the survey's
-            survey = build_survey(reader, sparse, context, paths, work, grid, lambda crs: _aoi_in(pipeline, crs),
-                                  skip_bad=execution.on_error == "skip")
-            summary.skipped_lines.extend(survey.skipped)
-            summary.failed_lines.extend(survey.failed)
-            summary.phase_seconds["soundings"] = time.perf_counter() - started
-            check_on = pipeline.survey_check != "off" and bool(getattr(estimator_cls, "learned", False))
-            stages = LineStages(
-                context=context, survey=survey,
-                estimator=(estimator_cls, pipeline.estimator.options),
-                fuser=(pipeline.fuser.cls, pipeline.fuser.options),
-                writers=[(spec.cls, spec.options) if takes_lines(spec.cls) else None for spec in pipeline.writers],
-                check=check_on,
-            )
-            fuser = stages.new_fuser()
-            check = _survey_check(pipeline, stages, context) if check_on else None
-            lines_started = time.perf_counter()
             chosen = "dask" if execution.scheduler and execution.executor == "auto" else \
-                resolve_auto(execution.executor, execution.workers, len(survey.lines))  # a scheduler means dask
+                resolve_auto(execution.executor, execution.workers, len(paths))  # a scheduler means dask
             with make_executor(chosen, execution.workers, execution.scheduler) as executor:
                 if executor.name != "local":
-                    log.info("lines on %s (%s workers)", executor.name, getattr(executor, "workers", "?"))
+                    log.info("survey and lines on %s (%s workers)", executor.name, getattr(executor, "workers", "?"))
+                survey = build_survey(reader, sparse, context, paths, work, grid, lambda crs: _aoi_in(pipeline, crs),
+                                      skip_bad=execution.on_error == "skip", executor=executor)
+                summary.skipped_lines.extend(survey.skipped)
+                summary.failed_lines.extend(survey.failed)
+                summary.phase_seconds["soundings"] = time.perf_counter() - started
+                check_on = pipeline.survey_check != "off" and bool(getattr(estimator_cls, "learned", False))
+                stages = LineStages(
+                    context=context, survey=survey,
+                    estimator=(estimator_cls, pipeline.estimator.options),
+                    fuser=(pipeline.fuser.cls, pipeline.fuser.options),
+                    writers=[(spec.cls, spec.options) if takes_lines(spec.cls) else None for spec in pipeline.writers],
+                    check=check_on,
+                )
+                fuser = stages.new_fuser()
+                check = _survey_check(pipeline, stages, context) if check_on else None
+                lines_started = time.perf_counter()
                 _run_lines(executor, stages, fuser, check, writers, summary, work, execution.on_error == "skip")
                 summary.phase_seconds["lines"] = time.perf_counter() - lines_started
                 with step("survey", f"grid ({fuser.name})") as note:

@@ -4,7 +4,9 @@ Each line's soundings are needed by every line it crosses, so all soundings must
 line is estimated. The survey phase reads each file once: it resolves the output CRS (from the
 first line when it is ``auto``) and the area of interest, drops lines that cannot reach the AOI,
 measures each line's soundings, and keeps the line itself, converted to the output CRS, as an
-uncompressed npz working copy in the run's work folder. The line phase reads those copies, so an
+uncompressed npz working copy in the run's work folder. Each file is a task (:func:`survey_file`)
+on the run's executor, so the soundings of many lines (a bottom track takes about a second a
+line) are measured in parallel; only the file that gives ``crs: auto`` its CRS is read here. The line phase reads those copies, so an
 input file is opened once per run however many passes the run makes, and a worker process (or a
 Dask worker on shared storage) needs nothing but the copy's path.
 """
@@ -15,6 +17,7 @@ import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import shapely
 from pyproj import CRS
@@ -23,14 +26,17 @@ from shapely.geometry.base import BaseGeometry
 
 from sssbathy.association import concat_soundings
 from sssbathy.crs import auto_crs
+from sssbathy.digests import sha256_of
 from sssbathy.errors import DataError
 from sssbathy.formats.npz import load_swath, save_swath
 from sssbathy.fusers.accumulator import aoi_window, grid_too_large, tile_window
 from sssbathy.products import Soundings
+from sssbathy.options import StageOptions
+from sssbathy.pipeline.executors import Executor
 from sssbathy.pipeline.resume import WorkFolder
 from sssbathy.pipeline.steps import step
 from sssbathy.progress import progress
-from sssbathy.stages.base import GridSpec, Reader, RunContext, SparseSource
+from sssbathy.stages.base import GridSpec, Reader, RunContext, SparseSource, Stage
 from sssbathy.swath import Swath, drop_position_jumps
 
 log = logging.getLogger(__name__)
@@ -97,10 +103,106 @@ class Survey:
         return sum(line.pings for line in self.lines)
 
 
+@dataclass
+class SurveyStages:
+    """What a process needs to survey files: picklable, sent once to each worker.
+
+    Attributes:
+        context: the run's context, its output CRS resolved.
+        reader, sparse: ``(class, options)`` of the pipeline's reader and sparse-depth source
+            (built once per process; the source chooses its lines from ``paths``).
+        paths: every input file of the survey.
+        work: the run's work folder (on a cluster: storage every worker sees).
+        aoi: the area of interest in the output CRS, or None.
+    """
+
+    context: RunContext
+    reader: tuple[type[Stage], StageOptions]
+    sparse: tuple[type[Stage], StageOptions]
+    paths: list[Path]
+    work: WorkFolder
+    aoi: BaseGeometry | None
+    _built: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state["_built"] = {}  # stages are built where they run
+        return state
+
+    def stages(self) -> tuple[Reader, SparseSource]:
+        """The reader and the sparse-depth source, built once in this process."""
+        if not self._built:
+            reader_cls, reader_options = self.reader
+            sparse_cls, sparse_options = self.sparse
+            sparse = sparse_cls(sparse_options, self.context)
+            sparse.select_lines(self.paths)  # type: ignore[attr-defined]
+            self._built.update(reader=reader_cls(reader_options, self.context), sparse=sparse)
+        return self._built["reader"], self._built["sparse"]
+
+
+@dataclass(frozen=True)
+class SurveyedFile:
+    """What surveying one file gave the survey (``soundings`` None: outside the AOI)."""
+
+    path: Path
+    sha256: str
+    soundings: Soundings | None = None
+    pings: int = 0
+    dropped_reasons: dict[str, int] = field(default_factory=dict)
+    reach: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class FileFailure:
+    """A file whose data was bad (``on_error: skip``), and the error's one line."""
+
+    path: Path
+    message: str
+
+
+def survey_file(stages: SurveyStages, path: Path, swath: Swath | None = None) -> SurveyedFile:
+    """Read one input file (unless ``swath`` is it, read already), put it in the output CRS,
+    measure its soundings and keep its working copy and soundings in the work folder: a task any
+    process can run (DataError on bad data)."""
+    reader, sparse = stages.stages()
+    crs = stages.context.crs
+    if crs is None:
+        raise ValueError("survey_file needs the output CRS resolved")
+    swath = drop_position_jumps((swath or reader.read(path)).to_crs(crs), Path(path))
+    # The checksum of the bytes just parsed, so that no process opens the file again for it.
+    sha256 = swath.source_sha256 or sha256_of(Path(path))
+    if stages.aoi is not None and not may_touch(swath, stages.aoi):
+        log.info("%s: outside the area of interest, skipped", path)
+        return SurveyedFile(Path(path), sha256)
+    with step(swath, f"soundings ({sparse.name})") as note:
+        soundings = sparse.soundings(swath)
+        note(f"{soundings.count} soundings")
+    work = stages.work
+    work.key(Path(path), sha256)
+    save_swath(swath, work.copy_path(Path(path)), compressed=False)
+    reasons = dict(swath.dropped_pings)
+    reach = track_reach(swath)
+    work.save_soundings(Path(path), soundings, swath.n_pings, reasons, crs, reach)
+    return SurveyedFile(Path(path), sha256, soundings, swath.n_pings, reasons, reach)
+
+
+def survey_file_or_failure(stages: SurveyStages, path: Path) -> SurveyedFile | FileFailure:
+    """:func:`survey_file`, with a data error turned into a :class:`FileFailure` (``on_error: skip``)."""
+    try:
+        return survey_file(stages, path)
+    except DataError as error:
+        return FileFailure(Path(path), str(error))
+
+
 def build_survey(reader: Reader, sparse: SparseSource, context: RunContext, paths: list[Path], work: WorkFolder,
-                 grid: GridSpec, aoi_in: Callable[[CRS], BaseGeometry | None], skip_bad: bool = False) -> Survey:
+                 grid: GridSpec, aoi_in: Callable[[CRS], BaseGeometry | None], skip_bad: bool = False,
+                 executor: Executor | None = None) -> Survey:
     """Read every file of ``paths`` once and return the frozen survey; working copies go to ``work``
     (when it resumes, a line it holds is not read again).
+
+    ``reader`` and ``sparse`` are the run's stages; with an ``executor``, the files are surveyed
+    by its workers (the stages rebuilt there from their class and options), in file order, the
+    first one here when the output CRS is still to be resolved from it.
 
     ``context.crs`` None (``crs: auto``) is resolved from the first line, and ``context`` updated
     with it for the stages. ``aoi_in(crs)`` gives the area of interest in a CRS (None for none);
@@ -108,50 +210,57 @@ def build_survey(reader: Reader, sparse: SparseSource, context: RunContext, path
     line is estimated. ``skip_bad``: a file with bad data is left out (in :attr:`Survey.failed`)
     instead of stopping.
     """
-    aoi = aoi_in(context.crs) if context.crs is not None else None
     sparse.select_lines(paths)
     work.folder.mkdir(parents=True, exist_ok=True)
-    lines: list[SurveyLine] = []
-    skipped: list[Path] = []
-    failed: list[tuple[Path, str]] = []
-    for index, path in enumerate(progress(paths, desc="survey", total=len(paths), unit="line")):
-        kept = work.load_soundings(Path(path))
-        if kept is not None:
-            soundings, pings, reasons, crs, reach = kept
-            dropped = sum(reasons.values())
-            if context.crs is None:
-                context.crs = crs
-                aoi = aoi_in(crs)
+    outcomes: dict[Path, SurveyedFile | FileFailure] = {}
+    kept: dict[Path, tuple] = {}
+    for path in paths:
+        entry = work.load_soundings(Path(path))
+        if entry is not None:
+            kept[Path(path)] = entry
             log.info("%s: soundings and working copy from the work folder (resumed)", path)
-            lines.append(SurveyLine(index, Path(path), work.copy_path(Path(path)), pings, dropped, soundings, reach, reasons))
-            continue
+            if context.crs is None:
+                context.crs = entry[3]
+    to_read = [Path(path) for path in paths if Path(path) not in kept]
+    here = SurveyStages(context, (type(reader), reader.options), (type(sparse), sparse.options), list(paths), work,
+                        aoi_in(context.crs) if context.crs is not None else None)
+    here._built.update(reader=reader, sparse=sparse)  # in this process, the run's own stages
+    while context.crs is None and to_read:  # crs: auto, from the first file that reads
+        path = to_read.pop(0)
         try:
             swath = reader.read(path)
+            context.crs = auto_crs(swath.x, swath.y, swath.crs)
+            log.info("output CRS: %s (%s)", context.crs.to_string(), context.crs.name)
+            here.aoi = aoi_in(context.crs)
+            outcomes[path] = survey_file(here, path, swath)
         except DataError as error:
             if not skip_bad:
                 raise
-            log.warning("%s; the line is skipped (on_error: skip)", error)
-            failed.append((Path(path), str(error)))
+            outcomes[path] = FileFailure(path, str(error))
+    if to_read:
+        # Sent to the workers without the stages built here (see SurveyStages.__getstate__).
+        results = (executor or Executor()).map(survey_file_or_failure if skip_bad else survey_file, here, to_read)
+        for outcome in progress(results, desc="survey", total=len(to_read), unit="line"):
+            outcomes[outcome.path] = outcome
+    aoi = here.aoi
+    lines: list[SurveyLine] = []
+    skipped: list[Path] = []
+    failed: list[tuple[Path, str]] = []
+    for index, path in enumerate(Path(p) for p in paths):
+        if path in kept:
+            soundings, pings, reasons, _, reach = kept[path]
+            lines.append(SurveyLine(index, path, work.copy_path(path), pings, sum(reasons.values()), soundings, reach, reasons))
             continue
-        if context.crs is None:
-            context.crs = auto_crs(swath.x, swath.y, swath.crs)
-            log.info("output CRS: %s (%s)", context.crs.to_string(), context.crs.name)
-            aoi = aoi_in(context.crs)
-        swath = drop_position_jumps(swath.to_crs(context.crs), Path(path))
-        if aoi is not None and not may_touch(swath, aoi):
-            log.info("%s: outside the area of interest, skipped", path)
+        outcome = outcomes[path]
+        if isinstance(outcome, FileFailure):
+            log.warning("%s; the line is skipped (on_error: skip)", outcome.message)
+            failed.append((path, outcome.message))
+        elif outcome.soundings is None:
             skipped.append(path)
-            continue
-        with step(swath, f"soundings ({sparse.name})") as note:
-            soundings = sparse.soundings(swath)
-            note(f"{soundings.count} soundings")
-        work.key(Path(path), swath.source_sha256)  # the checksum of the bytes just parsed: no second open
-        copy = work.copy_path(Path(path))
-        save_swath(swath, copy, compressed=False)
-        reasons = dict(swath.dropped_pings)
-        reach = track_reach(swath)
-        work.save_soundings(Path(path), soundings, swath.n_pings, reasons, context.crs, reach)
-        lines.append(SurveyLine(index, Path(path), copy, swath.n_pings, sum(reasons.values()), soundings, reach, reasons))
+        else:
+            work.key(path, outcome.sha256)  # the key the worker named its entries by
+            lines.append(SurveyLine(index, path, work.copy_path(path), outcome.pings, sum(outcome.dropped_reasons.values()),
+                                    outcome.soundings, outcome.reach, outcome.dropped_reasons))
     all_soundings = concat_soundings([line.soundings for line in lines])
     log.info("%d soundings from %d lines", all_soundings.count, len(lines))
     if context.crs is None:  # every file failed (on_error: skip), so the CRS was never resolved

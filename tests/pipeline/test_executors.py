@@ -140,6 +140,36 @@ def test_each_input_file_is_opened_once(six_lines: Path, tmp_path: Path, monkeyp
     assert sorted(opens) == sorted(inputs)
 
 
+def test_the_survey_phase_reads_the_files_in_the_workers(six_lines: Path, tmp_path: Path,
+                                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    """With worker processes, the files are read and their soundings measured there (spawned
+    workers do not see this process's patch): none read here when the pipeline names its CRS, only
+    the first (for its CRS) with ``crs: auto``; the same survey, and the same grid, as in one process."""
+    reads: list[str] = []
+    original = XtfReader.read
+
+    def counted(self: XtfReader, path: Path):  # type: ignore[no-untyped-def]
+        reads.append(Path(path).name)
+        return original(self, path)
+
+    monkeypatch.setattr(XtfReader, "read", counted)
+    flat = ["estimator.type=estimators.flat"]
+    for crs, read_here in (([], []), (["crs=auto"], ["line_000.xtf"])):
+        local = run_pipeline(load_pipeline(six_lines, out_dir=tmp_path / "local", overrides=flat + crs),
+                             Execution(executor="local"))
+        assert len(reads) == 6
+        reads.clear()
+        workers = run_pipeline(load_pipeline(six_lines, out_dir=tmp_path / "workers", overrides=flat + crs),
+                               Execution(executor="processes", workers=2))
+        assert reads == read_here
+        reads.clear()
+        assert workers.grid.crs == local.grid.crs
+        assert [line["file"] for line in workers.lines] == [line["file"] for line in local.lines]
+        assert [line["soundings"] for line in workers.lines] == [line["soundings"] for line in local.lines]
+        np.testing.assert_array_equal(workers.grid.depth_m, local.grid.depth_m)
+        np.testing.assert_array_equal(workers.grid.confidence, local.grid.confidence)
+
+
 @pytest.mark.parametrize("executor", ["processes", "dask"])
 def test_a_worker_killed_mid_run_gives_the_same_grid(six_lines: Path, tmp_path: Path, executor: str) -> None:
     """A worker killed while it runs a line (SIGKILL): its lines run again elsewhere, the map is the same."""
@@ -186,6 +216,8 @@ def test_a_bad_line_stops_the_run_by_default_and_is_skipped_with_on_error_skip(s
     pipeline = load_pipeline(tmp_path / "p.yaml", overrides=["estimator.type=estimators.flat"])
     with pytest.raises(DataError, match="line_002.xtf"):
         run_pipeline(pipeline, Execution(executor="local"))
+    with pytest.raises(DataError, match="line_002.xtf"):  # read by a worker: the same error
+        run_pipeline(pipeline, Execution(executor="processes", workers=2))
     summary = run_pipeline(pipeline, Execution(executor="processes", workers=2, on_error="skip"))
     assert [path.name for path, _ in summary.failed_lines] == ["line_002.xtf"]
     assert len(summary.lines) == 5 and summary.grid is not None
