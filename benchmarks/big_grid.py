@@ -6,7 +6,7 @@ No network and no sonar data: the lines are synthetic strips of placed points (a
 lines 100 m apart, east-west, one point per cell of each line's swath with a gently sloping
 seabed), so that what is measured is the part of a run that grows with the surveyed area. Each
 line's points go into a fuser of their own (``fusers.weighted``, as a line task does) and are
-merged in line order into the survey's fuser (the reduce); then the final grid is assembled and
+merged in line order into the survey's fuser (the reduce, its sums on disk as in a run); then the final grid is assembled and
 each writer writes it (their real stages, COG GeoTIFFs etc.). Prints, after each phase, its
 seconds, this process's resident memory and its high-water mark so far (``VmHWM``).
 """
@@ -86,20 +86,23 @@ def main() -> None:
     grid = GridSpec(args.resolution, max_cells=10**9)
     lines = int(np.ceil(args.km * 1000 / SWATH_M))
     started = time.perf_counter()
+    scratch = tempfile.TemporaryDirectory(prefix="sssbathy-tiles-")
     survey = WeightedFuser(WeightedOptions(), context, grid)
+    survey.keep_on_disk(Path(scratch.name) / "survey")  # as sssbathy run keeps the survey's sums
     largest_line_mb = 0.0
     for index in range(lines):
         fused = WeightedFuser(WeightedOptions(), context, grid)  # a line task's own fuser
         fused.add(line_points(index, args.km, args.resolution))
         largest_line_mb = max(largest_line_mb, fused.accumulator.memory_bytes / 1e6)
         survey.merge(fused)  # the reduce, in line order
-    phase("lines fused and merged", started, lines=lines, tiles_mb=round(survey.accumulator.memory_bytes / 1e6),
+    phase("lines fused and merged", started, lines=lines, tiles_on_disk_mb=round(survey.accumulator.tile_bytes / 1e6),
           largest_line_tiles_mb=round(largest_line_mb))
     started = time.perf_counter()
     fused_grid = survey.result()
     assert fused_grid is not None
     rows, cols = fused_grid.shape
     phase("final grid assembled", started, cells=rows * cols, with_depth=int(np.isfinite(fused_grid.depth_m).sum()))
+    scratch.cleanup()
     with tempfile.TemporaryDirectory() as tmp:
         out = args.out or Path(tmp)
         out.mkdir(parents=True, exist_ok=True)

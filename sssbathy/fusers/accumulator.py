@@ -8,9 +8,11 @@ extent of the survey need not be known before the first line is read.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 from contextlib import nullcontext
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from affine import Affine
@@ -37,6 +39,54 @@ class _Tile:
     @classmethod
     def empty(cls) -> _Tile:
         return cls(*(np.zeros(TILE * TILE, dtype=np.float64) for _ in range(4)))
+
+
+class TilesOnDisk:
+    """Tiles kept in a folder, one ``.npy`` file each, with one tile in memory at a time.
+
+    The survey's sums when its lines are merged (see :meth:`CellAccumulator.keep_on_disk`): a
+    survey's tiles are 32 bytes a covered cell, a line's a few of them. Used like the dict of
+    tiles it replaces: :meth:`get` loads a tile, assigning a tile writes it back.
+    """
+
+    def __init__(self, folder: Path) -> None:
+        self.folder = folder
+        folder.mkdir(parents=True, exist_ok=True)
+        for stale in folder.glob("*.npy"):  # a run stopped before: its merged lines are merged again
+            stale.unlink()
+        self._keys: dict[tuple[int, int], None] = {}  # in order of first use, as a dict's keys
+
+    def _path(self, key: tuple[int, int]) -> Path:
+        return self.folder / f"{key[0]}_{key[1]}.npy"
+
+    def get(self, key: tuple[int, int]) -> _Tile | None:
+        """The tile at ``key`` read from its file (None: no such tile)."""
+        if key not in self._keys:
+            return None
+        return _Tile(*np.load(self._path(key)))
+
+    def __setitem__(self, key: tuple[int, int], tile: _Tile) -> None:
+        np.save(self._path(key), np.stack([tile.count, tile.sum_w, tile.sum_wz, tile.sum_inv_var]))
+        self._keys[key] = None
+
+    def __contains__(self, key: object) -> bool:
+        return key in self._keys
+
+    def __len__(self) -> int:
+        return len(self._keys)
+
+    def __iter__(self) -> Iterator[tuple[int, int]]:
+        return iter(list(self._keys))
+
+    def count_planes(self) -> Iterator[tuple[tuple[int, int], np.ndarray]]:
+        """Each tile's count plane, mapped from its file (the other planes are not read)."""
+        for key in list(self._keys):
+            yield key, np.load(self._path(key), mmap_mode="r")[0]
+
+    def items(self) -> Iterator[tuple[tuple[int, int], _Tile]]:
+        """Each tile in turn, read when it is reached."""
+        for key in list(self._keys):
+            yield key, _Tile(*np.load(self._path(key)))
 
 
 def _offsets(values: np.ndarray, inv: float, origin: int) -> np.ndarray:
@@ -104,8 +154,17 @@ class CellAccumulator:
         if resolution_m <= 0:
             raise ValueError("resolution must be positive")
         self.resolution_m = float(resolution_m)
-        self._tiles: dict[tuple[int, int], _Tile] = {}
+        self._tiles: dict[tuple[int, int], _Tile] | TilesOnDisk = {}
         self.points_added = 0
+
+    def keep_on_disk(self, folder: Path) -> None:
+        """From now on hold the tiles in ``folder`` (emptied first; :class:`TilesOnDisk`) instead
+        of in memory, for an accumulator that only merges others' tiles and assembles the grid:
+        the run's reduce then holds one tile at a time, whatever the survey's area. Nothing may
+        have been added yet."""
+        if self._tiles:
+            raise ValueError("keep_on_disk: the accumulator holds tiles already")
+        self._tiles = TilesOnDisk(folder)
 
     def add(self, x: np.ndarray, y: np.ndarray, depth: np.ndarray, weight: np.ndarray, inv_var: np.ndarray) -> None:
         """Add points (all 1-D arrays of equal length).
@@ -156,6 +215,7 @@ class CellAccumulator:
                 inner = (slice(gy0 - ty * TILE, gy1 - ty * TILE), slice(gx0 - tx * TILE, gx1 - tx * TILE))
                 for target, plane in zip((tile.count, tile.sum_w, tile.sum_wz, tile.sum_inv_var), planes):
                     target.reshape(TILE, TILE)[inner] += plane[box]
+                self._tiles[(tx, ty)] = tile  # written back when the tiles are on disk
 
     def _add_sorted(self, ix, iy, depth, weight, inv_var) -> None:
         tx, ty = ix // TILE, iy // TILE
@@ -178,6 +238,7 @@ class CellAccumulator:
             tile.sum_w += np.bincount(cells, weights=weight[idx], minlength=n)
             tile.sum_wz += np.bincount(cells, weights=weight[idx] * depth[idx], minlength=n)
             tile.sum_inv_var += np.bincount(cells, weights=inv_var[idx], minlength=n)
+            self._tiles[tile_key] = tile  # written back when the tiles are on disk
 
     def merge(self, other: CellAccumulator) -> None:
         """Add ``other``'s sums (a line's, from wherever it was processed) into these, tile by tile.
@@ -196,6 +257,7 @@ class CellAccumulator:
             for target, values in zip((mine.count, mine.sum_w, mine.sum_wz, mine.sum_inv_var),
                                       (tile.count, tile.sum_w, tile.sum_wz, tile.sum_inv_var)):
                 target += values
+            self._tiles[key] = mine  # written back when the tiles are on disk
         self.points_added += other.points_added
 
     def to_arrays(self) -> dict[str, np.ndarray]:
@@ -218,9 +280,34 @@ class CellAccumulator:
         accumulator.points_added = int(arrays["points_added"])
         return accumulator
 
+    def _data_window(self) -> tuple[int, int, int, int] | None:
+        """Cells ``(ix0, iy0, ix1, iy1)`` (the ends exclusive) of the smallest box holding every cell
+        with a count, from the count planes alone (None: no cell has one)."""
+        ix0 = iy0 = np.iinfo(np.int64).max
+        ix1 = iy1 = np.iinfo(np.int64).min
+        for (tx, ty), count in self._count_planes():
+            plane = count.reshape(TILE, TILE)
+            rows, cols = np.flatnonzero(plane.any(axis=1)), np.flatnonzero(plane.any(axis=0))
+            if rows.size:
+                iy0, iy1 = min(iy0, ty * TILE + int(rows[0])), max(iy1, ty * TILE + int(rows[-1]) + 1)
+                ix0, ix1 = min(ix0, tx * TILE + int(cols[0])), max(ix1, tx * TILE + int(cols[-1]) + 1)
+        return None if ix1 < ix0 else (ix0, iy0, ix1, iy1)
+
+    def _count_planes(self) -> Iterator[tuple[tuple[int, int], np.ndarray]]:
+        if isinstance(self._tiles, TilesOnDisk):
+            yield from self._tiles.count_planes()
+        else:
+            for key, tile in self._tiles.items():
+                yield key, tile.count
+
     @property
     def memory_bytes(self) -> int:
-        """Bytes held by the allocated tiles."""
+        """Bytes of memory held by the allocated tiles (none while they are on disk)."""
+        return 0 if isinstance(self._tiles, TilesOnDisk) else self.tile_bytes
+
+    @property
+    def tile_bytes(self) -> int:
+        """Bytes of the allocated tiles, wherever they are held."""
         return len(self._tiles) * 4 * TILE * TILE * 8
 
     def grid(self, crs: CRS, aoi: BaseGeometry | None = None, max_cells: int = MAX_GRID_CELLS) -> FusedGrid | None:
@@ -242,6 +329,12 @@ class CellAccumulator:
         width, height = ix1 - ix0, iy1 - iy0
         if width * height > max_cells:
             raise DataError(grid_too_large(width, height, res, max_cells))
+        if aoi is None:  # the cells with data, found first so that the outputs are made at their size
+            extent = self._data_window()
+            if extent is None:
+                return None
+            ix0, iy0, ix1, iy1 = extent
+            width, height = ix1 - ix0, iy1 - iy0
         # Each tile's cells are finished (mean depth, mean 1/sigma^2) into the float32 outputs
         # directly: no dense float64 sums of the whole grid, so the peak is the outputs (12 bytes a
         # cell) and one tile. Row 0 of the outputs is the northern edge.
@@ -262,16 +355,7 @@ class CellAccumulator:
                 depth[window] = np.where(has, wz / np.where(has, w, 1.0), np.nan)
                 confidence[window] = np.where(n > 0, inv_var / np.maximum(n, 1), np.nan)
             count[window] = n
-        if aoi is None:  # crop to the cells with data
-            rows = np.flatnonzero(count.any(axis=1))
-            cols = np.flatnonzero(count.any(axis=0))
-            r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
-            if (r0, r1, c0, c1) != (0, height, 0, width):
-                depth, confidence, count = (np.ascontiguousarray(p[r0:r1, c0:c1]) for p in (depth, confidence, count))
-        else:
-            r0, c0 = 0, 0
-        top_iy = iy1 - r0  # iy of the cell row above the top row
-        transform = Affine(res, 0.0, (ix0 + c0) * res, 0.0, -res, top_iy * res)
+        transform = Affine(res, 0.0, ix0 * res, 0.0, -res, iy1 * res)  # iy1: the cell row above the top row
         if aoi is not None:
             outside = geometry_mask([aoi], out_shape=depth.shape, transform=transform, invert=False)
             depth[outside] = np.nan

@@ -7,6 +7,8 @@ the weights 1/sigma^2 of the estimates in a cell, whichever mean the depth uses.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from sssbathy.errors import ConfigError
@@ -63,6 +65,9 @@ class _CellFuser(Fuser):
             raise TypeError(f"cannot merge a {type(other).__name__} into a {type(self).__name__}")
         self.accumulator.merge(other.accumulator)
         self.dropped += other.dropped
+
+    def keep_on_disk(self, folder: Path) -> None:
+        self.accumulator.keep_on_disk(folder)
 
     def state(self) -> dict[str, np.ndarray]:
         state = self.accumulator.to_arrays()

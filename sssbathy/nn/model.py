@@ -47,7 +47,7 @@ class InstanceNorm(nn.InstanceNorm2d):
     The same statistics (mean and biased variance over each sample's channel) and the same
     parameters as ``nn.InstanceNorm2d(affine=True)``, whose checkpoints it loads; torch's CPU group
     norm kernel is four to six times faster than its instance norm on the network's feature maps
-    (docs/lab.md, "The network's speed on one core").
+    (docs/network.md, "Inference").
     """
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -67,7 +67,7 @@ def wide_conv(conv: nn.Conv2d, x: torch.Tensor) -> torch.Tensor:
 
     For the network's two 7x7 convolutions at full resolution, with few channels in or out
     (5 -> width, width -> 2), oneDNN's channels-last kernels on the CPU take half the time of its
-    NCHW ones (docs/lab.md, "The network's speed on one core"); the smaller convolutions gain
+    NCHW ones (docs/network.md, "Inference"); the smaller convolutions gain
     less than the layout changes cost. Same weights, same sums in another order: float32 rounding.
     """
     x = x.contiguous(memory_format=torch.channels_last)  # before padding: the pad keeps the layout

@@ -11,7 +11,8 @@
    then each writer's outputs.
 
 Only one line's data is held per worker (plus the fusers' per-cell sums and what writers keep),
-so a survey of any number of lines runs in bounded memory.
+so a survey of any number of lines runs in bounded memory; the survey's own sums, merged here,
+are kept in a scratch folder (:meth:`Fuser.keep_on_disk`), a tile at a time in memory.
 """
 
 from __future__ import annotations
@@ -72,7 +73,8 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
         raise DataError(f"{pipeline.path}: the reader matched no files")
     started = time.perf_counter()
     try:
-        with outputs_held(outputs), _work_folder(pipeline, execution) as folder, one_run_at_a_time(folder):
+        with outputs_held(outputs), _work_folder(pipeline, execution) as folder, one_run_at_a_time(folder), \
+                tempfile.TemporaryDirectory(prefix="sssbathy-tiles-") as scratch:
             work = WorkFolder(folder, pipeline.settings, execution.resume)
             grid = GridSpec(pipeline.resolution_m, max_cells=pipeline.max_grid_cells)  # its AOI: the survey's
             chosen = "dask" if execution.scheduler and execution.executor == "auto" else \
@@ -94,7 +96,11 @@ def run_pipeline(pipeline: Pipeline, execution: Execution | None = None) -> RunS
                     check=check_on,
                 )
                 fuser = stages.new_fuser()
+                # The survey's sums grow with its area: on this machine's disk (TMPDIR), not in memory.
+                fuser.keep_on_disk(Path(scratch) / "survey")
                 check = _survey_check(pipeline, stages, context) if check_on else None
+                if check is not None and check.reference_fuser is not None:
+                    check.reference_fuser.keep_on_disk(Path(scratch) / "reference")
                 lines_started = time.perf_counter()
                 _run_lines(executor, stages, fuser, check, writers, summary, work, execution.on_error == "skip")
                 summary.phase_seconds["lines"] = time.perf_counter() - lines_started

@@ -164,6 +164,11 @@ class Fuser(Stage, ABC):
         """Add everything ``other`` (a fuser of the same type and options) has accumulated."""
         raise NotImplementedError(f"{self.name} cannot merge another fuser's lines")
 
+    def keep_on_disk(self, folder: Path) -> None:
+        """Hold what is merged into this fuser in ``folder`` (a scratch folder of its own) rather
+        than in memory, if it can: the run asks it of the survey's fuser, whose sums grow with
+        the surveyed area, before merging any line. By default the fuser keeps them in memory."""
+
     def state(self) -> dict[str, Any] | None:
         """What the fuser has accumulated as plain numpy arrays (for a resumable run's cache), or
         None when it cannot say (then ``run --resume`` recomputes every line)."""

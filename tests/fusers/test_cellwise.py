@@ -145,3 +145,41 @@ def test_points_at_non_finite_places_are_left_out() -> None:
     acc.add(x, y, z, w, w)
     grid = acc.grid(CRS33)
     assert grid.count.sum() == 1 and np.nansum(grid.depth_m) == pytest.approx(10.0)
+
+
+def test_sums_kept_on_disk_give_the_same_grid_to_the_bit(tmp_path) -> None:
+    """The survey's reduce with its tiles on disk: lines merged in order give the grid of the
+    in-memory sums to the last bit, with no tile held in memory between merges."""
+    rng = np.random.default_rng(8)
+    lines = []
+    for k in range(4):  # overlapping strips across several tiles, at negative coordinates too
+        x = rng.uniform(-300.0, 500.0, 20_000)
+        y = rng.uniform(-100.0 + 60 * k, 100.0 + 60 * k, 20_000)
+        lines.append(_points(list(zip(x, y, 20 + 0.01 * x + rng.normal(0, 0.1, x.size), rng.uniform(0.05, 1.0, x.size)))))
+    spec = GridSpec(0.5)
+    in_memory = WeightedFuser(WeightedOptions(), RunContext(crs=CRS33), spec)
+    on_disk = WeightedFuser(WeightedOptions(), RunContext(crs=CRS33), spec)
+    (tmp_path / "tiles").mkdir()
+    (tmp_path / "tiles" / "9_9.npy").write_bytes(b"left by a stopped run")
+    on_disk.keep_on_disk(tmp_path / "tiles")
+    assert not (tmp_path / "tiles" / "9_9.npy").exists()
+    for points in lines:
+        line = WeightedFuser(WeightedOptions(), RunContext(crs=CRS33), spec)
+        line.add(points)
+        in_memory.merge(line)
+        on_disk.merge(line)
+    assert on_disk.accumulator.memory_bytes == 0
+    assert on_disk.accumulator.tile_bytes == in_memory.accumulator.memory_bytes > 0
+    assert len(list((tmp_path / "tiles").glob("*.npy"))) == len(in_memory.accumulator._tiles)
+    a, b = in_memory.result(), on_disk.result()
+    assert a.transform == b.transform
+    for name in ("depth_m", "confidence", "count"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    # Points added straight into sums on disk are written back too.
+    direct = WeightedFuser(WeightedOptions(), RunContext(crs=CRS33), spec)
+    direct.keep_on_disk(tmp_path / "direct")
+    for points in lines:
+        direct.add(points)
+    np.testing.assert_allclose(direct.result().depth_m, a.depth_m, rtol=1e-12, equal_nan=True)
+    with pytest.raises(ValueError, match="holds tiles already"):
+        direct.keep_on_disk(tmp_path / "again")
