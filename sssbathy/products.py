@@ -185,8 +185,7 @@ class FusedGrid:
         errors are largely shared, so treating them as independent (``1 / sqrt(sum 1/sigma^2)``)
         would claim far more than the data holds.
         """
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(self.confidence > 0, 1.0 / np.sqrt(self.confidence), np.nan).astype(np.float32)
+        return uncertainty_from_confidence(self.confidence)
 
     def cells(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Row, column and an inside-the-grid mask of map points ``x, y`` (rows/cols clipped to the grid)."""
@@ -194,6 +193,25 @@ class FusedGrid:
         row = np.floor((self.transform.f - np.asarray(y)) / self.resolution_m).astype(np.int64)
         inside = (row >= 0) & (row < self.shape[0]) & (col >= 0) & (col < self.shape[1])
         return np.clip(row, 0, self.shape[0] - 1), np.clip(col, 0, self.shape[1] - 1), inside
+
+
+ROW_BLOCK_CELLS = 16_000_000
+"""Cells of a grid that writers make and write at a time (64 MB of float32)."""
+
+
+def row_blocks(shape: tuple[int, int]) -> list[slice]:
+    """The blocks of rows a grid of ``shape`` (rows, cols) is written in, so that no writer holds a
+    second copy of the whole grid: multiples of 256 rows (whole rows of 256-cell tiles), about
+    :data:`ROW_BLOCK_CELLS` cells each; one block for a small grid."""
+    height, width = shape
+    step = max(256, ROW_BLOCK_CELLS // max(width, 1) // 256 * 256)
+    return [slice(r0, min(r0 + step, height)) for r0 in range(0, height, step)]
+
+
+def uncertainty_from_confidence(confidence: np.ndarray) -> np.ndarray:
+    """:attr:`FusedGrid.uncertainty_m` of cells with ``confidence`` (any part of a grid): ``1 / sqrt``, NaN where not positive."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(confidence > 0, 1.0 / np.sqrt(confidence), np.nan).astype(np.float32)
 
 
 @dataclass

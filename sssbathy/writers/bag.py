@@ -10,13 +10,14 @@ import numpy as np
 import rasterio
 from pyproj import CRS
 from pyproj.enums import WktVersion
+from rasterio.windows import Window
 
 from sssbathy import __version__
 from sssbathy.atomic import atomic_path
 from sssbathy.readback import raster_reads_back
 from sssbathy.crs import horizontal_crs
 from sssbathy.options import OutputPath, StageOptions, option
-from sssbathy.products import FusedGrid, RunSummary
+from sssbathy.products import FusedGrid, RunSummary, row_blocks, uncertainty_from_confidence
 from sssbathy.stages.base import Writer
 
 log = logging.getLogger(__name__)
@@ -57,9 +58,6 @@ class BagWriter(Writer):
         if grid is None:
             log.warning("writers.bag: no cell has an estimate; %s not written", self.options.path)
             return []
-        has = (grid.count > 0) & np.isfinite(grid.depth_m) & np.isfinite(grid.uncertainty_m)
-        elevation = np.where(has, -grid.depth_m, BAG_NODATA).astype(np.float32)
-        uncertainty = np.where(has, grid.uncertainty_m, BAG_NODATA).astype(np.float32)
         o = self.options
         profile = {
             "driver": "BAG", "dtype": "float32", "count": 2, "width": grid.shape[1], "height": grid.shape[0],
@@ -71,7 +69,19 @@ class BagWriter(Writer):
         }
         with atomic_path(o.path, raster_reads_back(grid.shape, 2)) as tmp:
             with rasterio.open(tmp, "w", **profile) as dst:
-                dst.write(elevation, 1)
-                dst.write(uncertainty, 2)
+                for rows in row_blocks(grid.shape):  # a block of rows at a time: no copy of the whole grid
+                    elevation, uncertainty = bag_layers(grid, rows)
+                    window = Window(0, rows.start, grid.shape[1], rows.stop - rows.start)
+                    dst.write(elevation, 1, window=window)
+                    dst.write(uncertainty, 2, window=window)
         log.info("wrote %s (%d x %d cells)", o.path, grid.shape[1], grid.shape[0])
         return [o.path]
+
+
+def bag_layers(grid: FusedGrid, rows: slice) -> tuple[np.ndarray, np.ndarray]:
+    """Elevation (negated depth) and uncertainty of ``rows`` of the grid, :data:`BAG_NODATA` where a
+    cell has no estimate."""
+    depth, uncertainty = grid.depth_m[rows], uncertainty_from_confidence(grid.confidence[rows])
+    has = (grid.count[rows] > 0) & np.isfinite(depth) & np.isfinite(uncertainty)
+    return (np.where(has, -depth, BAG_NODATA).astype(np.float32),
+            np.where(has, uncertainty, BAG_NODATA).astype(np.float32))

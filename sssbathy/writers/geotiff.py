@@ -4,18 +4,21 @@ from __future__ import annotations
 
 import json
 import logging
+import tempfile
 from pathlib import Path
 from typing import Literal
 
 import numpy as np
 import rasterio
+import rasterio.shutil
 from rasterio.enums import ColorInterp
+from rasterio.windows import Window
 
 from sssbathy import __version__
 from sssbathy.atomic import atomic_path
 from sssbathy.readback import raster_reads_back
 from sssbathy.options import OutputPath, StageOptions, option
-from sssbathy.products import FusedGrid, RunSummary
+from sssbathy.products import FusedGrid, RunSummary, row_blocks, uncertainty_from_confidence
 from sssbathy.stages.base import Writer
 
 log = logging.getLogger(__name__)
@@ -88,56 +91,98 @@ class GeoTiffWriter(Writer):
             log.warning("writers.geotiff: no cell has an estimate; no raster written")
             return []
         o = self.options
-        has = (grid.count > 0) & np.isfinite(grid.depth_m)
         depth_kind = "elevation" if o.elevation_up else "depth"
         written = []
-        for kind, path, values in (
-            (depth_kind, o.depth_path, -grid.depth_m if o.elevation_up else grid.depth_m),
-            ("uncertainty", o.uncertainty_path, grid.uncertainty_m),
-            ("confidence", o.confidence_path, grid.confidence),
-            ("count", o.count_path, grid.count),
-        ):
+        for kind, path in ((depth_kind, o.depth_path), ("uncertainty", o.uncertainty_path),
+                           ("confidence", o.confidence_path), ("count", o.count_path)):
             if path is None:
                 continue
-            if kind == "count":
-                data = np.where(has, np.rint(values), 0).astype(COUNT_DTYPE)
-            else:
-                data = np.where(has & np.isfinite(values), values, NODATA).astype(np.float32)
-            write_raster(path, data, grid, kind, self.context.settings, cog=o.layout == "cog")
+            write_raster(path, RasterBand(grid, kind), grid, kind, self.context.settings, cog=o.layout == "cog")
             written.append(path)
         return written
 
 
-def write_raster(path: Path, data: np.ndarray, grid: FusedGrid, kind: str, settings: dict, cog: bool = False) -> None:
-    """Write one band of ``grid`` atomically (temporary name, then rename); ``cog``: Cloud Optimized with overviews."""
-    description, unit = BANDS[kind]
-    integer = np.issubdtype(data.dtype, np.integer)
+class RasterBand:
+    """One band of the grid as written (nodata where the cell has no estimate), made block by block
+    of rows, so that writing it needs no copy of the whole grid."""
+
+    def __init__(self, grid: FusedGrid, kind: str) -> None:
+        self.grid, self.kind = grid, kind
+        self.shape = grid.shape
+        self.dtype = np.dtype(COUNT_DTYPE if kind == "count" else np.float32)
+
+    def rows(self, rows: slice) -> np.ndarray:
+        """The band's values in ``rows``."""
+        g = self.grid
+        count, depth = g.count[rows], g.depth_m[rows]
+        has = (count > 0) & np.isfinite(depth)
+        if self.kind == "count":
+            return np.where(has, np.rint(count), 0).astype(COUNT_DTYPE)
+        values = {"depth": lambda: depth, "elevation": lambda: -depth, "confidence": lambda: g.confidence[rows],
+                  "uncertainty": lambda: uncertainty_from_confidence(g.confidence[rows])}[self.kind]()
+        return np.where(has & np.isfinite(values), values, NODATA).astype(np.float32)
+
+
+class _WholeArray:
+    """An array given whole, read by rows like a :class:`RasterBand`."""
+
+    def __init__(self, data: np.ndarray) -> None:
+        self.data, self.shape, self.dtype = data, data.shape, data.dtype
+
+    def rows(self, rows: slice) -> np.ndarray:
+        return self.data[rows]
+
+
+def write_raster(path: Path, data: np.ndarray | RasterBand, grid: FusedGrid, kind: str, settings: dict,
+                 cog: bool = False) -> None:
+    """Write one band of ``grid`` atomically (temporary name, then rename); ``cog``: Cloud Optimized with overviews.
+
+    ``data`` is the band as an array, or a :class:`RasterBand` made and written a block of rows
+    at a time. A COG is made by GDAL's COG driver from a tiled GeoTIFF written that way in a
+    temporary folder (``TMPDIR``), so neither layout holds a second copy of the grid.
+    """
+    band = _WholeArray(data) if isinstance(data, np.ndarray) else data
+    integer = np.issubdtype(band.dtype, np.integer)
     nodata = 0 if integer else NODATA
-    if cog:
-        profile = {"driver": "COG", "dtype": str(data.dtype), "count": 1, "nodata": nodata, "compress": "deflate",
-                   "predictor": 2 if integer else 3, "level": 6, "blocksize": 256, "overviews": "auto",
-                   "overview_resampling": "nearest" if kind == "count" else "average"}
-    else:
-        profile = dict(PROFILE, dtype=str(data.dtype), nodata=nodata, predictor=2 if integer else 3)
-        if data.shape[0] < 256 or data.shape[1] < 256:
-            # GDAL needs blocks no larger than a small raster would allow; strips are fine there.
-            profile.update(tiled=False)
-            profile.pop("blockxsize")
-            profile.pop("blockysize")
-    profile.update(height=data.shape[0], width=data.shape[1], crs=grid.crs, transform=grid.transform)
-    with atomic_path(path, raster_reads_back(data.shape, 1)) as tmp:
-        with rasterio.open(tmp, "w", **profile) as dst:
-            dst.write(data, 1)
-            dst.set_band_description(1, description)
-            dst.set_band_unit(1, unit)
-            dst.colorinterp = [ColorInterp.gray]
-            dst.update_tags(
-                SSSBATHY_VERSION=__version__,
-                SSSBATHY_PRODUCT=kind,
-                SSSBATHY_RESOLUTION_M=str(grid.resolution_m),
-                SSSBATHY_VERTICAL_REFERENCE=VERTICAL_REFERENCE,
-                SSSBATHY_SETTINGS=json.dumps(settings, default=str, sort_keys=True),
-                **grid.notes,
-            )
-            positive = {"depth": "down", "elevation": "up", "uncertainty": "", "confidence": "", "count": ""}[kind]
-            dst.update_tags(1, UNIT=unit, POSITIVE=positive)
+    shape = band.shape
+    profile = dict(PROFILE, dtype=str(band.dtype), nodata=nodata, predictor=2 if integer else 3)
+    if shape[0] < 256 or shape[1] < 256:
+        # GDAL needs blocks no larger than a small raster would allow; strips are fine there.
+        profile.update(tiled=False)
+        profile.pop("blockxsize")
+        profile.pop("blockysize")
+    profile.update(height=shape[0], width=shape[1], crs=grid.crs, transform=grid.transform)
+    with atomic_path(path, raster_reads_back(shape, 1)) as tmp:
+        if not cog:
+            _write_tiff(tmp, band, profile, grid, kind, settings)
+            return
+        with tempfile.TemporaryDirectory(prefix="sssbathy-cog-") as scratch:
+            source = Path(scratch) / "source.tif"  # read once by the COG driver: not worth compressing
+            uncompressed = {key: value for key, value in profile.items() if key not in ("predictor", "zlevel")}
+            _write_tiff(source, band, dict(uncompressed, compress="none"), grid, kind, settings)
+            rasterio.shutil.copy(source, tmp, driver="COG", compress="deflate", predictor=2 if integer else 3, level=6,
+                                 blocksize=256, overviews="auto",
+                                 overview_resampling="nearest" if kind == "count" else "average")
+
+
+def _write_tiff(target: Path, band: RasterBand | _WholeArray, profile: dict, grid: FusedGrid, kind: str,
+                settings: dict) -> None:
+    """The band into a GeoTIFF of ``profile`` a block of rows at a time, with its description, unit and tags."""
+    description, unit = BANDS[kind]
+    width = band.shape[1]
+    with rasterio.open(target, "w", **profile) as dst:
+        for rows in row_blocks(band.shape):
+            dst.write(band.rows(rows), 1, window=Window(0, rows.start, width, rows.stop - rows.start))
+        dst.set_band_description(1, description)
+        dst.set_band_unit(1, unit)
+        dst.colorinterp = [ColorInterp.gray]
+        dst.update_tags(
+            SSSBATHY_VERSION=__version__,
+            SSSBATHY_PRODUCT=kind,
+            SSSBATHY_RESOLUTION_M=str(grid.resolution_m),
+            SSSBATHY_VERTICAL_REFERENCE=VERTICAL_REFERENCE,
+            SSSBATHY_SETTINGS=json.dumps(settings, default=str, sort_keys=True),
+            **grid.notes,
+        )
+        positive = {"depth": "down", "elevation": "up", "uncertainty": "", "confidence": "", "count": ""}[kind]
+        dst.update_tags(1, UNIT=unit, POSITIVE=positive)

@@ -107,3 +107,26 @@ def test_vertical_crs_must_point_the_way_the_values_do(pipeline_file: Path) -> N
     with rasterio.open(pipeline_file.parent / "out" / "depth.tif") as src:
         assert src.crs.to_epsg() in (32633, None)
         assert "Instantaneous Water Level depth" in src.crs.to_wkt()
+
+
+@pytest.mark.parametrize("layout", ["cog", "tiled"])
+def test_rasters_written_in_row_blocks_are_the_grid(pipeline_file: Path, monkeypatch: pytest.MonkeyPatch, layout: str) -> None:
+    """Each band is made and written a few rows at a time: the files hold the grid's own values
+    (nodata where no estimate), with the tags, units and descriptions, whatever the block size."""
+    import sssbathy.products as products
+    import sssbathy.writers.geotiff as geotiff
+
+    monkeypatch.setattr(products, "ROW_BLOCK_CELLS", 1000)  # 256-row blocks: several for a 0.1 m grid
+    summary = _run(pipeline_file, ["grid.resolution_m=0.1", f"writers.0.options.layout={layout}"])
+    grid = summary.grid
+    assert len(products.row_blocks(grid.shape)) > 1
+    has = (grid.count > 0) & np.isfinite(grid.depth_m)
+    expected = {"depth": np.where(has, grid.depth_m, -9999.0), "uncertainty": np.where(has, grid.uncertainty_m, -9999.0),
+                "confidence": np.where(has, grid.confidence, -9999.0), "count": np.where(has, grid.count, 0)}
+    for name, values in expected.items():
+        with rasterio.open(pipeline_file.parent / "out" / f"{name}.tif") as src:
+            np.testing.assert_array_equal(src.read(1), values.astype(src.dtypes[0]), err_msg=name)
+            assert src.transform == grid.transform and src.crs == grid.crs
+            assert src.tags()["SSSBATHY_PRODUCT"] == name and src.descriptions[0] == geotiff.BANDS[name][0]
+            assert src.units[0] == geotiff.BANDS[name][1]
+            assert (src.tags(ns="IMAGE_STRUCTURE").get("LAYOUT") == "COG") == (layout == "cog")
