@@ -136,7 +136,9 @@ def main() -> None:
             worker = f"{r['worker_peak_mb']:.0f} MB" if "worker_peak_mb" in r else "-"
             parts.append(f"| {label} | {r['survey_s']:.0f} s | {r['seconds']:.1f} s | {r['real_time_factor']:.1f}x | {r['peak_mb']:.0f} MB | {worker} |")
         parts += ["", "Target for `processes`: 45x real time. A worker's peak is one line and the network; the run's own",
-                  "process holds the survey's soundings and the fused tiles, and assembles the final grid at once.", ""]
+                  "process holds the survey's soundings, merges the fused tiles on disk a tile at a time, and assembles",
+                  "the final grid once every line is merged (`python -m benchmarks.big_grid` measures that part at 10^8 cells).",
+                  "The same run has taken up to 17 % longer at one time of day than at another on this machine.", ""]
     parts += [f"Ablation run time: {results['seconds'] / 60:.1f} min (`python -m benchmarks.ablation --weights {results['weights']}`)."]
     (DOCS / "results.md").write_text("\n".join(parts) + "\n")
     print("wrote", DOCS / "results.md")
