@@ -66,7 +66,11 @@ class TilesOnDisk:
         return _Tile(*np.load(self._path(key)))
 
     def __setitem__(self, key: tuple[int, int], tile: _Tile) -> None:
-        np.save(self._path(key), np.stack([tile.count, tile.sum_w, tile.sum_wz, tile.sum_inv_var]))
+        try:
+            np.save(self._path(key), np.stack([tile.count, tile.sum_w, tile.sum_wz, tile.sum_inv_var]))
+        except OSError as error:  # a full scratch disk: one line, and where to put the sums instead
+            raise DataError(f"{self._path(key)}: could not keep the survey's sums there ({error.strerror or error}); "
+                            f"set TMPDIR to a folder on a disk with room (32 bytes a covered cell)") from None
         self._keys[key] = None
 
     def __contains__(self, key: object) -> bool:

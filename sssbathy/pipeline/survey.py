@@ -6,9 +6,10 @@ first line when it is ``auto``) and the area of interest, drops lines that canno
 measures each line's soundings, and keeps the line itself, converted to the output CRS, as an
 uncompressed npz working copy in the run's work folder. Each file is a task (:func:`survey_file`)
 on the run's executor, so the soundings of many lines (a bottom track takes about a second a
-line) are measured in parallel; only the file that gives ``crs: auto`` its CRS is read here. The line phase reads those copies, so an
-input file is opened once per run however many passes the run makes, and a worker process (or a
-Dask worker on shared storage) needs nothing but the copy's path.
+line) are measured in parallel; only the file that gives ``crs: auto`` its CRS is read in the
+run's process. The line phase reads the working copies, so an input file is opened once per run
+however many passes the run makes, and a worker process (or a Dask worker on shared storage)
+needs nothing but the copy's path.
 """
 
 from __future__ import annotations

@@ -183,3 +183,17 @@ def test_sums_kept_on_disk_give_the_same_grid_to_the_bit(tmp_path) -> None:
     np.testing.assert_allclose(direct.result().depth_m, a.depth_m, rtol=1e-12, equal_nan=True)
     with pytest.raises(ValueError, match="holds tiles already"):
         direct.keep_on_disk(tmp_path / "again")
+
+
+def test_sums_that_cannot_be_kept_on_disk_are_one_data_error(tmp_path, monkeypatch) -> None:
+    fuser = WeightedFuser(WeightedOptions(), RunContext(crs=CRS33), GridSpec(1.0))
+    fuser.keep_on_disk(tmp_path / "tiles")
+    line = WeightedFuser(WeightedOptions(), RunContext(crs=CRS33), GridSpec(1.0))
+    line.add(_points(POINTS))
+
+    def full(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(np, "save", full)
+    with pytest.raises(DataError, match=r"tiles/0_0\.npy: could not keep the survey's sums there \(No space left on device\); set TMPDIR"):
+        fuser.merge(line)
