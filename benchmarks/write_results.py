@@ -107,17 +107,15 @@ def main() -> None:
         if "fusion_speedup_vs_gmt" in s:
             parts += [f"Fusion of the same {s['fusion_points']:,} points at 0.5 m: sssbathy {s['sssbathy_fusion_s']:.2f} s, "
                       f"`gmt blockmean -W` (binary input) {s['gmt_blockmean_s']:.2f} s: **{s['fusion_speedup_vs_gmt']:.1f}x** (target 5x).", ""]
-        parts += ["| whole run (XTF -> altimeter -> FCN -> weighted fusion -> GeoTIFF) | survey | processing | real-time factor | peak memory |",
+        parts += ["| whole run (XTF -> altimeter -> FCN with the survey check's blend, the default -> weighted fusion -> GeoTIFF) "
+                  "| survey | processing | real-time factor | peak memory |",
                   "| --- | --- | --- | --- | --- |",
                   f"| {s['lines']} lines, {w1['pings']:,} pings | {w1['survey_s']:.0f} s | {w1['seconds']:.1f} s | {w1['real_time_factor']:.1f}x | {w1['peak_mb']:.0f} MB |",
                   f"| {2 * s['lines']} lines, {w2['pings']:,} pings | {w2['survey_s']:.0f} s | {w2['seconds']:.1f} s | {w2['real_time_factor']:.1f}x | {w2['peak_mb']:.0f} MB |",
-                  "", "Target: at least 20x real time; peak memory bounded by the grid and one line, not the survey size.", "",
-                  "These memory figures are upper bounds: they were measured with ru_maxrss, which a process keeps from the one that "
-                  "started it (here the benchmark, which had just simulated the survey), so they grow with the survey simulated, "
-                  "not with the run. The benchmark now reads each process's own high-water mark (sssbathy.memory); until it is "
-                  "rerun, the figures here are those upper bounds. A throwaway probe reading the high-water mark the same way "
-                  "(worker processes, 12 and 24 simulated lines, 2026-12-20, beside other jobs): the run's own process peaked "
-                  "at 197 and 219 MB.", ""]
+                  "", "Target: at least 20x real time, set before the survey check existed; the check runs the network three times "
+                  "a line and, to blend, the interpolation over every line again (docs/network.md, \"The survey check\"); without "
+                  "it, see the campaign below. In one process (`--executor local`); peak memory: its high-water mark, bounded by "
+                  "the grid and one line, not the survey size.", ""]
     campaign = DOCS / "results" / "campaign.json"
     if campaign.is_file():
         c = json.loads(campaign.read_text())
