@@ -67,8 +67,8 @@ def wide_conv(conv: nn.Conv2d, x: torch.Tensor) -> torch.Tensor:
 
     For the network's two 7x7 convolutions at full resolution, with few channels in or out
     (5 -> width, width -> 2), oneDNN's channels-last kernels on the CPU take half the time of its
-    NCHW ones (docs/network.md, "Inference"); the smaller convolutions gain
-    less than the layout changes cost. Same weights, same sums in another order: float32 rounding.
+    NCHW ones (docs/network.md, "Inference"); the smaller convolutions gain less than the layout
+    changes cost. Same weights, same sums in another order: float32 rounding.
     """
     x = x.contiguous(memory_format=torch.channels_last)  # before padding: the pad keeps the layout
     if conv.padding_mode != "zeros":
