@@ -13,6 +13,7 @@ import numpy as np  # noqa: E402
 from affine import Affine  # noqa: E402
 
 from sssbathy.atomic import atomic_path  # noqa: E402
+from sssbathy.products import uncertainty_from_confidence  # noqa: E402
 from sssbathy.swath import Swath  # noqa: E402
 
 
@@ -182,9 +183,7 @@ def plot_quicklook(grid, footprints: list, tracks: list, path: Path, title: str 
     factor = max(1, -(-max(grid.depth_m.shape) // QUICKLOOK_MAX_CELLS))
     if factor > 1:
         depth = block_mean(grid.depth_m, factor).astype(np.float64)
-        confidence = block_mean(grid.confidence, factor)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            sigma = np.where(confidence > 0, 1.0 / np.sqrt(confidence), np.nan)
+        sigma = uncertainty_from_confidence(block_mean(grid.confidence, factor))
     else:
         depth = grid.depth_m.astype(np.float64)
         sigma = grid.uncertainty_m

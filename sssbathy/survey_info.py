@@ -10,7 +10,8 @@ from pyproj import Transformer
 
 from sssbathy.errors import DataFileError
 from sssbathy.file_checks import input_file_problem, shown as shown_path
-from sssbathy.formats import read_options, read_swath
+from sssbathy.formats import read_options
+from sssbathy.formats.npz import load_swath
 from sssbathy.formats.xtf import read_sonar
 from sssbathy.formats.xtf_swath import XtfReadOptions, XtfToSwath, channel_khz, sidescan_pairs
 from sssbathy.swath import Swath, describe_dropped
@@ -124,8 +125,8 @@ def describe_file(path: Path, **options: Any) -> dict[str, Any]:
     if problem is not None:
         raise DataFileError(f"{shown_path(path)}: {problem}")
     validated = read_options(path, **options)
-    if not isinstance(validated, XtfReadOptions):
-        return describe(read_swath(path, **options))
+    if not isinstance(validated, XtfReadOptions):  # the options and the file checked above: no second time
+        return describe(load_swath(path, validated.max_line_gb))  # type: ignore[attr-defined]
     # Parsed once, for the swath and for what only the file's channels tell.
     sonar = read_sonar(path, validated.max_line_gb)
     summary = describe(XtfToSwath(validated).to_swath(sonar))

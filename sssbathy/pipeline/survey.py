@@ -143,7 +143,7 @@ class SurveyStages:
 
 @dataclass(frozen=True)
 class SurveyedFile:
-    """What surveying one file gave the survey (``soundings`` None: outside the AOI)."""
+    """What surveying one file gave the survey (``soundings`` None: outside the AOI, and no ``sha256``)."""
 
     path: Path
     sha256: str
@@ -170,11 +170,11 @@ def survey_file(stages: SurveyStages, path: Path, swath: Swath | None = None) ->
     if crs is None:
         raise ValueError("survey_file needs the output CRS resolved")
     swath = drop_position_jumps((swath or reader.read(path)).to_crs(crs), Path(path))
-    # The checksum of the bytes just parsed, so that no process opens the file again for it.
-    sha256 = swath.source_sha256 or sha256_of(Path(path))
     if stages.aoi is not None and not may_touch(swath, stages.aoi):
         log.info("%s: outside the area of interest, skipped", path)
-        return SurveyedFile(Path(path), sha256)
+        return SurveyedFile(Path(path), "")  # no entries in the work folder: no key needed
+    # The checksum of the bytes just parsed, so that no process opens the file again for it.
+    sha256 = swath.source_sha256 or sha256_of(Path(path))
     with step(swath, f"soundings ({sparse.name})") as note:
         soundings = sparse.soundings(swath)
         note(f"{soundings.count} soundings")
