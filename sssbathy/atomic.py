@@ -30,6 +30,8 @@ from sssbathy.errors import DataError
 log = logging.getLogger(__name__)
 
 JOURNAL_GLOB = ".sssbathy-outputs.*.journal"
+STAGED_JOURNAL_GLOB = ".sssbathy-outputs.*.journal-new"
+"""A journal still being written: its set was never committed, so the previous outputs stand."""
 
 
 class OutputSet:
@@ -109,6 +111,10 @@ def finish_interrupted_sets(folder: Path) -> list[Path]:
     """Complete the renames of an output set whose process was killed while making them (returns the
     outputs put in place). Journals of live processes are theirs, still renaming, and left alone."""
     finished = []
+    for staged in folder.glob(STAGED_JOURNAL_GLOB):  # killed while writing its journal: nothing to finish
+        pid_text = staged.name.split(".")[2]
+        if not (pid_text.isdigit() and process_exists(int(pid_text))):
+            staged.unlink(missing_ok=True)
     for journal in sorted(folder.glob(JOURNAL_GLOB)):
         pid_text = journal.name.split(".")[2]
         if pid_text.isdigit() and process_exists(int(pid_text)):

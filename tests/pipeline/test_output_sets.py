@@ -71,6 +71,18 @@ def test_a_set_killed_while_renaming_is_finished_by_the_next_run(tmp_path: Path)
     assert not list(tmp_path.glob(JOURNAL_GLOB)) and not list(tmp_path.glob(".*part*"))
 
 
+def test_a_set_killed_while_writing_its_journal_leaves_the_previous_outputs(tmp_path: Path) -> None:
+    # What a SIGKILL while the journal is written leaves: its staged journal, the outputs untouched.
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True).stdout.strip()
+    (tmp_path / "a.tif").write_text("old")
+    (tmp_path / f".sssbathy-outputs.{dead}.journal-new").write_text('[[".a.')  # cut short
+    live = tmp_path / f".sssbathy-outputs.{os.getpid()}.journal-new"  # a live run's, being written
+    live.write_text("[]")
+    assert finish_interrupted_sets(tmp_path) == []
+    assert (tmp_path / "a.tif").read_text() == "old"
+    assert sorted(p.name for p in tmp_path.glob(".*")) == [live.name]
+
+
 def test_a_journal_that_cannot_be_written_keeps_the_previous_outputs(tmp_path: Path, monkeypatch) -> None:
     target = tmp_path / "depth.tif"
     target.write_text("old")
