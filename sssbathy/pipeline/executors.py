@@ -9,8 +9,9 @@ in flight, so the results waiting to be merged stay bounded however long the sur
 - ``local``: here, one line after another (the network's progress within a line shows).
 - ``auto`` (the default): ``processes`` with a worker per core on a machine with more than one
   core when the survey has more than two lines per core, else ``local``.
-- ``processes``: worker processes on this machine (spawned, so each loads its own network); a
-  worker that dies is replaced and its lines run again, a line that kills two workers is an error.
+- ``processes``: worker processes on this machine (spawned, so each loads its own network),
+  started once and used by every phase of the run; a worker that dies is replaced and its lines
+  run again, a line that kills two workers is an error.
 - ``dask``: a dask.distributed cluster: the scheduler at ``address``, or a ``LocalCluster`` of
   ``workers`` processes. Workers read the run's working copies by path, so on a real cluster the
   work folder must be on storage every worker sees; a worker that dies has its tasks rerun by
@@ -21,6 +22,8 @@ from __future__ import annotations
 
 import logging
 import os
+import pickle
+import tempfile
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
@@ -120,7 +123,7 @@ def make_executor(name: str, workers: int | None = None, address: str | None = N
     raise ConfigError(f"unknown executor {name!r} (one of {', '.join(EXECUTORS)})")
 
 
-_worker_shared: Any = None
+_worker_shared: tuple[str, Any] | None = None  # (token, value) of the map whose tasks this worker runs
 
 
 ONE_THREAD = {name: "1" for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
@@ -129,19 +132,29 @@ these when they load, which in a spawned worker is before any initializer runs (
 arguments imports numpy), so they are set in the environment the workers start with."""
 
 
-def _start_worker(shared: Any, log_level: int) -> None:
-    """Worker-process start: keep ``shared`` for the tasks, log like the parent."""
-    global _worker_shared
-    _worker_shared = shared
+def _start_worker(log_level: int) -> None:
+    """Worker-process start: log like the parent."""
     logging.basicConfig(level=log_level, format="%(levelname)s %(name)s: %(message)s")
 
 
-def _run_in_worker(fn: Callable[[Any, T], R], item: T) -> R:
-    return fn(_worker_shared, item)
+def _run_in_worker(fn: Callable[[Any, T], R], shared_file: str, token: str, item: T) -> R:
+    """``fn(shared, item)``, ``shared`` loaded from ``shared_file`` the first time this worker runs a task of its map."""
+    global _worker_shared
+    if _worker_shared is None or _worker_shared[0] != token:
+        _worker_shared = None  # the previous map's value goes before the next one loads
+        with open(shared_file, "rb") as stream:
+            _worker_shared = (token, pickle.load(stream))
+    return fn(_worker_shared[1], item)
 
 
 class ProcessExecutor(Executor):
-    """Worker processes on this machine."""
+    """Worker processes on this machine, one pool for all the run's maps.
+
+    A pool's workers start once (a spawned worker imports numpy, torch and the stages: seconds),
+    and the survey phase, the line phase and the survey check's second pass all run on them. Each
+    map's ``shared`` is pickled once into a file in a scratch folder (under ``TMPDIR``) and loaded
+    by each worker on its first task of that map.
+    """
 
     name = "processes"
 
@@ -149,13 +162,14 @@ class ProcessExecutor(Executor):
         self.workers = workers
         self._pool: ProcessPoolExecutor | None = None
         self._shared: Any = None
+        self._shared_file: Path | None = None
+        self._token = 0
+        self._scratch: tempfile.TemporaryDirectory[str] | None = None
 
-    def _pool_for(self, shared: Any) -> ProcessPoolExecutor:
-        if self._pool is None or shared is not self._shared:
-            self.close()
-            self._shared = shared
+    def _running_pool(self) -> ProcessPoolExecutor:
+        if self._pool is None:
             pool = ProcessPoolExecutor(self.workers, mp_context=get_context("spawn"), initializer=_start_worker,
-                                       initargs=(shared, logging.getLogger("sssbathy").getEffectiveLevel()))
+                                       initargs=(logging.getLogger("sssbathy").getEffectiveLevel(),))
             # The workers inherit the environment when they start (on the first task): one thread
             # each, unless the user set the variables, and this process's own settings back after.
             saved = {name: os.environ.get(name) for name in ONE_THREAD}
@@ -171,14 +185,35 @@ class ProcessExecutor(Executor):
             self._pool = pool
         return self._pool
 
+    def _share(self, shared: Any) -> tuple[str, str]:
+        """The file and token the workers load ``shared`` by (written once per map's ``shared``)."""
+        if shared is not self._shared or self._shared_file is None:
+            if self._scratch is None:
+                self._scratch = tempfile.TemporaryDirectory(prefix="sssbathy-shared-")
+            if self._shared_file is not None:
+                self._shared_file.unlink(missing_ok=True)
+            self._token += 1
+            path = Path(self._scratch.name) / f"shared-{self._token}.pickle"
+            try:
+                with open(path, "wb") as stream:
+                    pickle.dump(shared, stream, protocol=pickle.HIGHEST_PROTOCOL)
+            except OSError as error:  # a full scratch disk
+                path.unlink(missing_ok=True)
+                raise DataError(f"{path}: could not write what the workers share ({error.strerror or error}); "
+                                "set TMPDIR to a folder on a disk with room") from None
+            self._shared, self._shared_file = shared, path
+        return str(self._shared_file), f"{os.getpid()}-{self._token}"
+
     def map(self, fn: Callable[[S, T], R], shared: S, items: Sequence[T]) -> Iterator[R]:
+        shared_file, token = self._share(shared)
         todo: deque[int] = deque(range(len(items)))  # positions not yet submitted, in order
         pending: deque[tuple[int, Future]] = deque()
         deaths: dict[int, int] = {}  # item position -> worker deaths while it was in flight
         while todo or pending:
             try:
                 while todo and len(pending) < IN_FLIGHT_PER_WORKER * self.workers:
-                    pending.append((todo[0], self._pool_for(shared).submit(_run_in_worker, fn, items[todo[0]])))
+                    future = self._running_pool().submit(_run_in_worker, fn, shared_file, token, items[todo[0]])
+                    pending.append((todo[0], future))
                     todo.popleft()
                 result = pending[0][1].result()
             except BrokenProcessPool:
@@ -192,17 +227,24 @@ class ProcessExecutor(Executor):
                     what = getattr(items[again[0]], "path", f"task {again[0] + 1}")  # a SurveyLine names its file
                     raise DataError(f"{what}: worker processes died twice while running it (out of memory, or killed)") from None
                 log.warning("a worker process died; starting new ones and running %d line(s) again", len(again))
-                self.close()
+                self._stop_pool()
                 pending.clear()
                 todo.extendleft(reversed(again))
                 continue
             pending.popleft()
             yield result
 
-    def close(self) -> None:
+    def _stop_pool(self) -> None:
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
+
+    def close(self) -> None:
+        self._stop_pool()
+        self._shared = self._shared_file = None
+        if self._scratch is not None:
+            self._scratch.cleanup()
+            self._scratch = None
 
 
 TRIM_THRESHOLD = "MALLOC_TRIM_THRESHOLD_"

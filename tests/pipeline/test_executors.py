@@ -5,8 +5,10 @@ from __future__ import annotations
 import builtins
 import logging
 import io
+import os
 import shutil
 import subprocess
+import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -18,7 +20,7 @@ import yaml
 from sssbathy.errors import ConfigError, DataError
 from sssbathy.pipeline import load_pipeline
 from sssbathy.pipeline.config import StageSpec
-from sssbathy.pipeline.executors import Execution, resolve_auto
+from sssbathy.pipeline.executors import Execution, ProcessExecutor, resolve_auto
 from sssbathy.pipeline.runner import run_pipeline
 from sssbathy.readers.xtf import XtfReader
 from sssbathy.sim.settings import resolve_settings
@@ -221,6 +223,27 @@ def test_a_bad_line_stops_the_run_by_default_and_is_skipped_with_on_error_skip(s
     summary = run_pipeline(pipeline, Execution(executor="processes", workers=2, on_error="skip"))
     assert [path.name for path, _ in summary.failed_lines] == ["line_002.xtf"]
     assert len(summary.lines) == 5 and summary.grid is not None
+
+
+def _worker_and_shared(shared: dict, item: int) -> tuple[int, str, int]:
+    time.sleep(0.2)  # long enough that both workers take tasks of each map
+    return os.getpid(), shared["phase"], item
+
+
+def test_one_pool_of_workers_runs_every_map_with_its_own_shared_value() -> None:
+    """The survey phase, the line phase and the check's second pass run on the same workers (no second start)."""
+    with ProcessExecutor(2) as executor:
+        survey = list(executor.map(_worker_and_shared, {"phase": "survey"}, range(6)))
+        lines = list(executor.map(_worker_and_shared, {"phase": "lines"}, range(6)))
+        again = list(executor.map(_worker_and_shared, {"phase": "check"}, range(3)))
+        scratch = Path(executor._scratch.name)  # type: ignore[union-attr]
+        assert [path.name for path in scratch.iterdir()] == ["shared-3.pickle"]  # only the last map's value is kept
+    assert [(phase, item) for _, phase, item in survey] == [("survey", i) for i in range(6)]
+    assert [(phase, item) for _, phase, item in lines] == [("lines", i) for i in range(6)]
+    assert [(phase, item) for _, phase, item in again] == [("check", i) for i in range(3)]
+    workers = {pid for pid, _, _ in survey}
+    assert len(workers) == 2 and {pid for pid, _, _ in lines + again} <= workers
+    assert not scratch.exists()  # removed when the executor closes
 
 
 def test_auto_takes_worker_processes_only_for_surveys_worth_starting_them() -> None:
