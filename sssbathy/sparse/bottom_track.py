@@ -105,14 +105,21 @@ def _running(values: np.ndarray, width: int, func) -> np.ndarray:
             return func(windows, axis=1)
 
 
-def pick_side(image: np.ndarray, spacing_m: np.ndarray, settings: TrackerSettings) -> np.ndarray:
-    """Slant range (m) of the first seabed return in each ping of one side; NaN where none."""
+def pick_side(image: np.ndarray, spacing_m: np.ndarray, settings: TrackerSettings,
+              no_seabed_end: np.ndarray | None = None) -> np.ndarray:
+    """Slant range (m) of the first seabed return in each ping of one side; NaN where none.
+
+    ``no_seabed_end``: per ping, the first sample that may be seabed, where that is known (the
+    re-track behind a surface echo); the path tracker caps its threshold by what comes before it
+    (:func:`sssbathy.sparse.seabed_path.boundary_scores`), the per-ping one needs no level.
+    """
     if settings.method == "path":
-        return _pick_side_path(image, spacing_m, settings)
+        return _pick_side_path(image, spacing_m, settings, no_seabed_end)
     return _pick_side_per_ping(image, spacing_m, settings)
 
 
-def _pick_side_path(image: np.ndarray, spacing_m: np.ndarray, s: TrackerSettings) -> np.ndarray:
+def _pick_side_path(image: np.ndarray, spacing_m: np.ndarray, s: TrackerSettings,
+                    no_seabed_end: np.ndarray | None = None) -> np.ndarray:
     """The path tracker, run separately on each run of pings with the same sample spacing (a
     range change mid-line changes what one bin means, so a path in bins cannot cross it)."""
     picks = np.full(image.shape[0], np.nan)
@@ -123,7 +130,8 @@ def _pick_side_path(image: np.ndarray, spacing_m: np.ndarray, s: TrackerSettings
         picks[run] = follow_first_return(
             image[run], float(spacing_m[run[0]]), blanking_m=s.blanking_m, persist_m=s.persist_m,
             ping_smoothing=s.ping_smoothing, noise_sigmas=s.noise_sigmas,
-            max_step_m=s.max_step_m, step_penalty=s.step_penalty, range_smoothing_m=s.range_smoothing_m)
+            max_step_m=s.max_step_m, step_penalty=s.step_penalty, range_smoothing_m=s.range_smoothing_m,
+            no_seabed_end=None if no_seabed_end is None else no_seabed_end[run])
     return picks
 
 
@@ -200,7 +208,7 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
     surface: dict[str, SurfaceFinding] = {}
     if s.surface_echo:
         raw, surface = reject_surface_echo_on_sides(images, raw, surface_m, spacing,
-                                                    lambda explained: pick_side(explained, spacing, s), s.ping_smoothing, s.persist_m)
+                                                    lambda explained, no_seabed_end: pick_side(explained, spacing, s, no_seabed_end), s.ping_smoothing, s.persist_m)
     port_raw, starboard_raw = raw["port"], raw["starboard"]
     port, port_mad = _clean(port_raw, spacing, s)
     starboard, starboard_mad = _clean(starboard_raw, spacing, s)

@@ -119,13 +119,19 @@ def two_class_levels(values: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray,
 
 
 def boundary_scores(image: np.ndarray, spacing_m: float, *, blanking_m: float, ping_smoothing: int,
-                    noise_sigmas: float, persist_m: float, range_smoothing_m: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                    noise_sigmas: float, persist_m: float, range_smoothing_m: float | None = None,
+                    no_seabed_end: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Score of a water/seabed boundary at every bin of every ping (module docs), ``z``,
     whether each ping has a seabed class at all, and each ping's first valid sample.
 
     Bins inside the ring-down and blanking get ``-inf``. A ping "has seabed" when its bright
     class lies at least ``MIN_CONTRAST_SIGMAS`` spreads of the dark class above it: pure noise,
     split in two, gives 1.9-2.5 (1st and 50th percentile of Poisson counts).
+
+    ``no_seabed_end``, where given, is per ping the first bin that may be seabed (the samples from
+    the first valid one up to it are known to be water column, or a surface band divided down to
+    it): the threshold is then at most what those samples exceed once in twenty
+    (:func:`no_seabed_threshold`).
     """
     x = smoothed_log(image, ping_smoothing, range_smoothing_samples(spacing_m, range_smoothing_m))
     pings, n = x.shape
@@ -135,6 +141,8 @@ def boundary_scores(image: np.ndarray, spacing_m: float, *, blanking_m: float, p
     contrast = np.maximum(np.nan_to_num(bright - dark), 1e-3)
     # Above the noise of the dark class, but never above the middle between the classes.
     threshold = np.nan_to_num(dark) + np.minimum(noise_sigmas * np.nan_to_num(spread), 0.5 * contrast)
+    if no_seabed_end is not None:
+        threshold = np.fmin(threshold, no_seabed_threshold(x, start, no_seabed_end))
     z = np.where(valid, (x - threshold[:, None]) / contrast[:, None], 0.0)
     cumulative = np.concatenate([np.zeros((pings, 1)), np.cumsum(z, axis=1)], axis=1)
     before = cumulative[:, :-1]
@@ -145,6 +153,30 @@ def boundary_scores(image: np.ndarray, spacing_m: float, *, blanking_m: float, p
     score = np.where(valid, np.minimum(after, 0.0) - before, -np.inf)
     has_seabed = np.isfinite(dark) & (bright - dark >= MIN_CONTRAST_SIGMAS * np.maximum(spread, 1e-6))
     return score, z, has_seabed, start
+
+
+MIN_NO_SEABED_SAMPLES = 8
+NO_SEABED_QUANTILE = 0.95
+
+
+def no_seabed_threshold(x: np.ndarray, start: np.ndarray, no_seabed_end: np.ndarray) -> np.ndarray:
+    """Per ping, the :data:`NO_SEABED_QUANTILE` quantile of the samples known to hold no seabed,
+    ``x[start:no_seabed_end]``; NaN where there are fewer than :data:`MIN_NO_SEABED_SAMPLES`.
+
+    Otsu's split (:func:`two_class_levels`) describes the water column only when the water and the
+    seabed are the ping's two main classes. Where the water is a short stretch of a long ping (a
+    sonar near the surface, its surface band divided out: :mod:`sssbathy.sparse.surface_echo`),
+    a seabed that is bright near nadir and darker further out splits into the two classes
+    instead, the "dark" class is dim seabed, and a weak nadir onset falls below the threshold. A
+    high quantile rather than a robust spread: what is left of the band where it was divided out
+    (its onset moves with the waves) is a few bright samples that a median and MAD would ignore.
+    """
+    pings = x.shape[0]
+    out = np.full(pings, np.nan)
+    end = np.minimum(np.asarray(no_seabed_end, dtype=np.int64), x.shape[1])
+    for k in np.flatnonzero(end - start >= MIN_NO_SEABED_SAMPLES):
+        out[k] = float(np.quantile(x[k, start[k] : end[k]], NO_SEABED_QUANTILE))
+    return out
 
 
 def clear_step_at(z: np.ndarray, start: np.ndarray, bins: np.ndarray, persist: int) -> np.ndarray:
@@ -213,14 +245,17 @@ def best_path(score: np.ndarray, max_step: int, step_penalty: float) -> np.ndarr
 
 def follow_first_return(image: np.ndarray, spacing_m: float, *, blanking_m: float, persist_m: float,
                         ping_smoothing: int, noise_sigmas: float, max_step_m: float, step_penalty: float,
-                        range_smoothing_m: float | None = None) -> np.ndarray:
-    """Slant range (m) of the first seabed return along one side at a constant sample spacing; NaN where none."""
+                        range_smoothing_m: float | None = None, no_seabed_end: np.ndarray | None = None) -> np.ndarray:
+    """Slant range (m) of the first seabed return along one side at a constant sample spacing; NaN where none.
+
+    ``no_seabed_end``: per ping, the first bin that may be seabed, where known (:func:`boundary_scores`)."""
     pings, n = image.shape
     picks = np.full(pings, np.nan)
     if pings == 0 or n < 4:
         return picks
     score, z, has_seabed, start = boundary_scores(image, spacing_m, blanking_m=blanking_m, ping_smoothing=ping_smoothing,
-                                           noise_sigmas=noise_sigmas, persist_m=persist_m, range_smoothing_m=range_smoothing_m)
+                                           noise_sigmas=noise_sigmas, persist_m=persist_m, range_smoothing_m=range_smoothing_m,
+                                           no_seabed_end=no_seabed_end)
     path = best_path(score, max(1, int(round(max_step_m / spacing_m))), step_penalty)
     persist = persist_bins(persist_m, spacing_m)
     bright = np.concatenate([np.zeros((pings, 1)), np.cumsum(z > 0, axis=1)], axis=1)

@@ -19,7 +19,10 @@ Both trackers are therefore run twice at most, per side:
    lifts the median again, the running minimum holds the band's level at the seabed onset. This
    needs no model of the surface and no cut: the seabed, brighter than the band, survives it.
 3. Every sample is divided by ``(water + band) / water``: the band becomes water-column level,
-   a seabed echo brighter than the band stays above it. The tracker runs again on that image.
+   a seabed echo brighter than the band stays above it. The tracker runs again on that image,
+   told that up to the surface range plus the tolerance of step 4 there is no seabed in the
+   pings whose first pick lies from the surface window on (the path tracker's threshold comes
+   from those samples: :func:`sssbathy.sparse.seabed_path.no_seabed_threshold`).
 4. A ping whose first pick lies from the surface window on (or that has none) takes the new pick
    where it is a seabed beyond the band: further out than the surface range, brighter just after
    it than the band just before it (the far half of the stretch between the two picks, clear of
@@ -215,11 +218,11 @@ class _SideReading:
 
 
 def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.ndarray,
-                        pick: Callable[[np.ndarray], np.ndarray], ping_smoothing: int, persist_m: float) -> _SideReading:
+                        pick: Callable[[np.ndarray, np.ndarray], np.ndarray], ping_smoothing: int, persist_m: float) -> _SideReading:
     """One side read for the surface echo (module docs, steps 1-4); the line decides (step 5).
 
     ``surface_m``: the recorded sensor depth per ping (None or non-positive where unknown);
-    ``pick``: the tracker, image -> slant range per ping.
+    ``pick``: the tracker, (image, first sample per ping that may be seabed) -> slant range per ping.
     """
     pings = picks.size
     known = np.isfinite(surface_m) & (surface_m > 0) if surface_m is not None else np.zeros(pings, bool)
@@ -237,7 +240,13 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     surface_bins = _bins(np.where(known, surface_m, 0.0), spacing_m)
     onset = max(1, int(np.ceil(window / spacing)))
     ping_smoothed = running_mean(image.astype(np.float64), ping_smoothing, axis=0)
-    again = pick(explain_surface(image, ping_smoothed, at_surface, surface_bins, onset))
+    # Where the first pick lies from the surface window on, what comes before it is water and the
+    # band, and a new pick counts only beyond the surface range plus the tolerance (below): up to
+    # there the re-track sees no seabed, and its threshold is set from it (not where the seabed
+    # came first).
+    beyond_band = np.where(known & np.isfinite(picks) & (picks >= surface - window),
+                           surface_bins + int(np.ceil(tolerance / spacing)), 0)
+    again = pick(explain_surface(image, ping_smoothed, at_surface, surface_bins, onset), beyond_band)
     # The seabed rises above the band where it starts: compare the original image after and before the new pick.
     level = _WindowMeans(np.log1p(ping_smoothed))
     persist = persist_bins(persist_m, spacing)
@@ -266,7 +275,7 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
 
 
 def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surface_m: np.ndarray | None,
-                                 spacing_m: np.ndarray, pick: Callable[[np.ndarray], np.ndarray], ping_smoothing: int,
+                                 spacing_m: np.ndarray, pick: Callable[[np.ndarray, np.ndarray], np.ndarray], ping_smoothing: int,
                                  persist_m: float) -> tuple[dict[str, np.ndarray], dict[str, SurfaceFinding]]:
     """Both sides' picks with the surface echo rejected, decided for the line (module docs, step 5).
 

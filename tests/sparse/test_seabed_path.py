@@ -162,3 +162,41 @@ def test_clear_step_at_the_onset_and_not_in_noise() -> None:
     assert clear_step_at(z, start, at, persist=30).tolist() == [True, False, False]
     # The window before must be recorded: from the first valid sample on, at least three samples.
     assert not clear_step_at(z, np.full(3, 99), at, persist=30)[0]
+
+
+def _short_water_long_seabed(pings: int, rng: np.random.Generator) -> tuple[np.ndarray, int]:
+    """Integer counts: 60 samples of dark water (mean 2), then a weak nadir onset (6), a bright
+    near range (120) from 20 samples later and a long dim far range (12): the two main classes of
+    such a ping are bright seabed and the rest, whose median is dim seabed, not water."""
+    samples, onset = 800, 60
+    mean = np.full(samples, 12.0)
+    mean[:onset] = 2.0
+    mean[onset : onset + 20] = 6.0
+    mean[onset + 20 : onset + 270] = 120.0
+    return rng.poisson(np.broadcast_to(mean, (pings, samples))).astype(np.uint16), onset
+
+
+def test_known_water_sets_the_threshold_where_the_seabed_is_most_of_the_ping() -> None:
+    rng = np.random.default_rng(11)
+    image, onset = _short_water_long_seabed(200, rng)
+    spacing = 0.03
+    common = dict(blanking_m=0.3, persist_m=1.0, ping_smoothing=5, noise_sigmas=1.0, max_step_m=0.25, step_penalty=0.5)
+    true_m = (onset + 0.5) * spacing
+    otsu = follow_first_return(image, spacing, **common)
+    # Otsu splits bright seabed from the rest and the weak onset falls below its threshold:
+    # picked at the bright near range, 20 samples (0.6 m) late.
+    assert np.median(otsu - true_m) == pytest.approx(20 * spacing, abs=2 * spacing)
+    # With no seabed known before sample 50 (before the onset), the threshold is that water's.
+    known = follow_first_return(image, spacing, no_seabed_end=np.full(200, 50), **common)
+    assert np.median(np.abs(known - true_m)) <= 2 * spacing
+    assert np.all(np.abs(known - true_m) <= 0.15)
+
+
+def test_no_seabed_threshold_is_a_high_quantile_of_enough_known_samples() -> None:
+    from sssbathy.sparse.seabed_path import MIN_NO_SEABED_SAMPLES, no_seabed_threshold
+
+    x = np.tile(np.r_[np.arange(20.0), np.full(10, 50.0)], (3, 1))
+    start = np.array([0, 0, 15])
+    threshold = no_seabed_threshold(x, start, np.array([20, MIN_NO_SEABED_SAMPLES - 1, 20]))
+    assert threshold[0] == pytest.approx(0.95 * 19)  # linear quantile of 0..19
+    assert np.isnan(threshold[1:]).all()  # 7 and 5 known samples: too few
