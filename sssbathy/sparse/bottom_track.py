@@ -18,8 +18,9 @@ side (:mod:`sssbathy.sparse.seabed_path`). Then, for both methods:
    (:mod:`sssbathy.sparse.surface_echo`; ``surface_echo=False`` turns this off);
 4. the port and starboard picks are combined (their mean where both have one, otherwise the
    one there is), then along track a running median
-   rejects gross outliers (beyond 3 robust sigmas, 3 bins and 3 % of the range), short gaps are interpolated and a short
-   running median smooths the result.
+   rejects gross outliers (beyond 3 robust sigmas, 3 bins and 3 % of the range), short gaps are interpolated (at the
+   line's ends, pings whose surface picks were dropped take the nearest pick) and a short running median smooths
+   the result.
 
 The pick is a slant range to the nearest seabed point in the (pitch-tilted) fan, so the altitude
 is ``r cos(pitch)``. The uncertainty combines the bin size, the port/starboard disagreement and
@@ -206,9 +207,13 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
     images = {side: getattr(swath, side) for side in ("port", "starboard")}
     raw = {side: pick_side(image, spacing, s) for side, image in images.items()}
     surface: dict[str, SurfaceFinding] = {}
+    dropped = np.zeros(swath.n_pings, dtype=bool)
     if s.surface_echo:
+        first_picks = raw
         raw, surface = reject_surface_echo_on_sides(images, raw, surface_m, spacing,
                                                     lambda explained, no_seabed_end: pick_side(explained, spacing, s, no_seabed_end), s.ping_smoothing, s.persist_m)
+        # Pings whose surface pick a side dropped, with no seabed found beyond the band there.
+        dropped = np.logical_or.reduce([np.isfinite(first_picks[side]) & np.isnan(raw[side]) for side in raw])
     port_raw, starboard_raw = raw["port"], raw["starboard"]
     port, port_mad = _clean(port_raw, spacing, s)
     starboard, starboard_mad = _clean(starboard_raw, spacing, s)
@@ -217,13 +222,34 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
     # by more than 0.3 m was tried and made more pings worse than better (docs/lab.md).
     combined = np.where(np.isfinite(port) & np.isfinite(starboard), 0.5 * (port + starboard), np.fmin(port, starboard))
     combined, mad = _clean(combined, spacing, s)
-    filled = bridge_gaps(combined, s.max_gap_pings)
+    filled = _hold_dropped_ends(bridge_gaps(combined, s.max_gap_pings), dropped, s.max_gap_pings)
     first_return = np.where(np.isfinite(filled), _running(filled, 5, np.nanmedian), np.nan)
     altitude = first_return * np.cos(np.radians(swath.pitch_deg)) * np.sin(np.radians(beam_edge_depression_deg))
     disagreement = np.abs(port - starboard) / 2.0
     sigma = np.sqrt(spacing**2 + np.nan_to_num(disagreement) ** 2 + np.nan_to_num(mad) ** 2)
     sigma = np.where(np.isfinite(altitude), sigma, np.nan)
     return BottomTrack(altitude, sigma, first_return, port_raw, starboard_raw, surface)
+
+
+def _hold_dropped_ends(values: np.ndarray, dropped: np.ndarray, max_gap: int) -> np.ndarray:
+    """At either end of the line, a run of at most ``max_gap`` untracked pings whose surface picks
+    were dropped takes the nearest tracked value.
+
+    Inside the line such pings are bridged from both sides (:func:`bridge_gaps`); at an end there
+    is one side only. The seabed is there (the line decided that their first picks were the
+    surface band, step 5 of :mod:`sssbathy.sparse.surface_echo`) and as continuous as inside, so
+    the nearest pick stands in for it, as far as a gap would be bridged.
+    """
+    out = values.copy()
+    finite = np.flatnonzero(np.isfinite(out))
+    if finite.size == 0:
+        return out
+    head, tail = int(finite[0]), int(finite[-1]) + 1
+    if 0 < head <= max_gap and dropped[:head].all():
+        out[:head] = out[head]
+    if 0 < out.size - tail <= max_gap and dropped[tail:].all():
+        out[tail:] = out[tail - 1]
+    return out
 
 
 def surface_range_m(swath: Swath, settings: TrackerSettings) -> np.ndarray:

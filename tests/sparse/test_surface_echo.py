@@ -153,3 +153,18 @@ def test_shallow_line_to_long_range_is_tracked(tmp_path: Path) -> None:
     # With the surface check (starboard's first picks are the surface): measured 0.021 m, 0.0 % off.
     median, off = _errors(swath, true_altitude)
     assert median < 0.05 and off < 0.01
+
+
+def test_dropped_surface_picks_at_the_line_ends_take_the_nearest_pick() -> None:
+    from sssbathy.sparse.bottom_track import _hold_dropped_ends
+
+    values = np.r_[np.full(3, np.nan), 4.0, 4.2, np.full(5, np.nan)]
+    dropped = np.ones(values.size, dtype=bool)
+    held = _hold_dropped_ends(values, dropped, max_gap=5)
+    np.testing.assert_array_equal(held, np.r_[4.0, 4.0, 4.0, 4.0, 4.2, np.full(5, 4.2)])
+    # Longer than max_gap, or not every ping of the run dropped as the surface: left untracked.
+    assert np.isnan(_hold_dropped_ends(values, dropped, max_gap=4)[5:]).all()
+    assert np.isfinite(_hold_dropped_ends(values, dropped, max_gap=4)[:3]).all()
+    partly = dropped.copy()
+    partly[0] = False  # a ping with no pick at all, not a surface pick
+    assert np.isnan(_hold_dropped_ends(values, partly, max_gap=5)[:3]).all()
