@@ -29,7 +29,7 @@ def test_angle_of_the_real_sonar_and_what_it_buys() -> None:
     first_half, second_half = (swath.subset(np.arange(swath.n_pings) < swath.n_pings // 2),
                                swath.subset(np.arange(swath.n_pings) >= swath.n_pings // 2))
     result = calibrate_beam_edge([first_half])
-    # docs/sparse.md: with the default (path) tracker 66.2 deg from the first half, 64.4 from the
+    # docs/sparse.md: with the default (path) tracker 66.2 deg from the first half, 64.0 from the
     # second (median ratio); the per-ping tracker's picks sit later on the echo's rise: 64.1 / 63.3.
     assert result.edge_deg == pytest.approx(66.2, abs=0.5) and result.pings > 200
     per_ping = calibrate_beam_edge([first_half], TrackerSettings(method="ping"))
