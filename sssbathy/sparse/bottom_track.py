@@ -209,9 +209,11 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
     surface: dict[str, SurfaceFinding] = {}
     dropped = np.zeros(swath.n_pings, dtype=bool)
     if s.surface_echo:
+        def retrack(explained: np.ndarray, no_seabed_end: np.ndarray) -> np.ndarray:
+            return pick_side(explained, spacing, s, no_seabed_end)
+
         first_picks = raw
-        raw, surface = reject_surface_echo_on_sides(images, raw, surface_m, spacing,
-                                                    lambda explained, no_seabed_end: pick_side(explained, spacing, s, no_seabed_end), s.ping_smoothing, s.persist_m)
+        raw, surface = reject_surface_echo_on_sides(images, raw, surface_m, spacing, retrack, s.ping_smoothing, s.persist_m)
         # Pings whose surface pick a side dropped, with no seabed found beyond the band there.
         dropped = np.logical_or.reduce([np.isfinite(first_picks[side]) & np.isnan(raw[side]) for side in raw])
     port_raw, starboard_raw = raw["port"], raw["starboard"]
