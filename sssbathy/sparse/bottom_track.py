@@ -213,7 +213,10 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
             return pick_side(explained, spacing, s, no_seabed_end)
 
         first_picks = raw
-        raw, surface = reject_surface_echo_on_sides(images, raw, surface_m, spacing, retrack, s.ping_smoothing, s.persist_m)
+        # The per-ping tracker's edge window is as wide as edge_m: it cannot tell apart two echoes nearer than that.
+        resolution = s.edge_m if s.method == "ping" else 0.0
+        raw, surface = reject_surface_echo_on_sides(images, raw, surface_m, spacing, retrack, s.ping_smoothing, s.persist_m,
+                                                    resolution)
         # Pings whose surface pick a side dropped, with no seabed found beyond the band there.
         dropped = np.logical_or.reduce([np.isfinite(first_picks[side]) & np.isnan(raw[side]) for side in raw])
     port_raw, starboard_raw = raw["port"], raw["starboard"]

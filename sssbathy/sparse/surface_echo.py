@@ -18,24 +18,34 @@ Both trackers are therefore run twice at most, per side:
    profile is made non-increasing after its peak (a running minimum): where the seabed's rise
    lifts the median again, the running minimum holds the band's level at the seabed onset. This
    needs no model of the surface and no cut: the seabed, brighter than the band, survives it.
+   The band's peak is looked for only up to ``BAND_PEAK_M`` after where its at-surface pings'
+   first returns lie: a seabed a few decimetres behind the surface range (a sonar about as deep
+   as its altitude) is brighter than the band, and taken for its peak it would be divided out.
 3. Every sample is divided by ``(water + band) / water``: the band becomes water-column level,
    a seabed echo brighter than the band stays above it. The tracker runs again on that image,
-   told that up to the surface range plus the tolerance of step 4 there is no seabed in the
+   told that up to the surface range plus :func:`tolerance_m` there is no seabed in the
    pings whose first pick lies from the surface window on (the path tracker's threshold comes
    from those samples: :func:`sssbathy.sparse.seabed_path.no_seabed_threshold`).
 4. A ping whose first pick lies from the surface window on (or that has none) takes the new pick
-   where it is a seabed beyond the band: further out than the surface range, brighter just after
-   it than the band just before it (the far half of the stretch between the two picks, clear of
-   the band's bright onset, which can be as bright as the seabed), and, over as long a stretch
-   as the band lasted, on average at least ``MIN_SEABED_RISE`` times as bright as that band. The
-   last test is what a seabed *at* the surface range fails: with its echo divided out, the
-   re-track finds only the dim far range, where a patch can rise above a shadow but the seabed
-   beyond it does not stay bright. A first pick that agrees with the new one stands.
+   where it is a seabed beyond the band: further out than both the surface range and the first
+   pick by at least :func:`separation_m` (by the edge window for the per-ping tracker), further
+   from the surface range than the first pick (of two echoes in one ping, the one nearer the
+   surface range is the band's onset), brighter just after it than the band just before it (the
+   far half of the stretch between the two picks, clear of the band's bright onset, which can be
+   as bright as the seabed), and, over as long a stretch as the band lasted, on average at least
+   ``MIN_SEABED_RISE`` times as bright as that band. The last test is what a seabed *at* the
+   surface range fails: with its echo divided out, the re-track finds only the dim far range,
+   where a patch can rise above a shadow but the seabed beyond it does not stay bright.
 5. The line decides, on both sides' evidence: where the new picks replace at least
-   ``MIN_REPICKED_SHARE`` of the first picks in the surface window, the band is the band in the
-   other pings too, and their surface picks are dropped and bridged along track from their
-   neighbours. Otherwise every first pick stands: where the seabed lies at the surface range,
-   hardly any ping finds a seabed beyond it.
+   ``MIN_REPICKED_SHARE`` of the first picks in the surface window over the line, and at least
+   ``MIN_NEARBY_SHARE`` over the ``DECISION_PINGS`` pings around a ping, the band is the band in
+   the other pings there too, and their surface picks are dropped and bridged along track from
+   their neighbours. Otherwise every first pick stands: where the seabed lies at the surface
+   range, hardly any ping finds a seabed beyond it. The decision is local because a seabed with
+   relief can lie before the surface range in one stretch of a line and behind it in the next.
+   Where the line decides for the band, a surface pick within :func:`separation_m` of the seabed
+   the new picks find nearby (their running median over ``DECISION_PINGS`` pings, both sides) is
+   that seabed, lying at the surface range, and stands.
 
 Ping-to-ping continuity comes from the path tracker's dynamic programme (it runs on the whole
 line), and the port/starboard combination keeps the sides' agreement; both see the same surface
@@ -58,6 +68,16 @@ from sssbathy.sparse.seabed_path import first_recorded, persist_bins, ring_down_
 BLOCK_PINGS = 64
 MIN_AT_SURFACE = 10
 MIN_REPICKED_SHARE = 0.2
+# The stretch of a line (pings, centred on a ping) whose share of re-picks decides for the band there (step 5).
+DECISION_PINGS = 128
+# Over those pings, re-picks in at least this share of the at-surface first picks decide for the band
+# there: behind a bright band the seabed is found in few pings, where the seabed lies before the
+# surface range in none (benchmarks/surface_echo.py: at least 16 % along seed 5's 3 m / 4 m line at
+# strength 1, at most 3 % where seed 7's 2 m / 1.9 m line has the seabed before the surface range).
+MIN_NEARBY_SHARE = 0.05
+# How far after the first return the band's peak may lie in the at-surface pings' median (its onset
+# blurred by the waves and by the range smoothing).
+BAND_PEAK_M = 0.15
 # The seabed's onset beyond the band: the next persist_m at least this many times as bright as the persist_m before it.
 MIN_SEABED_RISE = 2.0
 
@@ -107,8 +127,21 @@ def tolerance_m(spacing_m: float) -> float:
     return max(3.0 * spacing_m, 0.3)
 
 
-def surface_profile(smooth: np.ndarray, water: np.ndarray, start: np.ndarray, rows: np.ndarray, onset_bins: int) -> np.ndarray:
-    """Band level (linear, above water) at ``u = -onset_bins ...`` samples from the surface range, non-increasing after its peak."""
+def separation_m(spacing_m: float) -> float:
+    """How far beyond a first pick a second echo in the same ping must start to be told apart from
+    it: 3 bins, at least 0.1 m. Less than :func:`tolerance_m`, which allows for the waves and the
+    recorded depth's error between pings: within one ping a seabed 0.1-0.3 m behind the band's
+    onset is resolved."""
+    return max(3.0 * spacing_m, 0.1)
+
+
+def surface_profile(smooth: np.ndarray, water: np.ndarray, start: np.ndarray, rows: np.ndarray, onset_bins: int,
+                    peak_end: int | None = None) -> np.ndarray:
+    """Band level (linear, above water) at ``u = -onset_bins ...`` samples from the surface range, non-increasing after its peak.
+
+    ``peak_end``: the profile index before which the peak lies (module docs, step 2); by default
+    the end of the onset window.
+    """
     n = smooth.shape[1]
     length = n - int(start[rows].min()) + onset_bins
     u = np.arange(length) - onset_bins
@@ -120,7 +153,8 @@ def surface_profile(smooth: np.ndarray, water: np.ndarray, start: np.ndarray, ro
         profile = np.nanmedian(values, axis=0)
     profile = np.nan_to_num(profile, nan=0.0)
     # The echo starts within the onset window (waves, depth error); after its peak it only fades.
-    peak = int(np.argmax(profile[: 2 * onset_bins + 1]))
+    end = 2 * onset_bins + 1 if peak_end is None else int(np.clip(peak_end, 1, 2 * onset_bins + 1))
+    peak = int(np.argmax(profile[:end]))
     fading = profile.copy()
     fading[peak:] = np.minimum.accumulate(profile[peak:])
     return np.maximum(_extrapolate_fading(profile, fading, peak, float(np.median(start[rows])) + 0.5 - onset_bins), 0.0)
@@ -150,10 +184,12 @@ def _extrapolate_fading(profile: np.ndarray, fading: np.ndarray, peak: int, firs
 
 
 def explain_surface(image: np.ndarray, ping_smoothed: np.ndarray, at_surface: np.ndarray, surface_bins: np.ndarray,
-                    onset_bins: int) -> np.ndarray:
+                    onset_bins: int, first_bins: np.ndarray, peak_bins: int) -> np.ndarray:
     """The image with the surface band divided out (module docs, steps 2-3); float64.
 
-    ``ping_smoothed``: the image as float64, running-mean smoothed over the tracker's pings.
+    ``ping_smoothed``: the image as float64, running-mean smoothed over the tracker's pings;
+    ``first_bins``: each ping's first pick, in bins; ``peak_bins``: how far after the at-surface
+    pings' median first pick the band's peak may lie.
     """
     pings, n = image.shape
     data = image.astype(np.float64)
@@ -173,6 +209,10 @@ def explain_surface(image: np.ndarray, ping_smoothed: np.ndarray, at_surface: np
     water = np.maximum(np.where(np.isfinite(water), water, fallback), floor)
     out = data.copy()
     everywhere = np.flatnonzero(at_surface)
+
+    def peak_end(rows: np.ndarray) -> int:
+        return onset_bins + int(np.median(first_bins[rows] - surface_bins[rows])) + peak_bins + 1
+
     line_profile = None
     for block in range(0, pings, BLOCK_PINGS):
         rows = np.arange(block, min(block + BLOCK_PINGS, pings))
@@ -180,10 +220,11 @@ def explain_surface(image: np.ndarray, ping_smoothed: np.ndarray, at_surface: np
         # few, on the whole line's (the surface is there in every ping, picked or not).
         near = everywhere[(everywhere >= block - BLOCK_PINGS) & (everywhere < block + 2 * BLOCK_PINGS)]
         if near.size >= 3:
-            profile = surface_profile(smooth, water, surface_bins, near, onset_bins)
+            profile = surface_profile(smooth, water, surface_bins, near, onset_bins, peak_end(near))
         else:
             if line_profile is None:
-                line_profile = surface_profile(smooth, water, surface_bins, everywhere[:: max(1, everywhere.size // 512)], onset_bins)
+                some = everywhere[:: max(1, everywhere.size // 512)]
+                line_profile = surface_profile(smooth, water, surface_bins, some, onset_bins, peak_end(some))
             profile = line_profile
         u = np.arange(profile.size) - onset_bins
         for k in rows:
@@ -208,21 +249,25 @@ class _SideReading:
         nothing = np.zeros(picks.size, dtype=bool)
         return cls(picks, picks, nothing, nothing, finding)
 
-    def resolved(self, band: bool) -> tuple[np.ndarray, SurfaceFinding]:
-        """The picks and the finding once the line has decided whether the band is the band."""
-        if not band:
+    def resolved(self, band: np.ndarray) -> tuple[np.ndarray, SurfaceFinding]:
+        """The picks and the finding once the line has decided, per ping, whether the band is the band."""
+        if not band.any():
             return self.picks, dataclasses.replace(self.finding, repicked=0, dropped=0)
+        rejected = self.rejected & band
         out = np.where(self.take, self.again, self.picks)
-        out = np.where(self.rejected, np.nan, out)
-        return out, dataclasses.replace(self.finding, dropped=int(self.rejected.sum()))
+        out = np.where(rejected, np.nan, out)
+        return out, dataclasses.replace(self.finding, dropped=int(rejected.sum()))
 
 
 def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.ndarray,
-                        pick: Callable[[np.ndarray, np.ndarray], np.ndarray], ping_smoothing: int, persist_m: float) -> _SideReading:
+                        pick: Callable[[np.ndarray, np.ndarray], np.ndarray], ping_smoothing: int, persist_m: float,
+                        resolution_m: float = 0.0) -> _SideReading:
     """One side read for the surface echo (module docs, steps 1-4); the line decides (step 5).
 
     ``surface_m``: the recorded sensor depth per ping (None or non-positive where unknown);
-    ``pick``: the tracker, (image, first sample per ping that may be seabed) -> slant range per ping.
+    ``pick``: the tracker, (image, first sample per ping that may be seabed) -> slant range per ping;
+    ``resolution_m``: how far apart two echoes in one ping must start for the tracker to tell them
+    apart, where that is more than :func:`separation_m` (the per-ping tracker's edge window).
     """
     pings = picks.size
     known = np.isfinite(surface_m) & (surface_m > 0) if surface_m is not None else np.zeros(pings, bool)
@@ -241,18 +286,19 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     onset = max(1, int(np.ceil(window / spacing)))
     ping_smoothed = running_mean(image.astype(np.float64), ping_smoothing, axis=0)
     # Where the first pick lies from the surface window on, what comes before it is water and the
-    # band, and a new pick counts only beyond the surface range plus the tolerance (below): up to
+    # band, and the seabed lies beyond the surface range plus the tolerance in most of them: up to
     # there the re-track sees no seabed, and its threshold is set from it (not where the seabed
     # came first).
     beyond_band = np.where(known & np.isfinite(picks) & (picks >= surface - window),
                            surface_bins + int(np.ceil(tolerance / spacing)), 0)
-    again = pick(explain_surface(image, ping_smoothed, at_surface, surface_bins, onset), beyond_band)
+    first_bin = _bins(picks, spacing_m)
+    peak_bins = int(np.ceil(max(3.0 * spacing, BAND_PEAK_M) / spacing))
+    again = pick(explain_surface(image, ping_smoothed, at_surface, surface_bins, onset, first_bin, peak_bins), beyond_band)
     # The seabed rises above the band where it starts: compare the original image after and before the new pick.
     level = _WindowMeans(np.log1p(ping_smoothed))
     persist = persist_bins(persist_m, spacing)
     new_bin = _bins(again, spacing_m)  # picks lie inside the ping
     after = level.after(new_bin, persist)
-    first_bin = _bins(picks, spacing_m)
     # The band just before the seabed: the far half of the stretch between the two picks (at most
     # persist_m), clear of the band's bright onset, which can be as bright as the seabed.
     valley_start = np.maximum(new_bin - persist, (first_bin + new_bin + 1) // 2)
@@ -260,15 +306,18 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     # Any first pick from the surface range on may be the band (the echo starts within the waves of
     # the recorded depth, and a pick can land inside the band), and so may a ping the first pass
     # left empty: the re-track, which no longer sees the band, decides where it finds a seabed that
-    # rises above the band. A first pick that agrees with it stands.
+    # rises above the band.
     candidate = known & (np.isnan(picks) | (picks >= surface - window))
     # The seabed rises above the band before it, and stays above it for as long as the band lasted:
     # beyond a seabed at the surface range, the re-track finds only the dim far range, where a
     # patch that rises above a shadow passes the first test but not the second.
     stays = level.after(new_bin, np.maximum(persist, new_bin - first_bin))
-    seabed = (np.isfinite(again) & (again > surface + tolerance) & (after > valley)
-              & (stays - valley > np.log(MIN_SEABED_RISE)))
-    take = candidate & seabed & ~(np.abs(picks - again) <= tolerance)
+    # Of two echoes in one ping, the one nearer the surface range is the band's onset: where the
+    # seabed comes first, the band's onset behind it is no seabed further out.
+    separation = max(separation_m(spacing), resolution_m)
+    seabed = (np.isfinite(again) & (again > np.fmax(surface, picks) + separation) & (after > valley)
+              & (stays - valley > np.log(MIN_SEABED_RISE)) & ~(np.abs(picks - surface) >= again - surface))
+    take = candidate & seabed
     # A surface pick that the re-track did not replace: dropped if the line decides for the band (step 5).
     rejected = candidate & ~take & (np.abs(picks - surface) <= window)
     return _SideReading(picks, again, take, rejected, SurfaceFinding(expected, count, pings, int(take.sum())))
@@ -276,23 +325,46 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
 
 def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surface_m: np.ndarray | None,
                                  spacing_m: np.ndarray, pick: Callable[[np.ndarray, np.ndarray], np.ndarray], ping_smoothing: int,
-                                 persist_m: float) -> tuple[dict[str, np.ndarray], dict[str, SurfaceFinding]]:
+                                 persist_m: float, resolution_m: float = 0.0) -> tuple[dict[str, np.ndarray], dict[str, SurfaceFinding]]:
     """Both sides' picks with the surface echo rejected, decided for the line (module docs, step 5).
 
     Both sides hear the same surface at the same range, so the decision uses the evidence of both:
     the new picks stand only where, over the line, they replace at least ``MIN_REPICKED_SHARE`` of
-    the first picks in the surface window. Where the seabed lies at the surface range, hardly any
-    ping finds a seabed beyond it, and every first pick stands.
+    the first picks in the surface window, and the surface picks that were not replaced are
+    dropped only where the new picks do so over the ``DECISION_PINGS`` pings around them, and not
+    where they lie at the seabed the new picks find nearby. Where the seabed lies at the surface
+    range, hardly any ping finds a seabed beyond it, and every first pick stands.
     """
-    readings = {side: reject_surface_echo(images[side], picks[side], surface_m, spacing_m, pick, ping_smoothing, persist_m)
+    readings = {side: reject_surface_echo(images[side], picks[side], surface_m, spacing_m, pick, ping_smoothing, persist_m, resolution_m)
                 for side in images}
     taken = sum(int(r.take.sum()) for r in readings.values())
     at_surface = taken + sum(int(r.rejected.sum()) for r in readings.values())
-    band = taken > 0 and taken >= MIN_REPICKED_SHARE * at_surface
+    band = np.zeros(next(iter(picks.values())).size, dtype=bool)  # per ping: whether the band was picked there
+    if taken > 0 and taken >= MIN_REPICKED_SHARE * at_surface:
+        window = np.ones(DECISION_PINGS)
+        taken_near = np.convolve(sum(r.take.astype(np.float64) for r in readings.values()), window, mode="same")
+        rejected_near = np.convolve(sum(r.rejected.astype(np.float64) for r in readings.values()), window, mode="same")
+        band = (taken_near > 0) & (taken_near >= MIN_NEARBY_SHARE * (taken_near + rejected_near))
+        readings = _kept_at_the_seabed_nearby(readings, float(np.median(spacing_m)))
     out, findings = {}, {}
     for side, reading in readings.items():
         out[side], findings[side] = reading.resolved(band)
     return out, findings
+
+
+def _kept_at_the_seabed_nearby(readings: dict[str, _SideReading], spacing: float) -> dict[str, _SideReading]:
+    """Each side's readings with the surface picks that lie within :func:`separation_m` of the
+    seabed found nearby (the running median of the new picks over ``DECISION_PINGS`` pings, both
+    sides) no longer rejected: they are the seabed itself, at the surface range."""
+    new = np.stack([np.where(r.take, r.again, np.nan) for r in readings.values()])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # pings with no new pick on either side
+        per_ping = np.nanmean(new, axis=0)
+        half = DECISION_PINGS // 2
+        padded = np.concatenate([np.full(half, np.nan), per_ping, np.full(half, np.nan)])
+        nearby = np.nanmedian(np.lib.stride_tricks.sliding_window_view(padded, 2 * half + 1), axis=1)
+    return {side: dataclasses.replace(r, rejected=r.rejected & ~(np.abs(r.picks - nearby) <= separation_m(spacing)))
+            for side, r in readings.items()}
 
 
 def _bins(range_m: np.ndarray, spacing_m: np.ndarray) -> np.ndarray:

@@ -11,19 +11,19 @@ from sssbathy.formats.npz import load_swath
 from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import load_truth, simulate_survey
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
-from sssbathy.sparse.surface_echo import MIN_AT_SURFACE, SurfaceFinding
+from sssbathy.sparse.surface_echo import MIN_AT_SURFACE, SurfaceFinding, _kept_at_the_seabed_nearby, _SideReading
 from sssbathy.formats import read_swath
 
 
-def _towed_line(tmp: Path, sonar_depth: float, altitude: float, surface_echo: float = 0.5):
+def _towed_line(tmp: Path, sonar_depth: float, altitude: float, surface_echo: float = 0.5, seed: int = 5):
     """One 60 m line of a towed sonar over a flat-ish seabed, as in benchmarks/surface_echo.py."""
     water = sonar_depth + altitude
     settings, _ = resolve_settings("tiny", dict(
         lines=1, crossing_lines=0, platform="towed", tow_depth_m=sonar_depth, tow_min_altitude_m=0.5,
         min_depth_m=water - 0.5, max_depth_m=water + 0.5, boulders_per_ha=30.0, range_m=30.0, samples=1024,
         beam_tilt_deg=30.0, beam_width_deg=60.0, surface_echo=surface_echo, sea_state=2.0, multipath=0.15,
-        near_blanking_m=0.5), 5)
-    survey = simulate_survey(settings, tmp, 5)
+        near_blanking_m=0.5), seed)
+    survey = simulate_survey(settings, tmp, seed)
     swath, truth = load_swath(survey.lines_npz[0]), load_truth(survey.truth[0])
     return swath, truth["nadir_depth_m"] - swath.sensor_depth_m
 
@@ -125,6 +125,28 @@ def test_seabed_at_the_surface_range_keeps_its_picks(tmp_path: Path) -> None:
     assert median < 0.05 and off < 0.01
 
 
+def test_seabed_a_few_decimetres_behind_the_surface_echo_is_found(tmp_path: Path) -> None:
+    # Sonar 2 m deep, 2.24-2.38 m above the seabed: the seabed starts 0.2-0.4 m into the band, and
+    # brighter than the band it was taken for the band's peak and divided out with it, leaving the
+    # band's onset (measured: 0.273 m at 0b0e670, before the peak was bounded; 0.017 m and 0.0 % now).
+    swath, true_altitude = _towed_line(tmp_path, 2.0, 2.3)
+    assert np.percentile(true_altitude - swath.sensor_depth_m, 5) > 0.2
+    median, off = _errors(swath, true_altitude)
+    assert median < 0.08 and off <= 0.01
+
+
+def test_the_band_is_decided_where_the_seabed_lies_behind_it(tmp_path: Path) -> None:
+    # Sonar 2 m deep over a seabed 1.7-2.3 m below it (seed 7): the seabed lies before the surface
+    # range for most of the line and behind it at one end. The re-picks there decide for the band
+    # only around them; decided for the whole line, the seabed's own first picks elsewhere were
+    # dropped as the band (measured in a trial: 70 % of pings untracked; 0.047 m and 0.0 % now).
+    swath, true_altitude = _towed_line(tmp_path, 2.0, 2.0, seed=7)
+    track = track_bottom(swath)
+    assert any(finding.rejected for finding in track.surface.values())
+    median, off = _errors(swath, true_altitude)
+    assert median < 0.08 and off <= 0.01
+
+
 def test_surface_echo_off_the_recorded_depth_is_still_found(before) -> None:
     # The echo starts up to half a metre from the recorded depth (a swell, a depth sensor mounted
     # above the transducer): recorded 0.4 m too deep here.
@@ -168,3 +190,24 @@ def test_dropped_surface_picks_at_the_line_ends_take_the_nearest_pick() -> None:
     partly = dropped.copy()
     partly[0] = False  # a ping with no pick at all, not a surface pick
     assert np.isnan(_hold_dropped_ends(values, partly, max_gap=5)[:3]).all()
+
+
+def test_surface_picks_at_the_seabed_found_nearby_are_kept() -> None:
+    # Port: the band's onset picked at 2.05 m everywhere, the seabed found beyond it at 2.35 m in
+    # pings 0-149. Starboard: its first picks in pings 100-149 are the seabed itself (2.30 m), not
+    # replaced; the others are the band's onset.
+    pings = 300
+    port_take = np.arange(pings) < 150
+    port_again = np.where(port_take, 2.35, np.nan)
+    finding = SurfaceFinding((2.0, 2.0), pings, pings, int(port_take.sum()))
+    port = _SideReading(np.full(pings, 2.05), port_again, port_take, ~port_take, finding)
+    starboard_picks = np.full(pings, 2.05)
+    starboard_picks[100:150] = 2.30
+    starboard = _SideReading(starboard_picks, np.full(pings, np.nan), np.zeros(pings, bool), np.ones(pings, bool), finding)
+    kept = _kept_at_the_seabed_nearby({"port": port, "starboard": starboard}, spacing=0.03)
+    # Within 0.1 m of the seabed found within 64 pings: the seabed itself, no longer rejected.
+    assert not kept["starboard"].rejected[100:150].any()
+    # The band's onset, 0.3 m before it, and pings with no seabed found nearby stay rejected.
+    assert kept["starboard"].rejected[:100].all() and kept["starboard"].rejected[150:].all()
+    np.testing.assert_array_equal(kept["port"].rejected, port.rejected)
+    np.testing.assert_array_equal(kept["port"].take, port.take)
