@@ -60,6 +60,21 @@ def normalize(image: np.ndarray) -> np.ndarray:
     return np.clip(ratio, -CLIP, CLIP).astype(np.float32)
 
 
+def running_statistic(values: np.ndarray, width: int, func) -> np.ndarray:
+    """Centred running statistic of a 1-D series over ``width`` samples: ``func`` is a nan-aware
+    reduction taking ``axis`` (``np.nanmedian``, ``np.nanmean``); NaN where a window holds no value.
+
+    The series is padded with NaN, so at the ends the statistic uses only the samples that exist
+    (edge padding would let one bad first sample fill half the window).
+    """
+    half = width // 2
+    padded = np.pad(values.astype(np.float64), half, mode="constant", constant_values=np.nan)
+    windows = np.lib.stride_tricks.sliding_window_view(padded, width)
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN windows
+        return func(windows, axis=1)
+
+
 def running_mean(image: np.ndarray, width: int, axis: int) -> np.ndarray:
     """Centred running mean of ``width`` samples along ``axis`` (edges padded with their value)."""
     if width <= 1:

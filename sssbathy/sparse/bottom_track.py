@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sssbathy.intensity import running_statistic
 from sssbathy.interpolation import bridge_gaps
 from sssbathy.sparse.seabed_path import (first_recorded, follow_first_return, range_smoothing_samples, ring_down_end,
                                          smoothed_log)
@@ -89,21 +90,6 @@ class BottomTrack:
     port_pick_m: np.ndarray
     starboard_pick_m: np.ndarray
     surface: dict[str, SurfaceFinding] = field(default_factory=dict)
-
-
-def _running(values: np.ndarray, width: int, func) -> np.ndarray:
-    """Running statistic (nan-aware) over ``width`` pings, centred."""
-    half = width // 2
-    # NaN padding: at the ends the statistic uses only the pings that exist (edge padding would
-    # let one bad first ping fill half the window).
-    padded = np.pad(values.astype(np.float64), half, mode="constant", constant_values=np.nan)
-    windows = np.lib.stride_tricks.sliding_window_view(padded, width)
-    with np.errstate(all="ignore"):
-        import warnings
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            return func(windows, axis=1)
 
 
 def pick_side(image: np.ndarray, spacing_m: np.ndarray, settings: TrackerSettings,
@@ -182,9 +168,9 @@ def _pick_side_per_ping(image: np.ndarray, spacing_m: np.ndarray, settings: Trac
 
 def _clean(picks: np.ndarray, spacing: np.ndarray, s: TrackerSettings) -> tuple[np.ndarray, np.ndarray]:
     """Reject picks far from the along-track running median; return cleaned picks and the local MAD."""
-    median = _running(picks, s.median_pings, np.nanmedian)
+    median = running_statistic(picks, s.median_pings, np.nanmedian)
     residual = picks - median
-    mad = _running(np.abs(residual), s.median_pings * 3, np.nanmedian)
+    mad = running_statistic(np.abs(residual), s.median_pings * 3, np.nanmedian)
     # Only gross outliers are rejected: beyond 3 robust sigmas, and never within 3 range bins or
     # 3 % of the range (a running median lags a steep but real change, e.g. while diving).
     limit = np.maximum(3.0 * 1.4826 * mad, np.maximum(3.0 * spacing, 0.03 * np.abs(median)))
@@ -228,7 +214,7 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
     combined = np.where(np.isfinite(port) & np.isfinite(starboard), 0.5 * (port + starboard), np.fmin(port, starboard))
     combined, mad = _clean(combined, spacing, s)
     filled = _hold_dropped_ends(bridge_gaps(combined, s.max_gap_pings), dropped, s.max_gap_pings)
-    first_return = np.where(np.isfinite(filled), _running(filled, 5, np.nanmedian), np.nan)
+    first_return = np.where(np.isfinite(filled), running_statistic(filled, 5, np.nanmedian), np.nan)
     altitude = first_return * np.cos(np.radians(swath.pitch_deg)) * np.sin(np.radians(beam_edge_depression_deg))
     disagreement = np.abs(port - starboard) / 2.0
     sigma = np.sqrt(spacing**2 + np.nan_to_num(disagreement) ** 2 + np.nan_to_num(mad) ** 2)

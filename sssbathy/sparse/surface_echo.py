@@ -62,7 +62,7 @@ from typing import Callable
 
 import numpy as np
 
-from sssbathy.intensity import running_mean
+from sssbathy.intensity import running_mean, running_statistic
 from sssbathy.sparse.seabed_path import first_recorded, persist_bins, ring_down_end
 
 BLOCK_PINGS = 64
@@ -285,12 +285,15 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     surface_bins = _bins(np.where(known, surface_m, 0.0), spacing_m)
     onset = max(1, int(np.ceil(window / spacing)))
     ping_smoothed = running_mean(image.astype(np.float64), ping_smoothing, axis=0)
-    # Where the first pick lies from the surface window on, what comes before it is water and the
-    # band, and the seabed lies beyond the surface range plus the tolerance in most of them: up to
-    # there the re-track sees no seabed, and its threshold is set from it (not where the seabed
-    # came first).
-    beyond_band = np.where(known & np.isfinite(picks) & (picks >= surface - window),
-                           surface_bins + int(np.ceil(tolerance / spacing)), 0)
+    # Any first pick from the surface range on may be the band (the echo starts within the waves of
+    # the recorded depth, and a pick can land inside the band), and so may a ping the first pass
+    # left empty: the re-track, which no longer sees the band, decides where it finds a seabed that
+    # rises above the band.
+    candidate = known & (np.isnan(picks) | (picks >= surface - window))
+    # Where such a first pick was made, what comes before it is water and the band, and the seabed
+    # lies beyond the surface range plus the tolerance in most of them: up to there the re-track
+    # sees no seabed, and its threshold is set from it (not where the seabed came first).
+    beyond_band = np.where(candidate & np.isfinite(picks), surface_bins + int(np.ceil(tolerance / spacing)), 0)
     first_bin = _bins(picks, spacing_m)
     peak_bins = int(np.ceil(max(3.0 * spacing, BAND_PEAK_M) / spacing))
     again = pick(explain_surface(image, ping_smoothed, at_surface, surface_bins, onset, first_bin, peak_bins), beyond_band)
@@ -303,11 +306,6 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     # persist_m), clear of the band's bright onset, which can be as bright as the seabed.
     valley_start = np.maximum(new_bin - persist, (first_bin + new_bin + 1) // 2)
     valley = level.mean(np.minimum(valley_start, new_bin - 1), new_bin)
-    # Any first pick from the surface range on may be the band (the echo starts within the waves of
-    # the recorded depth, and a pick can land inside the band), and so may a ping the first pass
-    # left empty: the re-track, which no longer sees the band, decides where it finds a seabed that
-    # rises above the band.
-    candidate = known & (np.isnan(picks) | (picks >= surface - window))
     # The seabed rises above the band before it, and stays above it for as long as the band lasted:
     # beyond a seabed at the surface range, the re-track finds only the dim far range, where a
     # patch that rises above a shadow passes the first test but not the second.
@@ -360,9 +358,7 @@ def _kept_at_the_seabed_nearby(readings: dict[str, _SideReading], spacing: float
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # pings with no new pick on either side
         per_ping = np.nanmean(new, axis=0)
-        half = DECISION_PINGS // 2
-        padded = np.concatenate([np.full(half, np.nan), per_ping, np.full(half, np.nan)])
-        nearby = np.nanmedian(np.lib.stride_tricks.sliding_window_view(padded, 2 * half + 1), axis=1)
+    nearby = running_statistic(per_ping, 2 * (DECISION_PINGS // 2) + 1, np.nanmedian)  # odd: centred
     return {side: dataclasses.replace(r, rejected=r.rejected & ~(np.abs(r.picks - nearby) <= separation_m(spacing)))
             for side, r in readings.items()}
 
