@@ -16,8 +16,9 @@ side (:mod:`sssbathy.sparse.seabed_path`). Then, for both methods:
 3. where the recorded sensor depth puts the sea-surface echo in front of the seabed and the
    tracker took it, the surface band is divided out and the side re-tracked
    (:mod:`sssbathy.sparse.surface_echo`; ``surface_echo=False`` turns this off);
-4. the port and starboard picks are combined (their mean where both have one, otherwise the
-   one there is), then along track a running median
+4. the port and starboard picks are combined (their mean where both have one, but the one alone
+   where the other lies far from the pings around it where they agree, :func:`combined_sides`;
+   where one side failed, the other), then along track a running median
    rejects gross outliers (beyond 3 robust sigmas, 3 bins and 3 % of the range), short gaps are interpolated (at the
    line's ends, pings whose surface picks were dropped take the nearest pick) and a short running median smooths
    the result.
@@ -208,11 +209,7 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
     port_raw, starboard_raw = raw["port"], raw["starboard"]
     port, port_mad = _clean(port_raw, spacing, s)
     starboard, starboard_mad = _clean(starboard_raw, spacing, s)
-    # Where both sides have a pick use their mean (the first return is the same nadir seabed seen
-    # from both sides); where one side failed, the other. Taking the nearer where they disagree
-    # by more than 0.3 m was tried and made more pings worse than better (docs/lab.md).
-    combined = np.where(np.isfinite(port) & np.isfinite(starboard), 0.5 * (port + starboard), np.fmin(port, starboard))
-    combined, mad = _clean(combined, spacing, s)
+    combined, mad = _clean(combined_sides(port, starboard, spacing, s.median_pings), spacing, s)
     filled = _hold_dropped_ends(bridge_gaps(combined, s.max_gap_pings), dropped, s.max_gap_pings)
     first_return = np.where(np.isfinite(filled), running_statistic(filled, 5, np.nanmedian), np.nan)
     altitude = first_return * np.cos(np.radians(swath.pitch_deg)) * np.sin(np.radians(beam_edge_depression_deg))
@@ -220,6 +217,38 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
     sigma = np.sqrt(spacing**2 + np.nan_to_num(disagreement) ** 2 + np.nan_to_num(mad) ** 2)
     sigma = np.where(np.isfinite(altitude), sigma, np.nan)
     return BottomTrack(altitude, sigma, first_return, port_raw, starboard_raw, surface)
+
+
+ASTRAY = 3.0
+"""How many times the sides' agreement limit a side's pick must lie from the agreeing pings around
+it to be left out of the combination (:func:`combined_sides`)."""
+
+
+def combined_sides(port: np.ndarray, starboard: np.ndarray, spacing_m: np.ndarray, median_pings: int) -> np.ndarray:
+    """One first-return range per ping from both sides' cleaned picks.
+
+    Where both sides have a pick, their mean: the first return is the same nadir seabed seen from
+    both sides, and across a slope the mean of the two nearest points is nearer the nadir than
+    either. Where one side lies within the agreement limit (3 bins, 0.3 m and 3 % of the range) of
+    the running median of the agreeing pings around it (over ``3 * median_pings``) and the other
+    more than :data:`ASTRAY` times that from it, the other is astray (a short excursion into a
+    surface band or the water column) and the first stands alone. Where one side failed, the
+    other. Taking the nearer of the two whenever they disagree by more than 0.3 m, or the one
+    nearer the agreeing pings, made more pings worse than better (docs/lab.md).
+    """
+    both = np.isfinite(port) & np.isfinite(starboard)
+    mean = 0.5 * (port + starboard)
+    limit = np.maximum(np.maximum(3.0 * spacing_m, 0.3), 0.03 * np.abs(mean))
+    agree = both & (np.abs(port - starboard) <= limit)
+    reference = running_statistic(np.where(agree, mean, np.nan), 3 * median_pings, np.nanmedian)
+    with np.errstate(invalid="ignore"):
+        port_off, starboard_off = np.abs(port - reference), np.abs(starboard - reference)
+    # Astray: three times as far from the agreeing pings as the sides may differ (a ridge or a
+    # boulder on one side moves its first return less than that, and the mean stays).
+    port_only = (port_off <= limit) & (starboard_off > ASTRAY * limit)
+    starboard_only = (starboard_off <= limit) & (port_off > ASTRAY * limit)
+    resolved = np.where(port_only, port, np.where(starboard_only, starboard, mean))
+    return np.where(both, resolved, np.fmin(port, starboard))
 
 
 def _hold_dropped_ends(values: np.ndarray, dropped: np.ndarray, max_gap: int) -> np.ndarray:

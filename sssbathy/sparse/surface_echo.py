@@ -10,8 +10,10 @@ matter.
 Both trackers are therefore run twice at most, per side:
 
 1. as usual; the pings whose first return lies within ``surface_window_m`` (0.5 m) of the
-   recorded sensor depth are *at the surface*. Fewer than ``MIN_AT_SURFACE`` of them: nothing is
-   changed (the surface echo, if any, comes after the seabed or is too weak to be picked).
+   recorded sensor depth are *at the surface*. Fewer than ``MIN_AT_SURFACE`` of them, or fewer
+   than ``MIN_AT_SURFACE_SHARE`` of both sides' pings over the line: nothing is changed (the
+   surface echo, if any, comes after the seabed or is too weak to be picked; a few picks there
+   are the tracker's strays in the water column, which a band, being in every ping, is not).
 2. The surface band is measured where it was picked: per block of ``BLOCK_PINGS`` pings, the
    median over the at-surface pings of the intensity at ``u`` samples after each ping's surface
    range, less that ping's water level. The surface echo only fades once it has started, so the
@@ -45,7 +47,9 @@ Both trackers are therefore run twice at most, per side:
    relief can lie before the surface range in one stretch of a line and behind it in the next.
    Where the line decides for the band, a surface pick within :func:`separation_m` of the seabed
    the new picks find nearby (their running median over ``DECISION_PINGS`` pings, both sides) is
-   that seabed, lying at the surface range, and stands.
+   that seabed, lying at the surface range, and stands; so does one within :func:`tolerance_m` of
+   it and beyond the other side's surface pick in the same ping by :func:`separation_m` (the nearer
+   of the two is the band's onset, brought nearer than the recorded depth by a wave trough).
 
 Ping-to-ping continuity comes from the path tracker's dynamic programme (it runs on the whole
 line), and the port/starboard combination keeps the sides' agreement; both see the same surface
@@ -67,6 +71,12 @@ from sssbathy.sparse.seabed_path import first_recorded, persist_bins, ring_down_
 
 BLOCK_PINGS = 64
 MIN_AT_SURFACE = 10
+# A surface echo that fools the tracker does so in a stretch of pings (the band is in every ping);
+# first returns at the surface range in fewer than this share of both sides' pings are strays (noise
+# picks in the water column of a sonar near the surface), and the line is left as it is
+# (benchmarks/surface_echo.py: at least 5.6 % where the re-track found the seabed behind a band;
+# benchmarks/first_return_check.py: at most 1.9 % on lines with no surface echo, sonar 0.5 m deep).
+MIN_AT_SURFACE_SHARE = 0.03
 MIN_REPICKED_SHARE = 0.2
 # The stretch of a line (pings, centred on a ping) whose share of re-picks decides for the band there (step 5).
 DECISION_PINGS = 128
@@ -91,6 +101,8 @@ class SurfaceFinding:
     pings: int
     repicked: int
     dropped: int = 0
+    # First returns at the surface range in too few of the line's pings (both sides) to be a band.
+    strays: bool = False
 
     @property
     def rejected(self) -> bool:
@@ -105,6 +117,9 @@ class SurfaceFinding:
         where = f"surface echo expected at {lo:.2f}-{hi:.2f} m"
         if self.at_surface < MIN_AT_SURFACE:
             return f"{where}; not where the seabed was picked ({self.at_surface} of {self.pings} pings)"
+        if self.strays:
+            return (f"{where}; first return there in {self.at_surface} of {self.pings} pings, kept: too few on the line "
+                    f"for a band (under {MIN_AT_SURFACE_SHARE:.0%} of both sides' pings), stray picks")
         if not self.rejected:
             return (f"{where}; first return there in {self.at_surface} of {self.pings} pings, kept: "
                     "no seabed rise beyond it (seabed at the surface range, or no brighter echo)")
@@ -261,16 +276,18 @@ class _SideReading:
 
 def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.ndarray,
                         pick: Callable[[np.ndarray, np.ndarray], np.ndarray], ping_smoothing: int, persist_m: float,
-                        resolution_m: float = 0.0) -> _SideReading:
+                        resolution_m: float = 0.0, strays: bool = False) -> _SideReading:
     """One side read for the surface echo (module docs, steps 1-4); the line decides (step 5).
 
     ``surface_m``: the recorded sensor depth per ping (None or non-positive where unknown);
     ``pick``: the tracker, (image, first sample per ping that may be seabed) -> slant range per ping;
     ``resolution_m``: how far apart two echoes in one ping must start for the tracker to tell them
-    apart, where that is more than :func:`separation_m` (the per-ping tracker's edge window).
+    apart, where that is more than :func:`separation_m` (the per-ping tracker's edge window);
+    ``strays``: the line's first returns at the surface range are too few for a band (step 1), and
+    the side is left as it is.
     """
     pings = picks.size
-    known = np.isfinite(surface_m) & (surface_m > 0) if surface_m is not None else np.zeros(pings, bool)
+    known = _known(surface_m, pings)
     if not known.any():
         return _SideReading.unchanged(picks, SurfaceFinding(None, 0, pings, 0))
     expected = (float(np.min(surface_m[known])), float(np.max(surface_m[known])))
@@ -278,10 +295,11 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     tolerance = tolerance_m(spacing)
     window = surface_window_m(spacing)
     surface = np.where(known, surface_m, np.nan)
-    at_surface = known & np.isfinite(picks) & (np.abs(picks - surface) <= window)
+    at_surface = _at_surface(picks, surface_m, spacing_m)
     count = int(at_surface.sum())
-    if count < MIN_AT_SURFACE:
-        return _SideReading.unchanged(picks, SurfaceFinding(expected, count, pings, 0))
+    if count < MIN_AT_SURFACE or strays:
+        finding = SurfaceFinding(expected, count, pings, 0, strays=strays and count >= MIN_AT_SURFACE)
+        return _SideReading.unchanged(picks, finding)
     surface_bins = _bins(np.where(known, surface_m, 0.0), spacing_m)
     onset = max(1, int(np.ceil(window / spacing)))
     ping_smoothed = running_mean(image.astype(np.float64), ping_smoothing, axis=0)
@@ -333,8 +351,10 @@ def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str,
     where they lie at the seabed the new picks find nearby. Where the seabed lies at the surface
     range, hardly any ping finds a seabed beyond it, and every first pick stands.
     """
-    readings = {side: reject_surface_echo(images[side], picks[side], surface_m, spacing_m, pick, ping_smoothing, persist_m, resolution_m)
-                for side in images}
+    at_surface = sum(int(_at_surface(picks[side], surface_m, spacing_m).sum()) for side in images)
+    strays = at_surface < MIN_AT_SURFACE_SHARE * sum(picks[side].size for side in images)
+    readings = {side: reject_surface_echo(images[side], picks[side], surface_m, spacing_m, pick, ping_smoothing, persist_m,
+                                          resolution_m, strays) for side in images}
     taken = sum(int(r.take.sum()) for r in readings.values())
     at_surface = taken + sum(int(r.rejected.sum()) for r in readings.values())
     band = np.zeros(next(iter(picks.values())).size, dtype=bool)  # per ping: whether the band was picked there
@@ -343,24 +363,58 @@ def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str,
         taken_near = np.convolve(sum(r.take.astype(np.float64) for r in readings.values()), window, mode="same")
         rejected_near = np.convolve(sum(r.rejected.astype(np.float64) for r in readings.values()), window, mode="same")
         band = (taken_near > 0) & (taken_near >= MIN_NEARBY_SHARE * (taken_near + rejected_near))
-        readings = _kept_at_the_seabed_nearby(readings, float(np.median(spacing_m)))
+        readings = _kept_at_the_seabed(readings, surface_m, spacing_m, resolution_m)
     out, findings = {}, {}
     for side, reading in readings.items():
         out[side], findings[side] = reading.resolved(band)
     return out, findings
 
 
-def _kept_at_the_seabed_nearby(readings: dict[str, _SideReading], spacing: float) -> dict[str, _SideReading]:
-    """Each side's readings with the surface picks that lie within :func:`separation_m` of the
-    seabed found nearby (the running median of the new picks over ``DECISION_PINGS`` pings, both
-    sides) no longer rejected: they are the seabed itself, at the surface range."""
+def _known(surface_m: np.ndarray | None, pings: int) -> np.ndarray:
+    """Pings whose sensor depth is recorded (positive)."""
+    return np.isfinite(surface_m) & (surface_m > 0) if surface_m is not None else np.zeros(pings, bool)
+
+
+def _at_surface(picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.ndarray) -> np.ndarray:
+    """Pings whose first pick lies within :func:`surface_window_m` of the recorded surface range (step 1)."""
+    known = _known(surface_m, picks.size)
+    if not known.any():
+        return known
+    surface = np.where(known, surface_m, np.nan)
+    return known & np.isfinite(picks) & (np.abs(picks - surface) <= surface_window_m(float(np.median(spacing_m))))
+
+
+def _kept_at_the_seabed(readings: dict[str, _SideReading], surface_m: np.ndarray | None, spacing_m: np.ndarray,
+                        resolution_m: float = 0.0) -> dict[str, _SideReading]:
+    """Each side's readings with the surface picks that are the seabed itself, lying at the surface
+    range, no longer rejected (module docs, step 5).
+
+    The seabed found nearby is the running median of the new picks over ``DECISION_PINGS`` pings,
+    both sides. A surface pick stands where it lies within :func:`separation_m` of it, or within
+    :func:`tolerance_m` of it and beyond the other side's surface pick in the same ping by
+    :func:`separation_m` (or the tracker's ``resolution_m``): both sides hear the same surface at
+    the same range, so of two first returns in the surface window that one ping's sides put apart,
+    the nearer is the band's onset (a wave trough over the sonar brings it nearer than the recorded
+    depth says) and the further, where the seabed lies, the seabed.
+    """
+    spacing = float(np.median(spacing_m))
     new = np.stack([np.where(r.take, r.again, np.nan) for r in readings.values()])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # pings with no new pick on either side
         per_ping = np.nanmean(new, axis=0)
     nearby = running_statistic(per_ping, 2 * (DECISION_PINGS // 2) + 1, np.nanmedian)  # odd: centred
-    return {side: dataclasses.replace(r, rejected=r.rejected & ~(np.abs(r.picks - nearby) <= separation_m(spacing)))
-            for side, r in readings.items()}
+    at_surface = {side: _at_surface(r.picks, surface_m, spacing_m) for side, r in readings.items()}
+    apart = max(separation_m(spacing), resolution_m)
+    out = {}
+    for side, reading in readings.items():
+        others = [np.where(at_surface[o], readings[o].picks, np.nan) for o in readings if o != side]
+        nearest_other = np.fmin.reduce(others) if others else np.full(reading.picks.size, np.nan)
+        with np.errstate(invalid="ignore"):
+            seabed = np.abs(reading.picks - nearby) <= separation_m(spacing)
+            behind = (at_surface[side] & (reading.picks >= nearest_other + apart)
+                      & (np.abs(reading.picks - nearby) <= tolerance_m(spacing)))
+        out[side] = dataclasses.replace(reading, rejected=reading.rejected & ~(seabed | behind))
+    return out
 
 
 def _bins(range_m: np.ndarray, spacing_m: np.ndarray) -> np.ndarray:

@@ -107,7 +107,9 @@ def test_on_a_simulated_survey_with_strong_noise(tmp_path: Path) -> None:
     path, ping = (np.abs(np.concatenate(errors[m])) for m in ("path", "ping"))
     assert np.isfinite(path).mean() > 0.99
     assert np.nanmedian(path) < 0.10 and np.nanpercentile(path, 95) < 0.5
-    assert np.nanmedian(ping) > 1.0  # the per-ping detector fails here (docs/sparse.md)
+    # The per-ping detector fails grossly in a share of the pings here (docs/sparse.md; measured:
+    # median 0.127 m, 95 % 6.6 m).
+    assert np.nanpercentile(ping, 95) > 2.0 > 4 * np.nanpercentile(path, 95)
 
 
 def test_unknown_method_is_refused() -> None:

@@ -11,7 +11,8 @@ from sssbathy.formats.npz import load_swath
 from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import load_truth, simulate_survey
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
-from sssbathy.sparse.surface_echo import MIN_AT_SURFACE, SurfaceFinding, _kept_at_the_seabed_nearby, _SideReading
+from sssbathy.sparse.surface_echo import (MIN_AT_SURFACE, SurfaceFinding, _kept_at_the_seabed, _SideReading,
+                                          reject_surface_echo_on_sides)
 from sssbathy.formats import read_swath
 
 
@@ -204,10 +205,82 @@ def test_surface_picks_at_the_seabed_found_nearby_are_kept() -> None:
     starboard_picks = np.full(pings, 2.05)
     starboard_picks[100:150] = 2.30
     starboard = _SideReading(starboard_picks, np.full(pings, np.nan), np.zeros(pings, bool), np.ones(pings, bool), finding)
-    kept = _kept_at_the_seabed_nearby({"port": port, "starboard": starboard}, spacing=0.03)
+    kept = _kept_at_the_seabed({"port": port, "starboard": starboard}, np.full(pings, 2.0), np.full(pings, 0.03))
     # Within 0.1 m of the seabed found within 64 pings: the seabed itself, no longer rejected.
     assert not kept["starboard"].rejected[100:150].any()
     # The band's onset, 0.3 m before it, and pings with no seabed found nearby stay rejected.
     assert kept["starboard"].rejected[:100].all() and kept["starboard"].rejected[150:].all()
     np.testing.assert_array_equal(kept["port"].rejected, port.rejected)
     np.testing.assert_array_equal(kept["port"].take, port.take)
+
+
+def test_a_seabed_at_the_surface_range_under_waves_stands_where_one_side_picks_the_trough() -> None:
+    # Both sides' first picks lie in the surface window; port's re-track found the seabed at 2.2 m
+    # in pings 0-49 and nowhere else, starboard's nowhere. Port picks 1.77 m (a trough over the
+    # sonar brings the surface nearer than its 2.0 m depth), starboard 2.05 m: of the two echoes
+    # the ping's sides put apart, the nearer is the band's onset and the further, within 0.3 m of
+    # the seabed found nearby, the seabed, which stands. Far from any new pick, or with the two
+    # sides closer than the tracker tells apart, they stay rejected.
+    pings = 300
+    finding = SurfaceFinding((2.0, 2.0), pings, pings, 50)
+    took = np.arange(pings) < 50
+
+    def reading(pick: float, take: np.ndarray) -> _SideReading:
+        return _SideReading(np.full(pings, pick), np.where(take, 2.2, np.nan), take, ~take, finding)
+
+    surface, spacing = np.full(pings, 2.0), np.full(pings, 0.03)
+    nowhere = np.zeros(pings, bool)
+
+    def kept(port: float, starboard: float, resolution: float = 0.0, seabed_m: float = 2.2) -> dict[str, _SideReading]:
+        port_reading = reading(port, took)
+        port_reading = _SideReading(port_reading.picks, np.where(took, seabed_m, np.nan), took, ~took, finding)
+        return _kept_at_the_seabed({"port": port_reading, "starboard": reading(starboard, nowhere)}, surface, spacing,
+                                   resolution)
+
+    trough = kept(1.77, 2.05)
+    assert trough["port"].rejected[50:].all()
+    assert not trough["starboard"].rejected[:100].any()  # within 64 pings of the new picks
+    assert trough["starboard"].rejected[200:].all()  # no seabed found nearby
+    assert kept(2.0, 2.05)["starboard"].rejected.all()  # closer than 0.1 m: both the band's onset
+    assert kept(1.77, 2.05, resolution=0.3)["starboard"].rejected.all()  # the per-ping tracker's 0.3 m edge window
+    # A band in front of a seabed 1 m behind it: the two sides' onsets apart, but far from the seabed.
+    assert kept(1.0, 1.15, seabed_m=2.1)["starboard"].rejected.all()
+
+
+def test_seabed_at_the_surface_range_under_waves_is_tracked(tmp_path: Path) -> None:
+    # Sonar 2 m deep, 1.96-2.35 m above the seabed (seed 9): port picks a trough of the surface at
+    # 1.77 m for a stretch where starboard has the seabed at 2.0-2.1 m, and that stretch was
+    # decided for the band and both dropped (measured at f63bd9b: 0.086 m, 5.5 % off; 0.077 m and
+    # 0.0 % now).
+    swath, true_altitude = _towed_line(tmp_path, 2.0, 2.0, seed=9)
+    median, off = _errors(swath, true_altitude)
+    assert median < 0.1 and off <= 0.01
+
+
+def test_stray_picks_at_the_surface_range_are_no_band() -> None:
+    # A sonar 0.5 m below the surface over a seabed at 10 m (dark) rising to a bright echo at 12 m.
+    # The first picks are at 10 m but for a few strays in the water column at the surface range;
+    # the re-track would pick 12 m. Under 3 % of both sides' pings at the surface: a line without
+    # a surface echo, left as it is. The same picks with a fifth of them at the surface are checked.
+    pings, n, spacing = 1000, 400, 0.05
+    image = np.ones((pings, n), dtype=np.float32)
+    image[:, int(12.0 / spacing):] = 100.0
+    spacing_m, surface_m = np.full(pings, spacing), np.full(pings, 0.5)
+
+    def retrack(explained: np.ndarray, no_seabed_end: np.ndarray) -> np.ndarray:
+        return np.full(explained.shape[0], 12.0 + spacing / 2)
+
+    def checked(share: float):
+        port = np.full(pings, 10.0)
+        port[: int(share * 2 * pings)] = 0.5
+        picks = {"port": port, "starboard": np.full(pings, 10.0)}
+        return reject_surface_echo_on_sides({"port": image, "starboard": image}, picks, surface_m, spacing_m, retrack,
+                                            ping_smoothing=1, persist_m=0.3)
+
+    out, findings = checked(0.02)
+    np.testing.assert_array_equal(out["port"][40:], 10.0)
+    assert findings["port"].strays and not findings["port"].rejected
+    assert "stray" in findings["port"].describe()
+    out, findings = checked(0.2)
+    assert findings["port"].rejected and not findings["port"].strays
+    assert np.nanmedian(out["port"]) == pytest.approx(12.0, abs=spacing)
