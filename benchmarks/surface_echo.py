@@ -1,10 +1,10 @@
 """sparse.nadir with a sea-surface echo: sonar depth 0.3-20 m, altitude 2-30 m, several echo strengths.
 
     python -m benchmarks.surface_echo [--seed 5] [--shallow-seeds 6,7] [--out docs/results/surface_echo.md]
-        [--quick] [--work DIR [--reuse]]
+        [--quick] [--work DIR [--reuse]] [--sea-state 2]
 
 Each case is one simulated 60 m line (a towed sonar at the given depth over a seabed at the given
-altitude, +-0.5 m of relief, the simulator's surface echo at sea state 2 with a surface-bounced
+altitude, +-0.5 m of relief, the simulator's surface echo at sea state 2 (``--sea-state``) with a surface-bounced
 seabed copy of 0.15 and receiver blanking to 0.5 m), bottom-tracked with each tracker's default
 settings. The beam covers nadir (tilt 30 deg, width 60 deg, as in benchmarks/nadir_noise.py), so
 the geometric default (first echo straight down) applies. Errors are against the simulator's
@@ -40,13 +40,16 @@ STRENGTHS = (0.0, 0.2, 1.0)
 MAIN_STRENGTH = 0.5
 
 
-def case_settings(depth: float, altitude: float, strength: float, seed: int):
+SEA_STATE = 2.0
+
+
+def case_settings(depth: float, altitude: float, strength: float, seed: int, sea_state: float = SEA_STATE):
     """Simulation settings of one case (module docs)."""
     water = depth + altitude
     overrides = dict(
         lines=1, crossing_lines=0, platform="towed", tow_depth_m=depth, tow_min_altitude_m=0.5,
         min_depth_m=water - 0.5, max_depth_m=water + 0.5, boulders_per_ha=30.0, range_m=max(30.0, 1.5 * water + 10.0),
-        samples=1024, beam_tilt_deg=30.0, beam_width_deg=60.0, surface_echo=strength, sea_state=2.0,
+        samples=1024, beam_tilt_deg=30.0, beam_width_deg=60.0, surface_echo=strength, sea_state=sea_state,
         multipath=0.15, near_blanking_m=0.5, altimeter_dropout=0.02, altimeter_noise_m=0.02,
     )
     settings, _ = resolve_settings("tiny", overrides, seed)
@@ -62,12 +65,13 @@ def score(errors: np.ndarray) -> tuple[float, float, float]:
     return float(ok.mean()), float(np.median(np.abs(errors[ok]))), float(off.mean())
 
 
-def run_case(depth: float, altitude: float, strength: float, seed: int, root: Path, reuse: bool = False) -> dict[str, dict[str, tuple]]:
+def run_case(depth: float, altitude: float, strength: float, seed: int, root: Path, reuse: bool = False,
+             sea_state: float = SEA_STATE) -> dict[str, dict[str, tuple]]:
     """Per tracker: scores against the truth and against the altimeter."""
-    folder = root / f"d{depth}_a{altitude}_s{strength}_seed{seed}"
+    folder = root / (f"d{depth}_a{altitude}_s{strength}_seed{seed}" + ("" if sea_state == SEA_STATE else f"_sea{sea_state:g}"))
     line, truth_file = folder / "lines" / "line_000.npz", folder / "truth" / "line_000.npz"
     if not (reuse and line.exists() and truth_file.exists()):
-        survey = simulate_survey(case_settings(depth, altitude, strength, seed), folder, seed)
+        survey = simulate_survey(case_settings(depth, altitude, strength, seed, sea_state), folder, seed)
         line, truth_file = survey.lines_npz[0], survey.truth[0]
     swath, truth = load_swath(line), load_truth(truth_file)
     true_altitude = truth["nadir_depth_m"] - swath.sensor_depth_m
@@ -96,6 +100,7 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="only the shallow cases at the main strength")
     parser.add_argument("--work", type=Path, default=None, help="keep the simulated lines here (default: a temporary folder)")
     parser.add_argument("--reuse", action="store_true", help="with --work: track the lines already there again")
+    parser.add_argument("--sea-state", type=float, default=SEA_STATE, help="Douglas sea state of every case (the waves)")
     args = parser.parse_args()
     cases = [(d, a, MAIN_STRENGTH, args.seed) for d in DEPTHS for a in ALTITUDES]
     cases += shallow_cases(STRENGTHS, args.seed)
@@ -110,7 +115,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         root = args.work or Path(tmp)
         for depth, altitude, strength, seed in cases:
-            result = run_case(depth, altitude, strength, seed, root, args.reuse)
+            result = run_case(depth, altitude, strength, seed, root, args.reuse, args.sea_state)
             for method, r in result.items():
                 tracked, median, off = r["truth"]
                 _, median_alt, off_alt = r["altimeter"]
@@ -134,6 +139,8 @@ def main() -> None:
         command = "python -m benchmarks.surface_echo" + (" --quick" if args.quick else "") + f" --seed {args.seed}"
         if extra:
             command += f" --shallow-seeds {','.join(map(str, extra))}"
+        if args.sea_state != SEA_STATE:
+            command += f" --sea-state {args.sea_state:g}"
         args.out.write_text(f"# sparse.nadir with a sea-surface echo\n\n`{command}`\n\n" + "\n".join(lines + summary) + "\n")
 
 

@@ -35,9 +35,11 @@ Both trackers are therefore run twice at most, per side:
    surface range is the band's onset), brighter just after it than the band just before it (the
    far half of the stretch between the two picks, clear of the band's bright onset, which can be
    as bright as the seabed), and, over as long a stretch as the band lasted, on average at least
-   ``MIN_SEABED_RISE`` times as bright as that band. The last test is what a seabed *at* the
-   surface range fails: with its echo divided out, the re-track finds only the dim far range,
-   where a patch can rise above a shadow but the seabed beyond it does not stay bright.
+   ``MIN_SEABED_RISE`` times as bright as that band and brighter than the far half of the
+   stretch between the two picks, with the ping going on for at least half that stretch beyond
+   it. The last tests are what a seabed *at* the surface range fails: with its echo divided out,
+   the re-track finds only the dim far range, where a patch can rise above a shadow but does not
+   stay brighter than the seabed's own echo before it, or lies in the ping's last metres.
 5. The line decides, on both sides' evidence: where the new picks replace at least
    ``MIN_REPICKED_SHARE`` of the first picks in the surface window over the line, and at least
    ``MIN_NEARBY_SHARE`` over the ``DECISION_PINGS`` pings around a ping, the band is the band in
@@ -328,11 +330,19 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     # beyond a seabed at the surface range, the re-track finds only the dim far range, where a
     # patch that rises above a shadow passes the first test but not the second.
     stays = level.after(new_bin, np.maximum(persist, new_bin - first_bin))
+    # Nor is a seabed behind the band dimmer than what lies between the band and it: over the far
+    # half of that stretch there is water or the band's fading tail, where a seabed at the surface
+    # range, divided out with the band, leaves its own echo, brighter than the far range beyond.
+    stretch = level.mean(np.minimum((first_bin + new_bin + 1) // 2, new_bin - 1), new_bin)
+    # And the ping must go on long enough beyond the new pick to show that it stays (at least half
+    # the band's length): the last metres of a ping are no evidence of a seabed.
+    room = (image.shape[1] - new_bin) >= np.maximum(persist, (new_bin - first_bin) // 2)
     # Of two echoes in one ping, the one nearer the surface range is the band's onset: where the
     # seabed comes first, the band's onset behind it is no seabed further out.
     separation = max(separation_m(spacing), resolution_m)
     seabed = (np.isfinite(again) & (again > np.fmax(surface, picks) + separation) & (after > valley)
-              & (stays - valley > np.log(MIN_SEABED_RISE)) & ~(np.abs(picks - surface) >= again - surface))
+              & (stays - valley > np.log(MIN_SEABED_RISE)) & (stays > stretch) & room
+              & ~(np.abs(picks - surface) >= again - surface))
     take = candidate & seabed
     # A surface pick that the re-track did not replace: dropped if the line decides for the band (step 5).
     rejected = candidate & ~take & (np.abs(picks - surface) <= window)

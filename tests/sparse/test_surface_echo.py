@@ -16,14 +16,14 @@ from sssbathy.sparse.surface_echo import (MIN_AT_SURFACE, SurfaceFinding, _kept_
 from sssbathy.formats import read_swath
 
 
-def _towed_line(tmp: Path, sonar_depth: float, altitude: float, surface_echo: float = 0.5, seed: int = 5):
+def _towed_line(tmp: Path, sonar_depth: float, altitude: float, surface_echo: float = 0.5, seed: int = 5, **overrides):
     """One 60 m line of a towed sonar over a flat-ish seabed, as in benchmarks/surface_echo.py."""
     water = sonar_depth + altitude
     settings, _ = resolve_settings("tiny", dict(
         lines=1, crossing_lines=0, platform="towed", tow_depth_m=sonar_depth, tow_min_altitude_m=0.5,
         min_depth_m=water - 0.5, max_depth_m=water + 0.5, boulders_per_ha=30.0, range_m=30.0, samples=1024,
         beam_tilt_deg=30.0, beam_width_deg=60.0, surface_echo=surface_echo, sea_state=2.0, multipath=0.15,
-        near_blanking_m=0.5), seed)
+        near_blanking_m=0.5) | overrides, seed)
     survey = simulate_survey(settings, tmp, seed)
     swath, truth = load_swath(survey.lines_npz[0]), load_truth(survey.truth[0])
     return swath, truth["nadir_depth_m"] - swath.sensor_depth_m
@@ -284,3 +284,13 @@ def test_stray_picks_at_the_surface_range_are_no_band() -> None:
     out, findings = checked(0.2)
     assert findings["port"].rejected and not findings["port"].strays
     assert np.nanmedian(out["port"]) == pytest.approx(12.0, abs=spacing)
+
+
+def test_a_seabed_at_the_surface_range_is_not_replaced_by_the_far_range(tmp_path: Path) -> None:
+    # Sonar 2 m deep over a seabed 1.8-2.1 m below it, receiver blanking to 1.2 m (seed 14): the
+    # seabed's own echo, at the surface range, is divided out as the band, and the re-track found
+    # patches 15-25 m out in the dim far range, in the last metres of the ping, brighter than a
+    # shadow before them; taken, 10.7 % of pings were 20 m deep (measured at 8c3c34d; 0.0 % now).
+    swath, true_altitude = _towed_line(tmp_path, 2.0, 2.0, seed=14, near_blanking_m=1.2)
+    median, off = _errors(swath, true_altitude)
+    assert median < 0.05 and off <= 0.01
