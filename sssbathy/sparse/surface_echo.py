@@ -278,11 +278,12 @@ class _SideReading:
 
 def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.ndarray,
                         pick: Callable[[np.ndarray, np.ndarray], np.ndarray], ping_smoothing: int, persist_m: float,
-                        resolution_m: float = 0.0, strays: bool = False) -> _SideReading:
+                        at_surface: np.ndarray, resolution_m: float = 0.0, strays: bool = False) -> _SideReading:
     """One side read for the surface echo (module docs, steps 1-4); the line decides (step 5).
 
     ``surface_m``: the recorded sensor depth per ping (None or non-positive where unknown);
     ``pick``: the tracker, (image, first sample per ping that may be seabed) -> slant range per ping;
+    ``at_surface``: the pings whose first pick lies at the surface range (:func:`surface_picks`);
     ``resolution_m``: how far apart two echoes in one ping must start for the tracker to tell them
     apart, where that is more than :func:`separation_m` (the per-ping tracker's edge window);
     ``strays``: the line's first returns at the surface range are too few for a band (step 1), and
@@ -297,7 +298,6 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     tolerance = tolerance_m(spacing)
     window = surface_window_m(spacing)
     surface = np.where(known, surface_m, np.nan)
-    at_surface = _at_surface(picks, surface_m, spacing_m)
     count = int(at_surface.sum())
     if count < MIN_AT_SURFACE or strays:
         finding = SurfaceFinding(expected, count, pings, 0, strays=strays and count >= MIN_AT_SURFACE)
@@ -324,8 +324,8 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     after = level.after(new_bin, persist)
     # The band just before the seabed: the far half of the stretch between the two picks (at most
     # persist_m), clear of the band's bright onset, which can be as bright as the seabed.
-    valley_start = np.maximum(new_bin - persist, (first_bin + new_bin + 1) // 2)
-    valley = level.mean(np.minimum(valley_start, new_bin - 1), new_bin)
+    middle = (first_bin + new_bin + 1) // 2
+    valley = level.mean(np.minimum(np.maximum(new_bin - persist, middle), new_bin - 1), new_bin)
     # The seabed rises above the band before it, and stays above it for as long as the band lasted:
     # beyond a seabed at the surface range, the re-track finds only the dim far range, where a
     # patch that rises above a shadow passes the first test but not the second.
@@ -333,7 +333,7 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     # Nor is a seabed behind the band dimmer than what lies between the band and it: over the far
     # half of that stretch there is water or the band's fading tail, where a seabed at the surface
     # range, divided out with the band, leaves its own echo, brighter than the far range beyond.
-    stretch = level.mean(np.minimum((first_bin + new_bin + 1) // 2, new_bin - 1), new_bin)
+    stretch = level.mean(np.minimum(middle, new_bin - 1), new_bin)
     # And the ping must go on long enough beyond the new pick to show that it stays (at least half
     # the band's length): the last metres of a ping are no evidence of a seabed.
     room = (image.shape[1] - new_bin) >= np.maximum(persist, (new_bin - first_bin) // 2)
@@ -361,19 +361,19 @@ def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str,
     where they lie at the seabed the new picks find nearby. Where the seabed lies at the surface
     range, hardly any ping finds a seabed beyond it, and every first pick stands.
     """
-    at_surface = sum(int(_at_surface(picks[side], surface_m, spacing_m).sum()) for side in images)
-    strays = at_surface < MIN_AT_SURFACE_SHARE * sum(picks[side].size for side in images)
+    at_surface = {side: surface_picks(picks[side], surface_m, spacing_m) for side in images}
+    strays = sum(int(m.sum()) for m in at_surface.values()) < MIN_AT_SURFACE_SHARE * sum(p.size for p in picks.values())
     readings = {side: reject_surface_echo(images[side], picks[side], surface_m, spacing_m, pick, ping_smoothing, persist_m,
-                                          resolution_m, strays) for side in images}
+                                          at_surface[side], resolution_m, strays) for side in images}
     taken = sum(int(r.take.sum()) for r in readings.values())
-    at_surface = taken + sum(int(r.rejected.sum()) for r in readings.values())
+    rejected = sum(int(r.rejected.sum()) for r in readings.values())
     band = np.zeros(next(iter(picks.values())).size, dtype=bool)  # per ping: whether the band was picked there
-    if taken > 0 and taken >= MIN_REPICKED_SHARE * at_surface:
+    if taken > 0 and taken >= MIN_REPICKED_SHARE * (taken + rejected):
         window = np.ones(DECISION_PINGS)
         taken_near = np.convolve(sum(r.take.astype(np.float64) for r in readings.values()), window, mode="same")
         rejected_near = np.convolve(sum(r.rejected.astype(np.float64) for r in readings.values()), window, mode="same")
         band = (taken_near > 0) & (taken_near >= MIN_NEARBY_SHARE * (taken_near + rejected_near))
-        readings = _kept_at_the_seabed(readings, surface_m, spacing_m, resolution_m)
+        readings = _kept_at_the_seabed(readings, at_surface, float(np.median(spacing_m)), resolution_m)
     out, findings = {}, {}
     for side, reading in readings.items():
         out[side], findings[side] = reading.resolved(band)
@@ -385,7 +385,7 @@ def _known(surface_m: np.ndarray | None, pings: int) -> np.ndarray:
     return np.isfinite(surface_m) & (surface_m > 0) if surface_m is not None else np.zeros(pings, bool)
 
 
-def _at_surface(picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.ndarray) -> np.ndarray:
+def surface_picks(picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.ndarray) -> np.ndarray:
     """Pings whose first pick lies within :func:`surface_window_m` of the recorded surface range (step 1)."""
     known = _known(surface_m, picks.size)
     if not known.any():
@@ -394,7 +394,7 @@ def _at_surface(picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.n
     return known & np.isfinite(picks) & (np.abs(picks - surface) <= surface_window_m(float(np.median(spacing_m))))
 
 
-def _kept_at_the_seabed(readings: dict[str, _SideReading], surface_m: np.ndarray | None, spacing_m: np.ndarray,
+def _kept_at_the_seabed(readings: dict[str, _SideReading], at_surface: dict[str, np.ndarray], spacing: float,
                         resolution_m: float = 0.0) -> dict[str, _SideReading]:
     """Each side's readings with the surface picks that are the seabed itself, lying at the surface
     range, no longer rejected (module docs, step 5).
@@ -405,15 +405,14 @@ def _kept_at_the_seabed(readings: dict[str, _SideReading], surface_m: np.ndarray
     :func:`separation_m` (or the tracker's ``resolution_m``): both sides hear the same surface at
     the same range, so of two first returns in the surface window that one ping's sides put apart,
     the nearer is the band's onset (a wave trough over the sonar brings it nearer than the recorded
-    depth says) and the further, where the seabed lies, the seabed.
+    depth says) and the further, where the seabed lies, the seabed. ``at_surface``: per side, the
+    pings whose first pick lies at the surface range (:func:`surface_picks`).
     """
-    spacing = float(np.median(spacing_m))
     new = np.stack([np.where(r.take, r.again, np.nan) for r in readings.values()])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # pings with no new pick on either side
         per_ping = np.nanmean(new, axis=0)
     nearby = running_statistic(per_ping, 2 * (DECISION_PINGS // 2) + 1, np.nanmedian)  # odd: centred
-    at_surface = {side: _at_surface(r.picks, surface_m, spacing_m) for side, r in readings.items()}
     apart = max(separation_m(spacing), resolution_m)
     out = {}
     for side, reading in readings.items():

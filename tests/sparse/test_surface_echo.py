@@ -12,7 +12,7 @@ from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import load_truth, simulate_survey
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
 from sssbathy.sparse.surface_echo import (MIN_AT_SURFACE, SurfaceFinding, _kept_at_the_seabed, _SideReading,
-                                          reject_surface_echo_on_sides)
+                                          reject_surface_echo_on_sides, surface_picks)
 from sssbathy.formats import read_swath
 
 
@@ -205,7 +205,9 @@ def test_surface_picks_at_the_seabed_found_nearby_are_kept() -> None:
     starboard_picks = np.full(pings, 2.05)
     starboard_picks[100:150] = 2.30
     starboard = _SideReading(starboard_picks, np.full(pings, np.nan), np.zeros(pings, bool), np.ones(pings, bool), finding)
-    kept = _kept_at_the_seabed({"port": port, "starboard": starboard}, np.full(pings, 2.0), np.full(pings, 0.03))
+    readings = {"port": port, "starboard": starboard}
+    surface, spacing = np.full(pings, 2.0), np.full(pings, 0.03)
+    kept = _kept_at_the_seabed(readings, {side: surface_picks(r.picks, surface, spacing) for side, r in readings.items()}, 0.03)
     # Within 0.1 m of the seabed found within 64 pings: the seabed itself, no longer rejected.
     assert not kept["starboard"].rejected[100:150].any()
     # The band's onset, 0.3 m before it, and pings with no seabed found nearby stay rejected.
@@ -225,17 +227,16 @@ def test_a_seabed_at_the_surface_range_under_waves_stands_where_one_side_picks_t
     finding = SurfaceFinding((2.0, 2.0), pings, pings, 50)
     took = np.arange(pings) < 50
 
-    def reading(pick: float, take: np.ndarray) -> _SideReading:
-        return _SideReading(np.full(pings, pick), np.where(take, 2.2, np.nan), take, ~take, finding)
+    def reading(pick: float, take: np.ndarray, seabed_m: float) -> _SideReading:
+        return _SideReading(np.full(pings, pick), np.where(take, seabed_m, np.nan), take, ~take, finding)
 
-    surface, spacing = np.full(pings, 2.0), np.full(pings, 0.03)
-    nowhere = np.zeros(pings, bool)
-
-    def kept(port: float, starboard: float, resolution: float = 0.0, seabed_m: float = 2.2) -> dict[str, _SideReading]:
-        port_reading = reading(port, took)
-        port_reading = _SideReading(port_reading.picks, np.where(took, seabed_m, np.nan), took, ~took, finding)
-        return _kept_at_the_seabed({"port": port_reading, "starboard": reading(starboard, nowhere)}, surface, spacing,
-                                   resolution)
+    def kept(port: float, starboard: float, resolution: float = 0.0, seabed_m: float = 2.2,
+             surface_m: float = 2.0) -> dict[str, _SideReading]:
+        readings = {"port": reading(port, took, seabed_m), "starboard": reading(starboard, np.zeros(pings, bool), seabed_m)}
+        surface, spacing = np.full(pings, surface_m), np.full(pings, 0.03)
+        at_surface = {side: surface_picks(r.picks, surface, spacing) for side, r in readings.items()}
+        assert all(m.all() for m in at_surface.values())  # both sides' first picks lie at the surface range
+        return _kept_at_the_seabed(readings, at_surface, 0.03, resolution)
 
     trough = kept(1.77, 2.05)
     assert trough["port"].rejected[50:].all()
@@ -243,8 +244,9 @@ def test_a_seabed_at_the_surface_range_under_waves_stands_where_one_side_picks_t
     assert trough["starboard"].rejected[200:].all()  # no seabed found nearby
     assert kept(2.0, 2.05)["starboard"].rejected.all()  # closer than 0.1 m: both the band's onset
     assert kept(1.77, 2.05, resolution=0.3)["starboard"].rejected.all()  # the per-ping tracker's 0.3 m edge window
-    # A band in front of a seabed 1 m behind it: the two sides' onsets apart, but far from the seabed.
-    assert kept(1.0, 1.15, seabed_m=2.1)["starboard"].rejected.all()
+    # A sonar 1 m deep, a band in front of a seabed 1.1 m behind its onset: the two sides' onsets
+    # apart, but far from the seabed.
+    assert kept(1.0, 1.15, seabed_m=2.1, surface_m=1.0)["starboard"].rejected.all()
 
 
 def test_seabed_at_the_surface_range_under_waves_is_tracked(tmp_path: Path) -> None:
