@@ -92,6 +92,19 @@ MIN_NEARBY_SHARE = 0.05
 BAND_PEAK_M = 0.15
 # The seabed's onset beyond the band: the next persist_m at least this many times as bright as the persist_m before it.
 MIN_SEABED_RISE = 2.0
+# The surface range follows the waves (:func:`followed_surfaces`): this many steps of at most one
+# surface window each, never further than MAX_WAVE_M from the recorded depth (sea state 5's waves,
+# RMS 0.8 m, stay within it 98 % of the time), from the running median over BLOCK_PINGS pings of
+# the first picks there, where at least MIN_FOLLOWED of those pings have one.
+WAVE_STEPS = 3
+MAX_WAVE_M = 2.0
+MIN_FOLLOWED = BLOCK_PINGS // 4
+# Where no first picks lie within the surface window of the recorded depth, the band is looked for
+# a window further out at a time, and taken there only where it is what was picked along at least
+# this share of the line (the band is in every ping; a seabed that comes near the surface range
+# for a stretch is not the surface: 43 of the Iver2 line's pings, seabed 12 m below a sonar
+# 14 m deep).
+MIN_FAR_SEEDED_SHARE = 0.5
 
 
 @dataclass(frozen=True)
@@ -105,6 +118,8 @@ class SurfaceFinding:
     dropped: int = 0
     # First returns at the surface range in too few of the line's pings (both sides) to be a band.
     strays: bool = False
+    # How far the surface range followed the waves from the recorded depth (least, most), where it moved.
+    waves_m: tuple[float, float] | None = None
 
     @property
     def rejected(self) -> bool:
@@ -117,6 +132,8 @@ class SurfaceFinding:
             return "no sensor depth recorded: surface echo not checked"
         lo, hi = self.expected_m
         where = f"surface echo expected at {lo:.2f}-{hi:.2f} m"
+        if self.waves_m is not None:
+            where += f" ({self.waves_m[0]:+.2f} to {self.waves_m[1]:+.2f} m with the waves)"
         if self.at_surface < MIN_AT_SURFACE:
             return f"{where}; not where the seabed was picked ({self.at_surface} of {self.pings} pings)"
         if self.strays:
@@ -278,7 +295,8 @@ class _SideReading:
 
 def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.ndarray,
                         pick: Callable[[np.ndarray, np.ndarray], np.ndarray], ping_smoothing: int, persist_m: float,
-                        at_surface: np.ndarray, resolution_m: float = 0.0, strays: bool = False) -> _SideReading:
+                        at_surface: np.ndarray, resolution_m: float = 0.0, strays: bool = False,
+                        followed_m: np.ndarray | None = None) -> _SideReading:
     """One side read for the surface echo (module docs, steps 1-4); the line decides (step 5).
 
     ``surface_m``: the recorded sensor depth per ping (None or non-positive where unknown);
@@ -287,7 +305,8 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     ``resolution_m``: how far apart two echoes in one ping must start for the tracker to tell them
     apart, where that is more than :func:`separation_m` (the per-ping tracker's edge window);
     ``strays``: the line's first returns at the surface range are too few for a band (step 1), and
-    the side is left as it is.
+    the side is left as it is; ``followed_m``: the surface range following the waves
+    (:func:`followed_surfaces`; by default the recorded depth), where the band is looked for.
     """
     pings = picks.size
     known = _known(surface_m, pings)
@@ -297,12 +316,14 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     spacing = float(np.median(spacing_m))
     tolerance = tolerance_m(spacing)
     window = surface_window_m(spacing)
-    surface = np.where(known, surface_m, np.nan)
+    surface = np.where(known, surface_m if followed_m is None else followed_m, np.nan)
+    waves = surface - surface_m
+    moved = (float(np.nanmin(waves)), float(np.nanmax(waves))) if np.nanmax(np.abs(waves)) > window else None
     count = int(at_surface.sum())
     if count < MIN_AT_SURFACE or strays:
-        finding = SurfaceFinding(expected, count, pings, 0, strays=strays and count >= MIN_AT_SURFACE)
+        finding = SurfaceFinding(expected, count, pings, 0, strays=strays and count >= MIN_AT_SURFACE, waves_m=moved)
         return _SideReading.unchanged(picks, finding)
-    surface_bins = _bins(np.where(known, surface_m, 0.0), spacing_m)
+    surface_bins = _bins(np.nan_to_num(surface, nan=0.0), spacing_m)
     onset = max(1, int(np.ceil(window / spacing)))
     ping_smoothed = running_mean(image.astype(np.float64), ping_smoothing, axis=0)
     # Any first pick from the surface range on may be the band (the echo starts within the waves of
@@ -334,6 +355,10 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     # half of that stretch there is water or the band's fading tail, where a seabed at the surface
     # range, divided out with the band, leaves its own echo, brighter than the far range beyond.
     stretch = level.mean(np.minimum(middle, new_bin - 1), new_bin)
+    # And the first pick starts an echo that fades (the band) rather than one still rising to its
+    # peak (the seabed's own onset, which the band's division dims and a re-track then finds
+    # further in): the near half of the stretch is at least as bright as its far half.
+    band_onset = level.mean(first_bin, np.maximum(middle, first_bin + 1))
     # And the ping must go on long enough beyond the new pick to show that it stays (at least half
     # the band's length): the last metres of a ping are no evidence of a seabed.
     room = (image.shape[1] - new_bin) >= np.maximum(persist, (new_bin - first_bin) // 2)
@@ -341,12 +366,12 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     # seabed comes first, the band's onset behind it is no seabed further out.
     separation = max(separation_m(spacing), resolution_m)
     seabed = (np.isfinite(again) & (again > np.fmax(surface, picks) + separation) & (after > valley)
-              & (stays - valley > np.log(MIN_SEABED_RISE)) & (stays > stretch) & room
+              & (stays - valley > np.log(MIN_SEABED_RISE)) & (stays > stretch) & (band_onset >= stretch) & room
               & ~(np.abs(picks - surface) >= again - surface))
     take = candidate & seabed
     # A surface pick that the re-track did not replace: dropped if the line decides for the band (step 5).
     rejected = candidate & ~take & (np.abs(picks - surface) <= window)
-    return _SideReading(picks, again, take, rejected, SurfaceFinding(expected, count, pings, int(take.sum())))
+    return _SideReading(picks, again, take, rejected, SurfaceFinding(expected, count, pings, int(take.sum()), waves_m=moved))
 
 
 def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surface_m: np.ndarray | None,
@@ -361,10 +386,11 @@ def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str,
     where they lie at the seabed the new picks find nearby. Where the seabed lies at the surface
     range, hardly any ping finds a seabed beyond it, and every first pick stands.
     """
-    at_surface = {side: surface_picks(picks[side], surface_m, spacing_m) for side in images}
+    followed = followed_surfaces(picks, surface_m, spacing_m)
+    at_surface = {side: surface_picks(picks[side], followed[side], spacing_m) for side in images}
     strays = sum(int(m.sum()) for m in at_surface.values()) < MIN_AT_SURFACE_SHARE * sum(p.size for p in picks.values())
     readings = {side: reject_surface_echo(images[side], picks[side], surface_m, spacing_m, pick, ping_smoothing, persist_m,
-                                          at_surface[side], resolution_m, strays) for side in images}
+                                          at_surface[side], resolution_m, strays, followed[side]) for side in images}
     taken = sum(int(r.take.sum()) for r in readings.values())
     rejected = sum(int(r.rejected.sum()) for r in readings.values())
     band = np.zeros(next(iter(picks.values())).size, dtype=bool)  # per ping: whether the band was picked there
@@ -385,8 +411,73 @@ def _known(surface_m: np.ndarray | None, pings: int) -> np.ndarray:
     return np.isfinite(surface_m) & (surface_m > 0) if surface_m is not None else np.zeros(pings, bool)
 
 
+def followed_surfaces(picks: dict[str, np.ndarray], surface_m: np.ndarray | None,
+                      spacing_m: np.ndarray) -> dict[str, np.ndarray]:
+    """Each side's surface range per ping, following the waves from the recorded depth (NaN where unknown).
+
+    The waves move the surface up to metres from where the recorded depth puts it, for many pings
+    at a time (a swell, or a towed sonar's heave): at sea state 4 the band starts 0.6-1.8 m away,
+    outside any window that also keeps a seabed a metre behind the surface range apart from it. So
+    the range is followed, one :func:`surface_window_m` at a time: over ``BLOCK_PINGS`` pings around
+    each ping, the median of the first picks within that window of the range so far, where at
+    least ``MIN_FOLLOWED`` of them are, interpolated along track between (the band is in every
+    ping, the seabed's picks break it); ``WAVE_STEPS`` steps, never beyond ``MAX_WAVE_M`` of the
+    recorded depth. Both sides hear the same surface above the sonar, so it is followed first on
+    both sides' picks together, then on each side's own from there (where a side's band lies
+    outside the first window all along the line, the other side's picks lead it there; where
+    each side's nearest surface differs, a side follows its own). A line whose first picks lie
+    nowhere near the recorded depth (a seabed a metre behind it, no band) is not moved at all; a
+    calm sea's band stays where it was recorded.
+    """
+    pings = next(iter(picks.values())).size
+    known = _known(surface_m, pings)
+    if not known.any():
+        return {side: np.full(pings, np.nan) for side in picks}
+    surface = np.where(known, surface_m, np.nan)
+    window = surface_window_m(float(np.median(spacing_m)))
+    residuals = {side: p - surface for side, p in picks.items()}
+    both = np.zeros(pings)
+    for reach in np.arange(window, MAX_WAVE_M + window / 2, window):
+        offset, seeded = _follow_waves(np.stack(list(residuals.values())), np.zeros(pings), window, reach)
+        if seeded > 0 and (reach == window or seeded >= MIN_FAR_SEEDED_SHARE):
+            both = offset
+            break
+    return {side: surface + _follow_waves(r[None, :], both, window)[0] for side, r in residuals.items()}
+
+
+def _follow_waves(residuals: np.ndarray, offset: np.ndarray, window: float,
+                  first_window: float | None = None) -> tuple[np.ndarray, float]:
+    """The surface's offset from the recorded depth per ping, followed from ``offset`` on the first
+    picks' ``residuals`` from the recorded depth (``(sides, pings)``) as :func:`followed_surfaces`
+    describes, and the share of pings the first step found the band near (``first_window`` of
+    ``offset``, by default ``window``)."""
+    sides, pings = residuals.shape
+    index = np.arange(pings)
+    half = BLOCK_PINGS // 2
+    for step in range(WAVE_STEPS):
+        reach = first_window if step == 0 and first_window is not None else window
+        with np.errstate(invalid="ignore"):
+            near = (np.isfinite(residuals) & (np.abs(residuals - offset) <= reach)
+                    & (np.abs(residuals) <= MAX_WAVE_M))
+        values = np.pad(np.where(near, residuals, np.nan), ((0, 0), (half, half)), constant_values=np.nan)
+        windows = np.lib.stride_tricks.sliding_window_view(values, 2 * half + 1, axis=1)  # (sides, pings, width)
+        windows = windows.transpose(1, 0, 2).reshape(pings, -1)
+        counted = np.isfinite(windows).sum(axis=1)
+        valid = counted >= MIN_FOLLOWED
+        if step == 0:
+            seeded = float(valid.mean())
+        if not valid.any():
+            break
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            median = np.nanmedian(windows[valid], axis=1)
+        offset = np.clip(np.interp(index, index[valid], median), -MAX_WAVE_M, MAX_WAVE_M)
+    return offset, seeded
+
+
 def surface_picks(picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.ndarray) -> np.ndarray:
-    """Pings whose first pick lies within :func:`surface_window_m` of the recorded surface range (step 1)."""
+    """Pings whose first pick lies within :func:`surface_window_m` of the surface range (step 1):
+    the recorded depth, or where the waves moved it (:func:`followed_surfaces`)."""
     known = _known(surface_m, picks.size)
     if not known.any():
         return known
