@@ -7,13 +7,17 @@ seabed, and a first-return tracker takes its start for the seabed. Where the son
 than its altitude the band lies on top of the seabed echo, after the first return, and does not
 matter.
 
-Both trackers are therefore run twice at most, per side:
+Both trackers are therefore run twice at most, per side and surface range:
 
 1. as usual; the pings whose first return lies within ``surface_window_m`` (0.5 m) of the
-   recorded sensor depth are *at the surface*. Fewer than ``MIN_AT_SURFACE`` of them, or fewer
-   than ``MIN_AT_SURFACE_SHARE`` of both sides' pings over the line: nothing is changed (the
-   surface echo, if any, comes after the seabed or is too weak to be picked; a few picks there
-   are the tracker's strays in the water column, which a band, being in every ping, is not).
+   surface range are *at the surface*. The surface range is the recorded sensor depth; the waves
+   shift the band's start by metres at sea state 4, so where a range that follows the first picks
+   along track (:func:`followed_surfaces`) differs from it, the line is read at both (steps 1-5),
+   and the reading that finds the seabed behind the band in more pings stands. Fewer than
+   ``MIN_AT_SURFACE`` at-surface pings, or fewer than ``MIN_AT_SURFACE_SHARE`` of both sides'
+   pings over the line: nothing is changed (the surface echo, if any, comes after the seabed or
+   is too weak to be picked; a few picks there are the tracker's strays in the water column,
+   which a band, being in every ping, is not).
 2. The surface band is measured where it was picked: per block of ``BLOCK_PINGS`` pings, the
    median over the at-surface pings of the intensity at ``u`` samples after each ping's surface
    range, less that ping's water level. The surface echo only fades once it has started, so the
@@ -34,7 +38,11 @@ Both trackers are therefore run twice at most, per side:
    from the surface range than the first pick (of two echoes in one ping, the one nearer the
    surface range is the band's onset), brighter just after it than the band just before it (the
    far half of the stretch between the two picks, clear of the band's bright onset, which can be
-   as bright as the seabed), and, over as long a stretch as the band lasted, on average at least
+   as bright as the seabed), at the followed range not brighter there than the near half (the
+   first pick starts an echo that fades, the band, not one still rising to its peak: a range that
+   followed the first picks may lie on the seabed's own onset, which the division dims so that
+   the re-track finds it again a little further in), and, over as long a
+   stretch as the band lasted, on average at least
    ``MIN_SEABED_RISE`` times as bright as that band and brighter than the far half of the
    stretch between the two picks, with the ping going on for at least half that stretch beyond
    it. The last tests are what a seabed *at* the surface range fails: with its echo divided out,
@@ -98,7 +106,7 @@ MIN_SEABED_RISE = 2.0
 # the first picks there, where at least MIN_FOLLOWED of those pings have one.
 WAVE_STEPS = 3
 MAX_WAVE_M = 2.0
-MIN_FOLLOWED = BLOCK_PINGS // 4
+MIN_FOLLOWED_SHARE = 0.25
 # Where no first picks lie within the surface window of the recorded depth, the band is looked for
 # a window further out at a time, and taken there only where it is what was picked along at least
 # this share of the line (the band is in every ping; a seabed that comes near the surface range
@@ -306,7 +314,9 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     apart, where that is more than :func:`separation_m` (the per-ping tracker's edge window);
     ``strays``: the line's first returns at the surface range are too few for a band (step 1), and
     the side is left as it is; ``followed_m``: the surface range following the waves
-    (:func:`followed_surfaces`; by default the recorded depth), where the band is looked for.
+    (:func:`followed_surfaces`; by default the recorded depth), where the band is looked for and
+    the first pick must start an echo that fades (step 4: where the range followed the first picks,
+    it may lie on the seabed's own onset).
     """
     pings = picks.size
     known = _known(surface_m, pings)
@@ -355,9 +365,11 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     # half of that stretch there is water or the band's fading tail, where a seabed at the surface
     # range, divided out with the band, leaves its own echo, brighter than the far range beyond.
     stretch = level.mean(np.minimum(middle, new_bin - 1), new_bin)
-    # And the first pick starts an echo that fades (the band) rather than one still rising to its
-    # peak (the seabed's own onset, which the band's division dims and a re-track then finds
-    # further in): the near half of the stretch is at least as bright as its far half.
+    # At a range that followed the first picks, which may lie on the seabed's own onset, the first
+    # pick starts an echo that fades (the band) rather than one still rising to its peak (which the
+    # band's division dims and a re-track then finds further in): the near half of the stretch is
+    # at least as bright as its far half. Not asked at the recorded depth, where the first picks of
+    # a sonar near the surface include the water column's noise (the two halves differ by chance).
     band_onset = level.mean(first_bin, np.maximum(middle, first_bin + 1))
     # And the ping must go on long enough beyond the new pick to show that it stays (at least half
     # the band's length): the last metres of a ping are no evidence of a seabed.
@@ -366,7 +378,8 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     # seabed comes first, the band's onset behind it is no seabed further out.
     separation = max(separation_m(spacing), resolution_m)
     seabed = (np.isfinite(again) & (again > np.fmax(surface, picks) + separation) & (after > valley)
-              & (stays - valley > np.log(MIN_SEABED_RISE)) & (stays > stretch) & (band_onset >= stretch) & room
+              & (stays - valley > np.log(MIN_SEABED_RISE)) & (stays > stretch) & room
+              & ((band_onset >= stretch) | (followed_m is None))
               & ~(np.abs(picks - surface) >= again - surface))
     take = candidate & seabed
     # A surface pick that the re-track did not replace: dropped if the line decides for the band (step 5).
@@ -386,11 +399,32 @@ def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str,
     where they lie at the seabed the new picks find nearby. Where the seabed lies at the surface
     range, hardly any ping finds a seabed beyond it, and every first pick stands.
     """
+    args = (images, picks, surface_m, spacing_m, pick, ping_smoothing, persist_m, resolution_m)
+    recorded = _line_read(*args, None)
     followed = followed_surfaces(picks, surface_m, spacing_m)
-    at_surface = {side: surface_picks(picks[side], followed[side], spacing_m) for side in images}
+    known = _known(surface_m, next(iter(picks.values())).size)
+    if not any(np.any(followed[side][known] != surface_m[known]) for side in followed):
+        return recorded[:2]
+    # Where the waves moved the range, the line is read at both, and the reading that finds the
+    # seabed behind the band in more pings stands: at the band's own range the re-track explains
+    # it in most of them; at a range the water column's noise led (a sonar near the surface, first
+    # picks early in the water), fewer (the two readings differ only in such pings).
+    moved = _line_read(*args, followed)
+    return moved[:2] if moved[2] > recorded[2] else recorded[:2]
+
+
+def _line_read(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surface_m: np.ndarray | None,
+               spacing_m: np.ndarray, pick: Callable[[np.ndarray, np.ndarray], np.ndarray], ping_smoothing: int,
+               persist_m: float, resolution_m: float,
+               followed: dict[str, np.ndarray] | None) -> tuple[dict[str, np.ndarray], dict[str, SurfaceFinding], int]:
+    """Both sides read at the surface range ``followed`` (None: the recorded depth) and decided for
+    the line (:func:`reject_surface_echo_on_sides`), and how many first picks the new ones replaced."""
+    ranges = followed if followed is not None else {side: surface_m for side in images}
+    at_surface = {side: surface_picks(picks[side], ranges[side], spacing_m) for side in images}
     strays = sum(int(m.sum()) for m in at_surface.values()) < MIN_AT_SURFACE_SHARE * sum(p.size for p in picks.values())
     readings = {side: reject_surface_echo(images[side], picks[side], surface_m, spacing_m, pick, ping_smoothing, persist_m,
-                                          at_surface[side], resolution_m, strays, followed[side]) for side in images}
+                                          at_surface[side], resolution_m, strays,
+                                          None if followed is None else followed[side]) for side in images}
     taken = sum(int(r.take.sum()) for r in readings.values())
     rejected = sum(int(r.rejected.sum()) for r in readings.values())
     band = np.zeros(next(iter(picks.values())).size, dtype=bool)  # per ping: whether the band was picked there
@@ -403,7 +437,7 @@ def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str,
     out, findings = {}, {}
     for side, reading in readings.items():
         out[side], findings[side] = reading.resolved(band)
-    return out, findings
+    return out, findings, sum(f.repicked for f in findings.values())
 
 
 def _known(surface_m: np.ndarray | None, pings: int) -> np.ndarray:
@@ -462,8 +496,7 @@ def _follow_waves(residuals: np.ndarray, offset: np.ndarray, window: float,
         values = np.pad(np.where(near, residuals, np.nan), ((0, 0), (half, half)), constant_values=np.nan)
         windows = np.lib.stride_tricks.sliding_window_view(values, 2 * half + 1, axis=1)  # (sides, pings, width)
         windows = windows.transpose(1, 0, 2).reshape(pings, -1)
-        counted = np.isfinite(windows).sum(axis=1)
-        valid = counted >= MIN_FOLLOWED
+        valid = np.isfinite(windows).sum(axis=1) >= MIN_FOLLOWED_SHARE * (2 * half + 1)
         if step == 0:
             seeded = float(valid.mean())
         if not valid.any():

@@ -11,8 +11,8 @@ from sssbathy.formats.npz import load_swath
 from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import load_truth, simulate_survey
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
-from sssbathy.sparse.surface_echo import (MIN_AT_SURFACE, SurfaceFinding, _kept_at_the_seabed, _SideReading,
-                                          reject_surface_echo_on_sides, surface_picks)
+from sssbathy.sparse.surface_echo import (BLOCK_PINGS, MIN_AT_SURFACE, SurfaceFinding, _kept_at_the_seabed,
+                                          _SideReading, followed_surfaces, reject_surface_echo_on_sides, surface_picks)
 from sssbathy.formats import read_swath
 
 
@@ -296,3 +296,76 @@ def test_a_seabed_at_the_surface_range_is_not_replaced_by_the_far_range(tmp_path
     swath, true_altitude = _towed_line(tmp_path, 2.0, 2.0, seed=14, near_blanking_m=1.2)
     median, off = _errors(swath, true_altitude)
     assert median < 0.05 and off <= 0.01
+
+
+def _picks_around(surface: np.ndarray, offset: np.ndarray, seed: int, noise_m: float = 0.02) -> np.ndarray:
+    return surface + offset + np.random.default_rng(seed).normal(0.0, noise_m, surface.size)
+
+
+def test_the_surface_range_follows_the_waves() -> None:
+    # A swell moves the band's start up to 1.2 m from the recorded 2 m, for hundreds of pings at a
+    # time; where the seabed (3 m behind) comes first, the band is not picked.
+    pings = 1200
+    surface, spacing = np.full(pings, 2.0), np.full(pings, 0.03)
+    wave = 1.2 * np.sin(2 * np.pi * np.arange(pings) / 500)
+    port, starboard = _picks_around(surface, wave, 1), _picks_around(surface, wave, 2)
+    seabed = np.random.default_rng(3).random(pings) < 0.3
+    port[seabed] = surface[seabed] + 3.0
+    followed = followed_surfaces({"port": port, "starboard": starboard}, surface, spacing)
+    inside = slice(BLOCK_PINGS, pings - BLOCK_PINGS)  # the running median lags at the line's ends
+    for side in followed.values():
+        assert np.max(np.abs(side - surface - wave)[inside]) < 0.15
+    # What the waves moved is where the band is looked for: every band pick lies at the surface range.
+    assert surface_picks(starboard, followed["starboard"], spacing).mean() > 0.99
+    assert surface_picks(starboard, surface, spacing).mean() < 0.6
+
+
+def test_a_band_outside_the_first_window_all_along_is_found() -> None:
+    # A line-long crest: the band starts 0.7-1.1 m beyond the recorded depth in every ping.
+    pings = 900
+    surface, spacing = np.full(pings, 2.0), np.full(pings, 0.03)
+    offset = 0.9 + 0.2 * np.sin(2 * np.pi * np.arange(pings) / 600)
+    picks = {"port": _picks_around(surface, offset, 4), "starboard": _picks_around(surface, offset, 5)}
+    for side in followed_surfaces(picks, surface, spacing).values():
+        assert np.max(np.abs(side - surface - offset)[BLOCK_PINGS:-BLOCK_PINGS]) < 0.15
+
+
+def test_a_seabed_near_the_surface_range_for_a_stretch_is_not_followed() -> None:
+    # A deep sonar whose seabed passes 1.5 m nearer than the surface range for a fifth of the line,
+    # and lies far from it elsewhere (as at the Iver2 line's start): the surface stays recorded.
+    pings = 900
+    surface, spacing = np.full(pings, 14.0), np.full(pings, 0.03)
+    offset = np.where(np.arange(pings) < 180, -1.5, -6.0)
+    picks = {"port": _picks_around(surface, offset, 6), "starboard": _picks_around(surface, offset, 7)}
+    for side in followed_surfaces(picks, surface, spacing).values():
+        np.testing.assert_array_equal(side, surface)
+
+
+def test_a_calm_sea_band_stays_where_it_was_recorded() -> None:
+    pings = 600
+    surface, spacing = np.full(pings, 1.0), np.full(pings, 0.03)
+    picks = {"port": _picks_around(surface, np.zeros(pings), 8), "starboard": _picks_around(surface, np.zeros(pings), 9)}
+    for side in followed_surfaces(picks, surface, spacing).values():
+        assert np.max(np.abs(side - surface)) < 0.03
+
+
+def test_surface_echo_at_sea_state_4_is_rejected(tmp_path: Path) -> None:
+    # Sonar 2 m deep, 5.1-6.0 m above the seabed, sea state 4 (seed 13): the band starts 0.6-1.1 m
+    # beyond the recorded depth on both sides for most of the line, outside the surface window
+    # around it; the path tracker took it (measured at 7e07204: median 1.659 m, 69.6 % off; now
+    # 0.011 m, 2.4 %). A boulder under the track for about 30 pings stays smoothed over (the 2.4 %,
+    # see docs/sparse.md).
+    swath, true_altitude = _towed_line(tmp_path, 2.0, 6.0, seed=13, sea_state=4.0)
+    median, off = _errors(swath, true_altitude)
+    assert median < 0.05 and off <= 0.03
+
+
+def test_a_seabed_a_metre_behind_the_recorded_depth_with_no_echo_stands(tmp_path: Path) -> None:
+    # Sonar 3 m deep, 3.9-4.1 m above the seabed, no surface echo (seed 5): the first picks lie a
+    # metre behind the surface range all along, so the surface range is looked for there; the
+    # seabed's own onset, divided out as if it were the band, is still rising where the re-track
+    # then picks 0.2 m further in, and that is no seabed behind a band (without the test of the
+    # onset: median 0.244 m).
+    swath, true_altitude = _towed_line(tmp_path, 3.0, 4.0, surface_echo=0.0)
+    median, off = _errors(swath, true_altitude)
+    assert median < 0.03 and off <= 0.01
