@@ -369,3 +369,21 @@ def test_a_seabed_a_metre_behind_the_recorded_depth_with_no_echo_stands(tmp_path
     swath, true_altitude = _towed_line(tmp_path, 3.0, 4.0, surface_echo=0.0)
     median, off = _errors(swath, true_altitude)
     assert median < 0.03 and off <= 0.01
+
+
+def test_the_water_columns_noise_picks_lead_no_band(tmp_path: Path) -> None:
+    # benchmarks/nadir_noise.py's hardest row: a hull-mounted sonar 0.5 m deep, noise at 0.4 of the
+    # seabed return. The per-ping tracker's early picks in the water column cluster just after its
+    # blanking, and a range that followed them alone no longer re-tracked the seabed behind
+    # (measured at d0f6612: 95 % 5.9 m); the reading at the recorded depth re-tracks more and
+    # stands (0.312 m).
+    settings, _ = resolve_settings("tiny", {"noise_level": 0.4, "looks": 1.0, "beam_tilt_deg": 30.0,
+                                            "beam_width_deg": 60.0, "altimeter_dropout": 0.0}, seed=3)
+    survey = simulate_survey(settings, tmp_path, seed=3)
+    errors = []
+    for npz, truth_path in zip(survey.lines_npz, survey.truth):
+        swath, truth = load_swath(npz), load_truth(truth_path)
+        errors.append(track_bottom(swath, TrackerSettings(method="ping")).altitude_m
+                      - (truth["nadir_depth_m"] - swath.sensor_depth_m))
+    error = np.abs(np.concatenate(errors))
+    assert np.isfinite(error).mean() > 0.99 and np.nanpercentile(error, 95) < 0.5
