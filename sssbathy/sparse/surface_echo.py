@@ -113,6 +113,11 @@ MIN_FOLLOWED_SHARE = 0.25
 # for a stretch is not the surface: 43 of the Iver2 line's pings, seabed 12 m below a sonar
 # 14 m deep).
 MIN_FAR_SEEDED_SHARE = 0.5
+# The reading at the range that followed the waves replaces the one at the recorded depth only where
+# it re-tracks the seabed behind the band in this many times as many pings (seed 10, 3 m / 3.9 m,
+# sea state 2: 1431 against 1361, and the followed reading left 14 pings of the band at the line's
+# start, 0.5 -> 1.6 % off).
+MIN_FOLLOWED_GAIN = 1.25
 
 
 @dataclass(frozen=True)
@@ -405,12 +410,13 @@ def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str,
     known = _known(surface_m, next(iter(picks.values())).size)
     if not any(np.any(followed[side][known] != surface_m[known]) for side in followed):
         return recorded[:2]
-    # Where the waves moved the range, the line is read at both, and the reading that finds the
-    # seabed behind the band in more pings stands: at the band's own range the re-track explains
-    # it in most of them; at a range the water column's noise led (a sonar near the surface, first
-    # picks early in the water), fewer (the two readings differ only in such pings).
+    # Where the waves moved the range, the line is read at both, and the reading at the moved range
+    # stands where it finds the seabed behind the band in clearly more pings: at the band's own range
+    # the re-track explains it in most of them; at a range the water column's noise led (a sonar
+    # near the surface, first picks early in the water), fewer; where both lie on the band, about
+    # as many, and the recorded depth stands.
     moved = _line_read(*args, followed)
-    return moved[:2] if moved[2] > recorded[2] else recorded[:2]
+    return moved[:2] if moved[2] > MIN_FOLLOWED_GAIN * recorded[2] else recorded[:2]
 
 
 def _line_read(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surface_m: np.ndarray | None,
