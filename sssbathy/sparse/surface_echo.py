@@ -113,11 +113,6 @@ MIN_FOLLOWED_SHARE = 0.25
 # for a stretch is not the surface: 43 of the Iver2 line's pings, seabed 12 m below a sonar
 # 14 m deep).
 MIN_FAR_SEEDED_SHARE = 0.5
-# The reading at the range that followed the waves replaces the one at the recorded depth only where
-# it re-tracks the seabed behind the band in this many times as many pings (seed 10, 3 m / 3.9 m,
-# sea state 2: 1431 against 1361, and the followed reading left 14 pings of the band at the line's
-# start, 0.5 -> 1.6 % off).
-MIN_FOLLOWED_GAIN = 1.25
 
 
 @dataclass(frozen=True)
@@ -411,20 +406,25 @@ def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str,
     if not any(np.any(followed[side][known] != surface_m[known]) for side in followed):
         return recorded[:2]
     # Where the waves moved the range, the line is read at both, and the reading at the moved range
-    # stands where it finds the seabed behind the band in clearly more pings: at the band's own range
-    # the re-track explains it in most of them; at a range the water column's noise led (a sonar
-    # near the surface, first picks early in the water), fewer; where both lie on the band, about
-    # as many, and the recorded depth stands.
+    # stands where it takes in more first picks at the surface and finds the seabed behind the band
+    # in more pings: at the band's own range the re-track explains it in most of them; at a range
+    # the water column's noise led (a sonar near the surface, first picks early in the water), in
+    # fewer; where the recorded depth's window held the band's picks already, the moved range adds
+    # nothing to them, and the recorded depth stands (seed 10, 3 m / 3.9 m, sea state 2: the same
+    # 1712 first picks at both, and the moved reading left 14 pings of the band at the line's start).
     moved = _line_read(*args, followed)
-    return moved[:2] if moved[2] > MIN_FOLLOWED_GAIN * recorded[2] else recorded[:2]
+    gains = moved[2] > recorded[2] and moved[3] > recorded[3]
+    return moved[:2] if gains else recorded[:2]
 
 
 def _line_read(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surface_m: np.ndarray | None,
                spacing_m: np.ndarray, pick: Callable[[np.ndarray, np.ndarray], np.ndarray], ping_smoothing: int,
                persist_m: float, resolution_m: float,
-               followed: dict[str, np.ndarray] | None) -> tuple[dict[str, np.ndarray], dict[str, SurfaceFinding], int]:
+               followed: dict[str, np.ndarray] | None
+               ) -> tuple[dict[str, np.ndarray], dict[str, SurfaceFinding], int, int]:
     """Both sides read at the surface range ``followed`` (None: the recorded depth) and decided for
-    the line (:func:`reject_surface_echo_on_sides`), and how many first picks the new ones replaced."""
+    the line (:func:`reject_surface_echo_on_sides`), how many first picks the new ones replaced, and
+    how many first picks lay at the surface range."""
     ranges = followed if followed is not None else {side: surface_m for side in images}
     at_surface = {side: surface_picks(picks[side], ranges[side], spacing_m) for side in images}
     strays = sum(int(m.sum()) for m in at_surface.values()) < MIN_AT_SURFACE_SHARE * sum(p.size for p in picks.values())
@@ -443,7 +443,7 @@ def _line_read(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surf
     out, findings = {}, {}
     for side, reading in readings.items():
         out[side], findings[side] = reading.resolved(band)
-    return out, findings, sum(f.repicked for f in findings.values())
+    return out, findings, sum(f.repicked for f in findings.values()), sum(int(m.sum()) for m in at_surface.values())
 
 
 def _known(surface_m: np.ndarray | None, pings: int) -> np.ndarray:
