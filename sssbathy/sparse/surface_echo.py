@@ -13,7 +13,8 @@ Both trackers are therefore run twice at most, per side and surface range:
    surface range are *at the surface*. The surface range is the recorded sensor depth; the waves
    shift the band's start by metres at sea state 4, so where a range that follows the first picks
    along track (:func:`followed_surfaces`) differs from it, the line is read at both (steps 1-5),
-   and the reading that finds the seabed behind the band in more pings stands. Fewer than
+   and the reading at the followed range stands where it takes in more first picks at the surface
+   and finds the seabed behind the band in more pings. Fewer than
    ``MIN_AT_SURFACE`` at-surface pings, or fewer than ``MIN_AT_SURFACE_SHARE`` of both sides'
    pings over the line: nothing is changed (the surface echo, if any, comes after the seabed or
    is too weak to be picked; a few picks there are the tracker's strays in the water column,
@@ -397,7 +398,9 @@ def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str,
     the first picks in the surface window, and the surface picks that were not replaced are
     dropped only where the new picks do so over the ``DECISION_PINGS`` pings around them, and not
     where they lie at the seabed the new picks find nearby. Where the seabed lies at the surface
-    range, hardly any ping finds a seabed beyond it, and every first pick stands.
+    range, hardly any ping finds a seabed beyond it, and every first pick stands. The line is read
+    at the recorded depth and, where the waves moved it, at :func:`followed_surfaces`' range too
+    (module docs, step 1).
     """
     args = (images, picks, surface_m, spacing_m, pick, ping_smoothing, persist_m, resolution_m)
     recorded = _line_read(*args, None)
