@@ -14,11 +14,11 @@ Both trackers are therefore run twice at most, per side and surface range:
    shift the band's start by metres at sea state 4, so where a range that follows the first picks
    along track (:func:`followed_surfaces`) differs from it, the line is read at both (steps 1-5),
    and the reading at the followed range stands where it takes in more first picks at the surface
-   and finds the seabed behind the band in more pings. Fewer than
-   ``MIN_AT_SURFACE`` at-surface pings, or fewer than ``MIN_AT_SURFACE_SHARE`` of both sides'
-   pings over the line: nothing is changed (the surface echo, if any, comes after the seabed or
-   is too weak to be picked; a few picks there are the tracker's strays in the water column,
-   which a band, being in every ping, is not).
+   and finds the seabed behind the band in more pings. Fewer than ``MIN_AT_SURFACE`` at-surface
+   pings, or fewer than ``MIN_AT_SURFACE_SHARE`` of both sides' pings over the line: nothing is
+   changed (the surface echo, if any, comes after the seabed or is too weak to be picked; a few
+   picks there are the tracker's strays in the water column, which a band, being in every ping,
+   is not).
 2. The surface band is measured where it was picked: per block of ``BLOCK_PINGS`` pings, the
    median over the at-surface pings of the intensity at ``u`` samples after each ping's surface
    range, less that ping's water level. The surface echo only fades once it has started, so the
@@ -42,9 +42,8 @@ Both trackers are therefore run twice at most, per side and surface range:
    as bright as the seabed), at the followed range not brighter there than the near half (the
    first pick starts an echo that fades, the band, not one still rising to its peak: a range that
    followed the first picks may lie on the seabed's own onset, which the division dims so that
-   the re-track finds it again a little further in), and, over as long a
-   stretch as the band lasted, on average at least
-   ``MIN_SEABED_RISE`` times as bright as that band and brighter than the far half of the
+   the re-track finds it again a little further in), and, over as long a stretch as the band
+   lasted, on average at least ``MIN_SEABED_RISE`` times as bright as that band and brighter than the far half of the
    stretch between the two picks, with the ping going on for at least half that stretch beyond
    it. The last tests are what a seabed *at* the surface range fails: with its echo divided out,
    the re-track finds only the dim far range, where a patch can rise above a shadow but does not
@@ -104,7 +103,7 @@ MIN_SEABED_RISE = 2.0
 # The surface range follows the waves (:func:`followed_surfaces`): this many steps of at most one
 # surface window each, never further than MAX_WAVE_M from the recorded depth (sea state 5's waves,
 # RMS 0.8 m, stay within it 98 % of the time), from the running median over BLOCK_PINGS pings of
-# the first picks there, where at least MIN_FOLLOWED of those pings have one.
+# the first picks there, where at least MIN_FOLLOWED_SHARE of those pings have one.
 WAVE_STEPS = 3
 MAX_WAVE_M = 2.0
 MIN_FOLLOWED_SHARE = 0.25
@@ -404,8 +403,10 @@ def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str,
     """
     args = (images, picks, surface_m, spacing_m, pick, ping_smoothing, persist_m, resolution_m)
     recorded = _line_read(*args, None)
-    followed = followed_surfaces(picks, surface_m, spacing_m)
     known = _known(surface_m, next(iter(picks.values())).size)
+    if not known.any():
+        return recorded[:2]
+    followed = followed_surfaces(picks, surface_m, spacing_m)
     if not any(np.any(followed[side][known] != surface_m[known]) for side in followed):
         return recorded[:2]
     # Where the waves moved the range, the line is read at both, and the reading at the moved range
@@ -461,16 +462,21 @@ def followed_surfaces(picks: dict[str, np.ndarray], surface_m: np.ndarray | None
     The waves move the surface up to metres from where the recorded depth puts it, for many pings
     at a time (a swell, or a towed sonar's heave): at sea state 4 the band starts 0.6-1.8 m away,
     outside any window that also keeps a seabed a metre behind the surface range apart from it. So
-    the range is followed, one :func:`surface_window_m` at a time: over ``BLOCK_PINGS`` pings around
-    each ping, the median of the first picks within that window of the range so far, where at
-    least ``MIN_FOLLOWED`` of them are, interpolated along track between (the band is in every
-    ping, the seabed's picks break it); ``WAVE_STEPS`` steps, never beyond ``MAX_WAVE_M`` of the
-    recorded depth. Both sides hear the same surface above the sonar, so it is followed first on
-    both sides' picks together, then on each side's own from there (where a side's band lies
-    outside the first window all along the line, the other side's picks lead it there; where
-    each side's nearest surface differs, a side follows its own). A line whose first picks lie
-    nowhere near the recorded depth (a seabed a metre behind it, no band) is not moved at all; a
-    calm sea's band stays where it was recorded.
+    the range is followed, one :func:`surface_window_m` at a time: over ``BLOCK_PINGS`` pings
+    around each ping, the median of the first picks within that window of the range so far, where
+    at least ``MIN_FOLLOWED_SHARE`` of those pings have one, interpolated along track between (the
+    band is in every ping, the seabed's picks break it); ``WAVE_STEPS`` steps, never beyond
+    ``MAX_WAVE_M`` of the recorded depth. Where no first picks lie within the window of the
+    recorded depth, the first step looks one window further out at a time, and keeps what it finds
+    only where that is what ``MIN_FAR_SEEDED_SHARE`` of the line's pings picked. Both sides hear
+    the same surface above the sonar, so it is followed first on both sides' picks together, then
+    on each side's own from there (where a side's band lies outside the first window all along
+    the line, the other side's picks lead it there; where each side's nearest surface differs, a
+    side follows its own). A calm sea's band stays where it was recorded. The range can also
+    follow what is not the band: a seabed lying along the line within ``MAX_WAVE_M`` of the
+    recorded depth, or the water column's noise picks where they cluster;
+    :func:`reject_surface_echo_on_sides` therefore keeps the reading at the recorded depth unless
+    the one at this range explains more.
     """
     pings = next(iter(picks.values())).size
     known = _known(surface_m, pings)
@@ -479,9 +485,10 @@ def followed_surfaces(picks: dict[str, np.ndarray], surface_m: np.ndarray | None
     surface = np.where(known, surface_m, np.nan)
     window = surface_window_m(float(np.median(spacing_m)))
     residuals = {side: p - surface for side, p in picks.items()}
+    pooled = np.stack(list(residuals.values()))
     both = np.zeros(pings)
     for reach in np.arange(window, MAX_WAVE_M + window / 2, window):
-        offset, seeded = _follow_waves(np.stack(list(residuals.values())), np.zeros(pings), window, reach)
+        offset, seeded = _follow_waves(pooled, np.zeros(pings), window, reach)
         if seeded > 0 and (reach == window or seeded >= MIN_FAR_SEEDED_SHARE):
             both = offset
             break

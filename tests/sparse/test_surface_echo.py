@@ -387,3 +387,15 @@ def test_the_water_columns_noise_picks_lead_no_band(tmp_path: Path) -> None:
                       - (truth["nadir_depth_m"] - swath.sensor_depth_m))
     error = np.abs(np.concatenate(errors))
     assert np.isfinite(error).mean() > 0.99 and np.nanpercentile(error, 95) < 0.5
+
+
+def test_no_recorded_depth_at_all_changes_nothing() -> None:
+    # surface_m None (the caller knows no depth): both sides left as picked, and said so.
+    rng = np.random.default_rng(0)
+    images = {side: rng.integers(0, 50, (200, 300)).astype(np.uint16) for side in ("port", "starboard")}
+    picks = {side: np.full(200, 3.0) for side in images}
+    out, findings = reject_surface_echo_on_sides(images, picks, None, np.full(200, 0.03),
+                                                 lambda image, start: np.full(200, np.nan), 5, 1.0)
+    for side in images:
+        np.testing.assert_array_equal(out[side], picks[side])
+        assert findings[side].expected_m is None and "not checked" in findings[side].describe()
