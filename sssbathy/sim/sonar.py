@@ -41,7 +41,7 @@ import numpy as np
 from sssbathy.sim.beam_pattern import beam_intensity
 from sssbathy.sim.receiver import apply_agc, speckle, tvg_gain
 from sssbathy.sim.scattering import ScatteringLaw
-from sssbathy.sim.surface import SurfaceSpec, blank_near_range, multipath_range, surface_echo
+from sssbathy.sim.surface import SurfaceSpec, blank_near_range, multipath_range, surface_echo, wave_elevation
 from sssbathy.sim.survey import Track
 from sssbathy.sim.terrain import Terrain
 
@@ -164,6 +164,10 @@ def form_line(sampler: TerrainSampler, track: Track, sensor_depth_m: np.ndarray,
     reference = None
     quantised = {}
     surface_rng = surface_rng if surface_rng is not None else np.random.default_rng(0)
+    if sonar.surface.level > 0:
+        wave = wave_elevation(n_pings, ping_rate_hz, sonar.surface.wave_rms_m(hull_mounted),
+                              sonar.surface.peak_period_s, surface_rng)
+        surface_distance = np.asarray(sensor_depth_m, dtype=np.float64) + wave
     for side_name in ("port", "starboard"):
         image = images[side_name] * tvg[None, :] / dr
         if sonar.tvg_law == "agc":
@@ -174,8 +178,7 @@ def form_line(sampler: TerrainSampler, track: Track, sensor_depth_m: np.ndarray,
             seabed = image[codes[side_name] == SEABED]
             reference = float(np.median(seabed)) if seabed.size else sonar.gain
         if sonar.surface.level > 0:
-            image += surface_echo(n_pings, n, dr, sensor_depth_m, sonar.surface, reference, hull_mounted, ping_rate_hz,
-                                  surface_rng)
+            image += surface_echo(n, dr, surface_distance, sonar.surface, reference, surface_rng)
         image += np.abs(rng.normal(0.0, sonar.noise_level * reference, image.shape))
         blank_near_range(image, dr, sonar.surface.blanking_m)
         quantised[side_name] = np.clip(np.rint(image), 0, SAMPLE_MAX).astype(np.uint16)

@@ -13,8 +13,9 @@ d^2)``, the horizontal distance), so its mean level is
 normalised so that ``level`` is the mean at ``r = 2 d`` (grazing 30 deg), in units of the median
 seabed return. A rougher sea scatters more at low grazing angles: a lower ``n`` gives a longer
 band. The surface moves with the waves: the distance to it varies from ping to ping by the
-wave elevation not followed by the sonar, and its echo has its own, fully developed speckle
-and a ping-to-ping level fluctuation. Each bin gets the mean of ``S`` over its range interval;
+wave elevation not followed by the sonar (:func:`wave_elevation`, one series per line: both
+sides' nearest surface point is the one straight above), and each side's echo has its own, fully
+developed speckle and a ping-to-ping level fluctuation. Each bin gets the mean of ``S`` over its range interval;
 with ``r = d sec(phi)`` that mean is ``level' * d / dr * integral cos^(n-2)(phi) dphi`` over the
 bin's ``phi`` interval, finite at the onset.
 
@@ -36,13 +37,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sssbathy.sim.survey import smooth_series
-
 # Significant wave height (m) at Douglas sea states 0-6 (middle of each band); the RMS surface
 # elevation is a quarter of it.
 SEA_STATE_HS_M = (0.0, 0.05, 0.3, 0.875, 1.875, 3.25, 5.0)
 # Share of the wave elevation a hull-mounted sonar does not follow (it rides the waves).
 HULL_WAVE_COUPLING = 0.2
+# Peak period of a fully developed sea per square root of its significant wave height (s / m^0.5):
+# the Pierson-Moskowitz relations Hs = 0.21 U^2 / g and omega_p = 0.877 g / U give 4.99.
+PEAK_PERIOD_PER_ROOT_HS = 5.0
 
 
 @dataclass(frozen=True)
@@ -70,6 +72,39 @@ class SurfaceSpec:
         hs = float(np.interp(self.sea_state, np.arange(len(SEA_STATE_HS_M)), SEA_STATE_HS_M))
         return hs / 4.0 * (HULL_WAVE_COUPLING if hull_mounted else 1.0)
 
+    @property
+    def peak_period_s(self) -> float:
+        """Peak period of the waves (Pierson-Moskowitz, fully developed): 2.7, 4.7, 6.8, 9.0 s at sea states 2-5."""
+        hs = float(np.interp(self.sea_state, np.arange(len(SEA_STATE_HS_M)), SEA_STATE_HS_M))
+        return PEAK_PERIOD_PER_ROOT_HS * np.sqrt(hs)
+
+
+def wave_elevation(n_pings: int, ping_rate_hz: float, rms_m: float, peak_period_s: float,
+                   rng: np.random.Generator) -> np.ndarray:
+    """Surface elevation above the sonar per ping (m): a Gaussian sea with a Pierson-Moskowitz spectrum.
+
+    ``S(f) ~ f^-5 exp(-1.25 (f_p / f)^4)`` with ``f_p = 1 / peak_period_s``: a narrow band of
+    periods around the peak (half the energy at 0.7-1.0 times ``peak_period_s``), so the elevation
+    rises and falls every few seconds as real waves do, not a slow drift. Drawn as random complex
+    amplitudes on the spectrum and inverse-transformed, over at least 20 peak periods so that a
+    short line still gets waves of the right period; scaled so that the expected RMS is ``rms_m``
+    (a short line's own RMS scatters around it, as a real one's does). Wave periods, not the
+    encounter periods a moving vehicle sees (within about 20 % of them at survey speeds).
+    """
+    if n_pings == 0 or rms_m <= 0 or peak_period_s <= 0:
+        return np.zeros(n_pings)
+    n = max(n_pings, int(np.ceil(20.0 * peak_period_s * ping_rate_hz)))
+    f = np.fft.rfftfreq(n, 1.0 / ping_rate_hz)[1:]
+    spectrum = f**-5.0 * np.exp(-1.25 * (f * peak_period_s) ** -4.0)
+    if n % 2 == 0:
+        spectrum[-1] = 0.0  # the Nyquist bin has no imaginary part; a sea has nothing there anyway
+    amplitude = np.sqrt(spectrum)
+    coefficients = np.zeros(f.size + 1, dtype=np.complex128)
+    coefficients[1:] = amplitude * (rng.normal(size=f.size) + 1j * rng.normal(size=f.size))
+    # irfft's interior bin k adds (2 / n) Re(X_k e^(i theta)), variance 4 |a_k|^2 / n^2.
+    expected_rms = 2.0 * np.sqrt(np.sum(spectrum)) / n
+    return np.fft.irfft(coefficients, n)[:n_pings] * (rms_m / expected_rms)
+
 
 def surface_shape(bin_lo: np.ndarray, bin_hi: np.ndarray, depth_m: np.ndarray, exponent: float, steps: int = 16) -> np.ndarray:
     """Mean of the normalised surface law over each range interval ``[bin_lo, bin_hi)``.
@@ -90,17 +125,19 @@ def surface_shape(bin_lo: np.ndarray, bin_hi: np.ndarray, depth_m: np.ndarray, e
     return d * integral / (hi - lo) / norm
 
 
-def surface_echo(n_pings: int, n_bins: int, dr: float, sonar_depth_m: np.ndarray, spec: SurfaceSpec,
-                 reference: float, hull_mounted: bool, ping_rate_hz: float, rng: np.random.Generator) -> np.ndarray:
+def surface_echo(n_bins: int, dr: float, surface_distance_m: np.ndarray, spec: SurfaceSpec, reference: float,
+                 rng: np.random.Generator) -> np.ndarray:
     """The surface echo of one side of a line, in image units (after the gain), ``(pings, bins)``.
 
-    ``reference`` is the median seabed return the level is relative to. Draws, in order: the wave
-    elevation series, the per-ping fluctuation, the speckle.
+    ``surface_distance_m`` is, per ping, the distance from the sonar up to the surface: its depth
+    plus the :func:`wave_elevation` it does not follow, the same for both sides. ``reference`` is
+    the median seabed return the level is relative to. Draws, in order: the per-ping
+    fluctuation, the speckle.
     """
+    n_pings = len(surface_distance_m)
     if spec.level <= 0 or n_pings == 0:
         return np.zeros((n_pings, n_bins))
-    wave = spec.wave_rms_m(hull_mounted) * smooth_series(n_pings, max(1, int(round(6.0 * ping_rate_hz))), rng)
-    distance = np.maximum(np.asarray(sonar_depth_m, dtype=np.float64) + wave, 0.05)
+    distance = np.maximum(np.asarray(surface_distance_m, dtype=np.float64), 0.05)
     edges = np.arange(n_bins + 1) * dr
     shape = surface_shape(edges[:-1], edges[1:], distance, spec.exponent)
     sigma = spec.fluctuation

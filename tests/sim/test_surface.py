@@ -7,7 +7,7 @@ import numpy as np
 from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import sonar_depth
 from sssbathy.sim.sonar import SonarSpec, TerrainSampler, form_line
-from sssbathy.sim.surface import SurfaceSpec, surface_echo, surface_shape
+from sssbathy.sim.surface import SurfaceSpec, surface_echo, surface_shape, wave_elevation
 from tests.sim.test_physics import _flat, _track
 
 DEPTH = 12.0  # the flat seabed of test_physics
@@ -29,8 +29,8 @@ def test_surface_law_is_one_at_twice_the_depth_and_zero_before_the_surface() -> 
 def test_surface_echo_starts_at_the_sonar_depth() -> None:
     for depth_m in (0.3, 2.0, 7.5):
         dr = 0.05
-        echo = surface_echo(200, 400, dr, np.full(200, depth_m), SurfaceSpec(level=0.5, sea_state=0.0), 1000.0,
-                            hull_mounted=True, ping_rate_hz=10.0, rng=np.random.default_rng(1))
+        echo = surface_echo(400, dr, np.full(200, depth_m), SurfaceSpec(level=0.5, sea_state=0.0), 1000.0,
+                            rng=np.random.default_rng(1))
         first = np.argmax(echo > 0, axis=1)
         # Sea state 0: no waves, so every ping's echo starts in the bin holding r = depth.
         assert np.all(first == int(depth_m / dr)), depth_m
@@ -39,24 +39,48 @@ def test_surface_echo_starts_at_the_sonar_depth() -> None:
         assert abs(echo[:, at].mean() / 500.0 - 1.0) < 0.25
 
 
-def test_waves_move_the_onset_by_about_their_height() -> None:
+def test_waves_have_their_height_and_the_pierson_moskowitz_period() -> None:
+    for sea_state in (2.0, 4.0):
+        spec = SurfaceSpec(level=0.5, sea_state=sea_state)
+        rms, peak = spec.wave_rms_m(False), spec.peak_period_s
+        assert abs(peak - 5.0 * np.sqrt(4.0 * rms)) < 1e-9  # Tp = 5 sqrt(Hs), Hs = 4 RMS
+        rate = 12.0
+        wave = wave_elevation(int(400 * peak * rate), rate, rms, peak, np.random.default_rng(3))
+        assert abs(np.std(wave) - rms) < 0.06 * rms
+        # Mean zero up-crossing period: sqrt(m0 / m2) of the spectrum, by hand for Pierson-Moskowitz
+        # (m_n ~ Gamma(1 - n / 4) (1.25 f_p^4)^(n / 4 - 1)): Tp / (1.25^0.25 pi^0.25) = 0.710 Tp.
+        up = np.count_nonzero((wave[:-1] < 0) & (wave[1:] >= 0))
+        assert abs(wave.size / rate / up - 0.710 * peak) < 0.05 * peak, sea_state
+    # A short line still has waves of the right period (drawn over 20 periods, then cut).
+    short = wave_elevation(30, 10.0, 0.5, 6.0, np.random.default_rng(4))
+    assert short.size == 30 and np.all(np.isfinite(short)) and np.std(short) > 0
+    assert np.all(wave_elevation(50, 10.0, 0.0, 6.0, np.random.default_rng(4)) == 0)
+
+
+def test_waves_move_the_onset_by_their_height() -> None:
     spec = SurfaceSpec(level=0.5, sea_state=3.0)
     rms = spec.wave_rms_m(False)  # 0.875 / 4 m
-    echo = surface_echo(6000, 400, 0.02, np.full(6000, 3.0), spec, 1000.0, hull_mounted=False, ping_rate_hz=10.0,
-                        rng=np.random.default_rng(2))
+    wave = wave_elevation(6000, 10.0, rms, spec.peak_period_s, np.random.default_rng(2))
+    echo = surface_echo(400, 0.02, 3.0 + wave, spec, 1000.0, rng=np.random.default_rng(2))
     onset = (np.argmax(echo > 0, axis=1) + 0.5) * 0.02
-    # Slow waves (6 s): about 100 independent heights, so the mean is known to about a tenth of their RMS.
+    assert np.all(np.abs(onset - (3.0 + wave)) <= 0.02)  # each ping's echo starts at its surface
+    # 4.7 s waves over 600 s: about 130 of them, so the mean is known to about a tenth of their RMS.
     assert abs(np.mean(onset) - 3.0) < 0.3 * rms
     assert abs(np.std(onset) - rms) < 0.2 * rms
-    hull = surface_echo(6000, 400, 0.02, np.full(6000, 3.0), spec, 1000.0, hull_mounted=True, ping_rate_hz=10.0,
-                        rng=np.random.default_rng(2))
-    assert np.std((np.argmax(hull > 0, axis=1) + 0.5) * 0.02) < 0.35 * rms  # a hull rides the waves
+    assert abs(SurfaceSpec(sea_state=3.0).wave_rms_m(True) - 0.2 * rms) < 1e-12  # a hull rides the waves
 
 
-def _line(surface: SurfaceSpec, draft: float = 2.0):
+def test_both_sides_see_the_same_waves() -> None:
+    line = _line(SurfaceSpec(level=0.5, sea_state=4.0, looks=1e9), pings=400, hull_mounted=False)
+    onsets = [np.argmax(getattr(line, side) > 0, axis=1) for side in ("port", "starboard")]
+    assert np.std(onsets[0]) > 3  # the waves move the onset by several 5 cm bins
+    assert np.all(onsets[0] == onsets[1])
+
+
+def _line(surface: SurfaceSpec, draft: float = 2.0, pings: int = 40, hull_mounted: bool = True):
     sonar = SonarSpec(range_m=30.0, samples=600, beam_width_deg=1e5, gain=1000.0, surface=surface, **QUIET)
-    return form_line(TerrainSampler(_flat()), _track(), np.full(40, draft), sonar, np.random.default_rng(0),
-                     surface_rng=np.random.default_rng(1), hull_mounted=True)
+    return form_line(TerrainSampler(_flat()), _track(pings), np.full(pings, draft), sonar, np.random.default_rng(0),
+                     surface_rng=np.random.default_rng(1), hull_mounted=hull_mounted)
 
 
 def test_surface_echo_in_the_waterfall_before_the_seabed() -> None:
