@@ -14,7 +14,8 @@ Both trackers are therefore run twice at most, per side and surface range:
    shift the band's start by metres at sea state 4, so where a range that follows the first picks
    along track (:func:`followed_surfaces`) differs from it, the line is read at both (steps 1-5),
    and the reading at the followed range stands where it takes in more first picks at the surface
-   and finds the seabed behind the band in more pings. Fewer than ``MIN_AT_SURFACE`` at-surface
+   and finds the seabed behind the band in more pings, or in nearly as many while leaving fewer
+   picks at the band (:func:`reject_surface_echo_on_sides`). Fewer than ``MIN_AT_SURFACE`` at-surface
    pings, or fewer than ``MIN_AT_SURFACE_SHARE`` of both sides' pings over the line: nothing is
    changed (the surface echo, if any, comes after the seabed or is too weak to be picked; a few
    picks there are the tracker's strays in the water column, which a band, being in every ping,
@@ -102,17 +103,28 @@ BAND_PEAK_M = 0.15
 MIN_SEABED_RISE = 2.0
 # The surface range follows the waves (:func:`followed_surfaces`): this many steps of at most one
 # surface window each, never further than MAX_WAVE_M from the recorded depth (sea state 5's waves,
-# RMS 0.8 m, stay within it 98 % of the time), from the running median over BLOCK_PINGS pings of
-# the first picks there, where at least MIN_FOLLOWED_SHARE of those pings have one.
+# RMS 0.8 m, stay within it 98 % of the time), from the running median over FOLLOW_S seconds of
+# pings (FOLLOW_PINGS where the ping times are unknown, at least MIN_FOLLOW_PINGS) of the first
+# picks there, where at least MIN_FOLLOWED_SHARE of those pings have one. Waves of 4-9 s move the
+# surface by up to 0.6 m/s at sea state 4: over longer windows the median lags the crests
+# (benchmarks/surface_echo.py, sea state 4: 64 pings, 2.8 s, left up to 31.8 % of pings off).
 WAVE_STEPS = 3
 MAX_WAVE_M = 2.0
 MIN_FOLLOWED_SHARE = 0.25
+FOLLOW_S = 0.4
+FOLLOW_PINGS = 9
+MIN_FOLLOW_PINGS = 5
 # Where no first picks lie within the surface window of the recorded depth, the band is looked for
 # a window further out at a time, and taken there only where it is what was picked along at least
 # this share of the line (the band is in every ping; a seabed that comes near the surface range
 # for a stretch is not the surface: 43 of the Iver2 line's pings, seabed 12 m below a sonar
 # 14 m deep).
 MIN_FAR_SEEDED_SHARE = 0.5
+# The reading at the followed range stands where it leaves fewer picks at the band only while it
+# re-tracks at least this share of the pings the recorded reading did (reject_surface_echo_on_sides;
+# benchmarks/surface_echo.py: 0.72-0.95 where it was the better reading at sea state 4, 0 where
+# the range had followed a seabed 1 m behind the recorded depth, seed 8's 1 m / 2 m at sea state 2).
+MIN_MOVED_REPICKS = 0.5
 
 
 @dataclass(frozen=True)
@@ -389,7 +401,8 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
 
 def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surface_m: np.ndarray | None,
                                  spacing_m: np.ndarray, pick: Callable[[np.ndarray, np.ndarray], np.ndarray], ping_smoothing: int,
-                                 persist_m: float, resolution_m: float = 0.0) -> tuple[dict[str, np.ndarray], dict[str, SurfaceFinding]]:
+                                 persist_m: float, resolution_m: float = 0.0, window_pings: int = FOLLOW_PINGS
+                                 ) -> tuple[dict[str, np.ndarray], dict[str, SurfaceFinding]]:
     """Both sides' picks with the surface echo rejected, decided for the line (module docs, step 5).
 
     Both sides hear the same surface at the same range, so the decision uses the evidence of both:
@@ -399,26 +412,37 @@ def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str,
     where they lie at the seabed the new picks find nearby. Where the seabed lies at the surface
     range, hardly any ping finds a seabed beyond it, and every first pick stands. The line is read
     at the recorded depth and, where the waves moved it, at :func:`followed_surfaces`' range too
-    (module docs, step 1).
+    (module docs, step 1), followed over ``window_pings`` pings (:func:`follow_pings`).
     """
     args = (images, picks, surface_m, spacing_m, pick, ping_smoothing, persist_m, resolution_m)
     recorded = _line_read(*args, None)
     known = _known(surface_m, next(iter(picks.values())).size)
     if not known.any():
         return recorded[:2]
-    followed = followed_surfaces(picks, surface_m, spacing_m)
+    followed = followed_surfaces(picks, surface_m, spacing_m, window_pings)
     if not any(np.any(followed[side][known] != surface_m[known]) for side in followed):
         return recorded[:2]
     # Where the waves moved the range, the line is read at both, and the reading at the moved range
     # stands where it takes in more first picks at the surface and finds the seabed behind the band
-    # in more pings: at the band's own range the re-track explains it in most of them; at a range
-    # the water column's noise led (a sonar near the surface, first picks early in the water), in
-    # fewer; where the recorded depth's window held the band's picks already, the moved range adds
-    # nothing to them, and the recorded depth stands (seed 10, 3 m / 3.9 m, sea state 2: the same
-    # 1712 first picks at both, and the moved reading left 14 pings of the band at the line's start).
+    # in more pings, or in at least MIN_MOVED_REPICKS of as many while leaving fewer of its picks
+    # at the band (within the surface window of the moved range). At the band's own range the
+    # re-track explains it in most pings; at a range the water column's noise led (a sonar near
+    # the surface, first picks early in the water), or a seabed within MAX_WAVE_M of the recorded
+    # depth, it finds no seabed behind and re-picks next to nothing; where the recorded depth's
+    # window held the band's picks already, the moved range adds nothing to them, and the
+    # recorded depth stands (seed 10, 3 m / 3.9 m, sea state 2: the same 1712 first picks at both,
+    # and the moved reading left 14 pings of the band at the line's start). Re-picks alone kept
+    # the recorded reading where the path tracker's picks at wave crests lay outside its window
+    # and stayed there: the recorded reading re-picked a few more pings elsewhere.
     moved = _line_read(*args, followed)
-    gains = moved[2] > recorded[2] and moved[3] > recorded[3]
-    return moved[:2] if gains else recorded[:2]
+    window = surface_window_m(float(np.median(spacing_m)))
+
+    def at_band(reading: tuple) -> int:
+        return sum(int(np.sum(np.abs(reading[0][side] - followed[side]) <= window)) for side in followed)
+
+    explains = moved[2] > recorded[2] or (moved[2] >= MIN_MOVED_REPICKS * recorded[2]
+                                          and at_band(moved) < at_band(recorded))
+    return moved[:2] if moved[3] > recorded[3] and explains else recorded[:2]
 
 
 def _line_read(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surface_m: np.ndarray | None,
@@ -455,28 +479,41 @@ def _known(surface_m: np.ndarray | None, pings: int) -> np.ndarray:
     return np.isfinite(surface_m) & (surface_m > 0) if surface_m is not None else np.zeros(pings, bool)
 
 
+def follow_pings(time_s: np.ndarray | None) -> int:
+    """How many pings :func:`followed_surfaces` takes its running median over: ``FOLLOW_S`` seconds
+    at the line's median ping interval, at least ``MIN_FOLLOW_PINGS``, odd; ``FOLLOW_PINGS`` where the
+    ping times are unknown or not increasing."""
+    times = np.asarray(time_s if time_s is not None else [], dtype=np.float64)
+    steps = np.diff(times) if times.size > 1 else np.zeros(0)
+    steps = steps[np.isfinite(steps) & (steps > 0)]
+    if steps.size == 0:
+        return FOLLOW_PINGS
+    count = max(MIN_FOLLOW_PINGS, int(round(FOLLOW_S / float(np.median(steps)))))
+    return count + 1 - count % 2
+
+
 def followed_surfaces(picks: dict[str, np.ndarray], surface_m: np.ndarray | None,
-                      spacing_m: np.ndarray) -> dict[str, np.ndarray]:
+                      spacing_m: np.ndarray, window_pings: int = FOLLOW_PINGS) -> dict[str, np.ndarray]:
     """Each side's surface range per ping, following the waves from the recorded depth (NaN where unknown).
 
-    The waves move the surface up to metres from where the recorded depth puts it, for many pings
-    at a time (a swell, or a towed sonar's heave): at sea state 4 the band starts 0.6-1.8 m away,
+    The waves move the surface up to metres from where the recorded depth puts it, rising and
+    falling every few seconds: at sea state 4 the band starts up to 1.8 m away at the crests,
     outside any window that also keeps a seabed a metre behind the surface range apart from it. So
-    the range is followed, one :func:`surface_window_m` at a time: over ``BLOCK_PINGS`` pings
-    around each ping, the median of the first picks within that window of the range so far, where
-    at least ``MIN_FOLLOWED_SHARE`` of those pings have one, interpolated along track between (the
-    band is in every ping, the seabed's picks break it); ``WAVE_STEPS`` steps, never beyond
-    ``MAX_WAVE_M`` of the recorded depth. Where no first picks lie within the window of the
-    recorded depth, the first step looks one window further out at a time, and keeps what it finds
-    only where that is what ``MIN_FAR_SEEDED_SHARE`` of the line's pings picked. Both sides hear
-    the same surface above the sonar, so it is followed first on both sides' picks together, then
-    on each side's own from there (where a side's band lies outside the first window all along
-    the line, the other side's picks lead it there; where each side's nearest surface differs, a
-    side follows its own). A calm sea's band stays where it was recorded. The range can also
-    follow what is not the band: a seabed lying along the line within ``MAX_WAVE_M`` of the
-    recorded depth, or the water column's noise picks where they cluster;
-    :func:`reject_surface_echo_on_sides` therefore keeps the reading at the recorded depth unless
-    the one at this range explains more.
+    the range is followed, one :func:`surface_window_m` at a time: over ``window_pings`` pings
+    around each ping (:func:`follow_pings`: a fraction of a wave period), the median of the first
+    picks within that window of the range so far, where at least ``MIN_FOLLOWED_SHARE`` of those
+    pings have one, interpolated along track between (the band is in every ping, the seabed's
+    picks break it); ``WAVE_STEPS`` steps, never beyond ``MAX_WAVE_M`` of the recorded depth.
+    Where no first picks lie within the window of the recorded depth, the first step looks one
+    window further out at a time, and keeps what it finds only where that is what
+    ``MIN_FAR_SEEDED_SHARE`` of the line's pings picked. Both sides hear the same surface above
+    the sonar, so it is followed first on both sides' picks together, then on each side's own from
+    there (where a side's band lies outside the first window all along the line, the other side's
+    picks lead it there; where each side's nearest surface differs, a side follows its own). A
+    calm sea's band stays where it was recorded. The range can also follow what is not the band:
+    a seabed lying along the line within ``MAX_WAVE_M`` of the recorded depth, or the water
+    column's noise picks where they cluster; :func:`reject_surface_echo_on_sides` therefore keeps
+    the reading at the recorded depth unless the one at this range explains more.
     """
     pings = next(iter(picks.values())).size
     known = _known(surface_m, pings)
@@ -488,14 +525,14 @@ def followed_surfaces(picks: dict[str, np.ndarray], surface_m: np.ndarray | None
     pooled = np.stack(list(residuals.values()))
     both = np.zeros(pings)
     for reach in np.arange(window, MAX_WAVE_M + window / 2, window):
-        offset, seeded = _follow_waves(pooled, np.zeros(pings), window, reach)
+        offset, seeded = _follow_waves(pooled, np.zeros(pings), window, window_pings, reach)
         if seeded > 0 and (reach == window or seeded >= MIN_FAR_SEEDED_SHARE):
             both = offset
             break
-    return {side: surface + _follow_waves(r[None, :], both, window)[0] for side, r in residuals.items()}
+    return {side: surface + _follow_waves(r[None, :], both, window, window_pings)[0] for side, r in residuals.items()}
 
 
-def _follow_waves(residuals: np.ndarray, offset: np.ndarray, window: float,
+def _follow_waves(residuals: np.ndarray, offset: np.ndarray, window: float, window_pings: int,
                   first_window: float | None = None) -> tuple[np.ndarray, float]:
     """The surface's offset from the recorded depth per ping, followed from ``offset`` on the first
     picks' ``residuals`` from the recorded depth (``(sides, pings)``) as :func:`followed_surfaces`
@@ -503,7 +540,7 @@ def _follow_waves(residuals: np.ndarray, offset: np.ndarray, window: float,
     ``offset``, by default ``window``)."""
     sides, pings = residuals.shape
     index = np.arange(pings)
-    half = BLOCK_PINGS // 2
+    half = window_pings // 2
     for step in range(WAVE_STEPS):
         reach = first_window if step == 0 and first_window is not None else window
         with np.errstate(invalid="ignore"):

@@ -11,8 +11,9 @@ from sssbathy.formats.npz import load_swath
 from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import load_truth, simulate_survey
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
-from sssbathy.sparse.surface_echo import (BLOCK_PINGS, MIN_AT_SURFACE, SurfaceFinding, _kept_at_the_seabed,
-                                          _SideReading, followed_surfaces, reject_surface_echo_on_sides, surface_picks)
+from sssbathy.sparse.surface_echo import (BLOCK_PINGS, FOLLOW_PINGS, MIN_AT_SURFACE, SurfaceFinding, _SideReading,
+                                          _kept_at_the_seabed, follow_pings, followed_surfaces, reject_surface_echo_on_sides,
+                                          surface_picks)
 from sssbathy.formats import read_swath
 
 
@@ -321,6 +322,32 @@ def test_the_surface_range_follows_the_waves() -> None:
     assert surface_picks(starboard, surface, spacing).mean() < 0.6
 
 
+def test_the_surface_range_follows_waves_of_a_few_seconds() -> None:
+    # Sea state 4's waves: 6.8 s, up to 1.2 m, pinged at 22.5 Hz (a 30 m range). Over 64 pings
+    # (2.8 s) the running median flattened the crests, and the band's picks there lay outside
+    # the surface window; over follow_pings' 0.4 s it keeps up.
+    pings, rate = 2000, 22.5
+    time_s = np.arange(pings) / rate
+    surface, spacing = np.full(pings, 2.0), np.full(pings, 0.03)
+    wave = 1.2 * np.sin(2 * np.pi * time_s / 6.8)
+    picks = {"port": _picks_around(surface, wave, 10), "starboard": _picks_around(surface, wave, 11)}
+    window = follow_pings(time_s)
+    assert window == 9
+    inside = slice(window, pings - window)
+    for side in followed_surfaces(picks, surface, spacing, window).values():
+        assert np.max(np.abs(side - surface - wave)[inside]) < 0.15
+    slow = followed_surfaces(picks, surface, spacing, 65)["port"]
+    assert np.max(np.abs(slow - surface - wave)[inside]) > 0.3
+
+
+def test_the_following_window_is_a_fraction_of_a_second() -> None:
+    assert follow_pings(np.arange(100) / 22.5) == 9
+    assert follow_pings(np.arange(100) / 6.75) == 5  # at least MIN_FOLLOW_PINGS
+    assert follow_pings(np.arange(100) / 40.0) == 17  # 16 pings, made odd (centred)
+    assert follow_pings(None) == FOLLOW_PINGS
+    assert follow_pings(np.zeros(100)) == FOLLOW_PINGS  # no increasing times
+
+
 def test_a_band_outside_the_first_window_all_along_is_found() -> None:
     # A line-long crest: the band starts 0.7-1.1 m beyond the recorded depth in every ping.
     pings = 900
@@ -351,12 +378,26 @@ def test_a_calm_sea_band_stays_where_it_was_recorded() -> None:
 
 
 def test_surface_echo_at_sea_state_4_is_rejected(tmp_path: Path) -> None:
-    # Sonar 2 m deep, 5.1-6.0 m above the seabed, sea state 4 (seed 13): the band starts 0.6-1.1 m
-    # beyond the recorded depth on both sides for most of the line, outside the surface window
-    # around it; the path tracker took it (measured at 7e07204: median 1.659 m, 69.6 % off; now
-    # 0.011 m, 2.4 %). A boulder under the track for about 30 pings stays smoothed over (the 2.4 %,
-    # see docs/sparse.md).
+    # Sonar 2 m deep, 5.1-6.0 m above the seabed, sea state 4 (seed 13): without the check the path
+    # tracker takes the band in 21.9 % of pings; with it, 0.014 m and 2.4 % off. A boulder under
+    # the track for about 30 pings stays smoothed over (the 2.4 %, see docs/sparse.md).
     swath, true_altitude = _towed_line(tmp_path, 2.0, 6.0, seed=13, sea_state=4.0)
+    median, off = _errors(swath, true_altitude)
+    assert median < 0.05 and off <= 0.03
+
+
+def test_surface_echo_under_waves_of_a_few_seconds_is_rejected(tmp_path: Path) -> None:
+    # Sea state 4 (6.8 s waves, RMS 0.47 m), seed 5. Sonar 3 m deep, 6 m above the seabed: with
+    # the surface range followed over 65 pings (2.9 s), the crests' band stood (path 31.8 %, per-ping
+    # 34.3 % of pings off; measured before follow_pings); over 9 pings, 0.1 % and 0.0 %.
+    swath, true_altitude = _towed_line(tmp_path / "a", 3.0, 6.0, sea_state=4.0)
+    for method in ("path", "ping"):
+        median, off = _errors(swath, true_altitude, method=method)
+        assert median < 0.05 and off <= 0.01, method
+    # Sonar 2 m deep: the followed reading re-tracks 432 pings against the recorded one's 458 but
+    # leaves none of its picks at the band (the recorded one 205), and stands (path: 2.1 % off;
+    # by re-picks alone, 19.6 %).
+    swath, true_altitude = _towed_line(tmp_path / "b", 2.0, 6.0, sea_state=4.0)
     median, off = _errors(swath, true_altitude)
     assert median < 0.05 and off <= 0.03
 
