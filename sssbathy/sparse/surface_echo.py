@@ -424,16 +424,16 @@ def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str,
         return recorded[:2]
     # Where the waves moved the range, the line is read at both, and the reading at the moved range
     # stands where it takes in more first picks at the surface and finds the seabed behind the band
-    # in more pings, or in at least MIN_MOVED_REPICKS of as many while leaving fewer of its picks
-    # at the band (within the surface window of the moved range). At the band's own range the
-    # re-track explains it in most pings; at a range the water column's noise led (a sonar near
-    # the surface, first picks early in the water), or a seabed within MAX_WAVE_M of the recorded
-    # depth, it finds no seabed behind and re-picks next to nothing; where the recorded depth's
-    # window held the band's picks already, the moved range adds nothing to them, and the
-    # recorded depth stands (seed 10, 3 m / 3.9 m, sea state 2: the same 1712 first picks at both,
-    # and the moved reading left 14 pings of the band at the line's start). Re-picks alone kept
-    # the recorded reading where the path tracker's picks at wave crests lay outside its window
-    # and stayed there: the recorded reading re-picked a few more pings elsewhere.
+    # in more pings, or in at least MIN_MOVED_REPICKS of as many while leaving fewer of its picks at
+    # the band (within the surface window of the moved range). At the band's own range the re-track
+    # explains it in most pings; at a range the water column's noise led (a sonar near the surface,
+    # first picks early in the water), or a seabed within MAX_WAVE_M of the recorded depth, it finds
+    # no seabed behind and re-picks next to nothing; where the recorded depth's window held the
+    # band's picks already, the moved range adds nothing to them, and the recorded depth stands
+    # (seed 10, 3 m / 3.9 m, sea state 2, the simulator's slow waves at 7b83509: the same 1712 first
+    # picks at both, and the moved reading left 14 pings of the band at the line's start). Re-picks
+    # alone kept the recorded reading where the path tracker's picks at wave crests lay outside its
+    # window and stayed there: the recorded reading re-picked a few more pings elsewhere.
     moved = _line_read(*args, followed)
     window = surface_window_m(float(np.median(spacing_m)))
 
