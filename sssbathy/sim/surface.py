@@ -89,7 +89,9 @@ def wave_elevation(n_pings: int, ping_rate_hz: float, rms_m: float, peak_period_
     amplitudes on the spectrum and inverse-transformed, over at least 20 peak periods so that a
     short line still gets waves of the right period; scaled so that the expected RMS is ``rms_m``
     (a short line's own RMS scatters around it, as a real one's does). Wave periods, not the
-    encounter periods a moving vehicle sees (within about 20 % of them at survey speeds).
+    encounter periods a moving vehicle sees: those differ by ``k U cos(beta)`` in angular
+    frequency (wavenumber ``k``, speed ``U``, heading to the waves ``beta``), up to 19 % at the
+    peak of sea state 4 and 2 m/s, 47 % at sea state 2's.
     """
     if n_pings == 0 or rms_m <= 0 or peak_period_s <= 0:
         return np.zeros(n_pings)

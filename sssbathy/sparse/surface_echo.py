@@ -105,8 +105,8 @@ MIN_SEABED_RISE = 2.0
 # surface window each, never further than MAX_WAVE_M from the recorded depth (sea state 5's waves,
 # RMS 0.8 m, stay within it 98 % of the time), from the running median over FOLLOW_S seconds of
 # pings (FOLLOW_PINGS where the ping times are unknown, at least MIN_FOLLOW_PINGS) of the first
-# picks there, where at least MIN_FOLLOWED_SHARE of those pings have one. Waves of 4-9 s move the
-# surface by up to 0.6 m/s at sea state 4: over longer windows the median lags the crests
+# picks there, where at least MIN_FOLLOWED_SHARE of those pings have one. Sea state 4's 6.8 s waves
+# move the surface at 0.6 m/s RMS: over longer windows the median lags the crests
 # (benchmarks/surface_echo.py, sea state 4: 64 pings, 2.8 s, left up to 31.8 % of pings off).
 WAVE_STEPS = 3
 MAX_WAVE_M = 2.0
