@@ -67,16 +67,19 @@ class SurfaceSpec:
         """Standard deviation of the per-ping log level of the surface echo."""
         return 0.2 + 0.1 * self.sea_state
 
+    @property
+    def significant_wave_height_m(self) -> float:
+        """Significant wave height at this sea state (``SEA_STATE_HS_M``, interpolated between states)."""
+        return float(np.interp(self.sea_state, np.arange(len(SEA_STATE_HS_M)), SEA_STATE_HS_M))
+
     def wave_rms_m(self, hull_mounted: bool) -> float:
         """RMS change of the distance from the sonar to the surface, from ping to ping."""
-        hs = float(np.interp(self.sea_state, np.arange(len(SEA_STATE_HS_M)), SEA_STATE_HS_M))
-        return hs / 4.0 * (HULL_WAVE_COUPLING if hull_mounted else 1.0)
+        return self.significant_wave_height_m / 4.0 * (HULL_WAVE_COUPLING if hull_mounted else 1.0)
 
     @property
     def peak_period_s(self) -> float:
         """Peak period of the waves (Pierson-Moskowitz, fully developed): 2.7, 4.7, 6.8, 9.0 s at sea states 2-5."""
-        hs = float(np.interp(self.sea_state, np.arange(len(SEA_STATE_HS_M)), SEA_STATE_HS_M))
-        return PEAK_PERIOD_PER_ROOT_HS * np.sqrt(hs)
+        return PEAK_PERIOD_PER_ROOT_HS * np.sqrt(self.significant_wave_height_m)
 
 
 def wave_elevation(n_pings: int, ping_rate_hz: float, rms_m: float, peak_period_s: float,
