@@ -40,10 +40,12 @@ Both trackers are therefore run twice at most, per side and surface range:
    from the surface range than the first pick (of two echoes in one ping, the one nearer the
    surface range is the band's onset), brighter just after it than the band just before it (the
    far half of the stretch between the two picks, clear of the band's bright onset, which can be
-   as bright as the seabed), at the followed range not brighter there than the near half (the
-   first pick starts an echo that fades, the band, not one still rising to its peak: a range that
-   followed the first picks may lie on the seabed's own onset, which the division dims so that
-   the re-track finds it again a little further in), and, over as long a stretch as the band
+   as bright as the seabed), not brighter there than the near half at the followed range, and at
+   the recorded depth where the first pick lies more than :func:`tolerance_m` behind it and the
+   new pick within ``persist_m`` of it (the first pick starts an echo that fades, the band, not
+   one still rising to its peak: a range that followed the first picks, or a first pick behind
+   the recorded depth, may lie on the seabed's own onset, which the division dims so that the
+   re-track finds it again a little further in), and, over as long a stretch as the band
    lasted, on average at least ``MIN_SEABED_RISE`` times as bright as that band and brighter than the far half of the
    stretch between the two picks, with the ping going on for at least half that stretch beyond
    it. The last tests are what a seabed *at* the surface range fails: with its echo divided out,
@@ -61,6 +63,10 @@ Both trackers are therefore run twice at most, per side and surface range:
    that seabed, lying at the surface range, and stands; so does one within :func:`tolerance_m` of
    it and beyond the other side's surface pick in the same ping by :func:`separation_m` (the nearer
    of the two is the band's onset, brought nearer than the recorded depth by a wave trough).
+   Before that, a new pick more than ``ASTRAY_REPICK`` tolerances beyond the lower quartile of the
+   new picks nearby is no seabed behind the band but one beyond a shadow: a ridge or a boulder at
+   nadir, its echo divided out with the band, shadows the seabed behind it, and the re-track finds
+   the seabed after the shadow. It is not taken, and its surface pick is rejected.
 
 Ping-to-ping continuity comes from the path tracker's dynamic programme (it runs on the whole
 line), and the port/starboard combination keeps the sides' agreement; both see the same surface
@@ -125,6 +131,14 @@ MIN_FAR_SEEDED_SHARE = 0.5
 # benchmarks/surface_echo.py: 0.72-0.95 where it was the better reading at sea state 4, 0 where
 # the range had followed a seabed 1 m behind the recorded depth, seed 8's 1 m / 2 m at sea state 2).
 MIN_MOVED_REPICKS = 0.5
+# A new pick this many tolerances beyond the lower quartile of the new picks nearby (both sides,
+# DECISION_PINGS) lies beyond a shadow, not behind the band (step 5). The lower quartile rather
+# than the median: the first return is the nearest seabed, and where one side's re-track lies beyond
+# a ridge's shadow for a stretch, those re-picks can be most of the new picks there
+# (benchmarks/surface_echo.py, seed 6, 2 m / 2.3 m: starboard 3.7 m against 2.2 m in pings 730-742).
+# Three tolerances, as combined_sides calls a side astray: a seabed sloping under the track moves
+# less than that from the quartile over the window.
+ASTRAY_REPICK = 3.0
 
 
 @dataclass(frozen=True)
@@ -380,9 +394,14 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     # At a range that followed the first picks, which may lie on the seabed's own onset, the first
     # pick starts an echo that fades (the band) rather than one still rising to its peak (which the
     # band's division dims and a re-track then finds further in): the near half of the stretch is
-    # at least as bright as its far half. Not asked at the recorded depth, where the first picks of
-    # a sonar near the surface include the water column's noise (the two halves differ by chance).
+    # at least as bright as its far half. Asked at the recorded depth only where the first pick lies
+    # more than the tolerance behind it and the new pick within persist_m of it: there the first
+    # pick is the seabed's own onset, found again a little further in (seed 6, 2 m / 2.3 m, strength
+    # 0.2: 16.7 % of pings off without), where first picks in the water column of a sonar near the
+    # surface, its noise, lie metres before the seabed and their two halves differ by chance
+    # (benchmarks/nadir_noise.py at noise 0.4, per-ping tracker: asked of them all, 95 % 1.4 m).
     band_onset = level.mean(first_bin, np.maximum(middle, first_bin + 1))
+    own_onset = (picks > surface + tolerance) & (again - picks <= persist_m)
     # And the ping must go on long enough beyond the new pick to show that it stays (at least half
     # the band's length): the last metres of a ping are no evidence of a seabed.
     room = (image.shape[1] - new_bin) >= np.maximum(persist, (new_bin - first_bin) // 2)
@@ -391,7 +410,7 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     separation = max(separation_m(spacing), resolution_m)
     seabed = (np.isfinite(again) & (again > np.fmax(surface, picks) + separation) & (after > valley)
               & (stays - valley > np.log(MIN_SEABED_RISE)) & (stays > stretch) & room
-              & ((band_onset >= stretch) | (followed_m is None))
+              & ((band_onset >= stretch) | ((followed_m is None) & ~own_onset))
               & ~(np.abs(picks - surface) >= again - surface))
     take = candidate & seabed
     # A surface pick that the re-track did not replace: dropped if the line decides for the band (step 5).
@@ -467,7 +486,9 @@ def _line_read(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surf
         taken_near = np.convolve(sum(r.take.astype(np.float64) for r in readings.values()), window, mode="same")
         rejected_near = np.convolve(sum(r.rejected.astype(np.float64) for r in readings.values()), window, mode="same")
         band = (taken_near > 0) & (taken_near >= MIN_NEARBY_SHARE * (taken_near + rejected_near))
-        readings = _kept_at_the_seabed(readings, at_surface, float(np.median(spacing_m)), resolution_m)
+        spacing = float(np.median(spacing_m))
+        readings = _kept_at_the_seabed(_without_repicks_beyond_a_shadow(readings, at_surface, spacing), at_surface,
+                                       spacing, resolution_m)
     out, findings = {}, {}
     for side, reading in readings.items():
         out[side], findings[side] = reading.resolved(band)
@@ -585,11 +606,7 @@ def _kept_at_the_seabed(readings: dict[str, _SideReading], at_surface: dict[str,
     depth says) and the further, where the seabed lies, the seabed. ``at_surface``: per side, the
     pings whose first pick lies at the surface range (:func:`surface_picks`).
     """
-    new = np.stack([np.where(r.take, r.again, np.nan) for r in readings.values()])
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # pings with no new pick on either side
-        per_ping = np.nanmean(new, axis=0)
-    nearby = running_statistic(per_ping, 2 * (DECISION_PINGS // 2) + 1, np.nanmedian)  # odd: centred
+    nearby = _seabed_nearby(readings)
     apart = max(separation_m(spacing), resolution_m)
     out = {}
     for side, reading in readings.items():
@@ -601,6 +618,41 @@ def _kept_at_the_seabed(readings: dict[str, _SideReading], at_surface: dict[str,
                       & (np.abs(reading.picks - nearby) <= tolerance_m(spacing)))
         out[side] = dataclasses.replace(reading, rejected=reading.rejected & ~(seabed | behind))
     return out
+
+
+def _without_repicks_beyond_a_shadow(readings: dict[str, _SideReading], at_surface: dict[str, np.ndarray],
+                                     spacing: float) -> dict[str, _SideReading]:
+    """Each side's readings with the new picks that lie beyond a shadow no longer taken, and their
+    surface picks rejected instead (module docs, step 5).
+
+    A new pick lies beyond a shadow where it is more than ``ASTRAY_REPICK`` times
+    :func:`tolerance_m` beyond the lower quartile of the new picks over ``DECISION_PINGS`` pings,
+    both sides. ``at_surface``: per side, the pings whose first pick lies at the surface range
+    (:func:`surface_picks`); a ping whose first pick lies elsewhere keeps it.
+    """
+    nearest = _seabed_nearby(readings, _lower_quartile)
+    limit = ASTRAY_REPICK * tolerance_m(spacing)
+    out = {}
+    for side, r in readings.items():
+        astray = r.take & (np.nan_to_num(r.again - nearest) > limit)
+        out[side] = dataclasses.replace(r, take=r.take & ~astray, rejected=r.rejected | (astray & at_surface[side]))
+    return out
+
+
+def _lower_quartile(values: np.ndarray, axis: int) -> np.ndarray:
+    """The 25th percentile along ``axis``, ignoring NaN (a statistic for :func:`_seabed_nearby`)."""
+    return np.nanpercentile(values, 25, axis=axis)
+
+
+def _seabed_nearby(readings: dict[str, _SideReading],
+                   statistic: Callable[..., np.ndarray] = np.nanmedian) -> np.ndarray:
+    """Per ping, the running median (or ``statistic``) over ``DECISION_PINGS`` pings of the new picks
+    (both sides' mean where both have one); NaN where there are none."""
+    new = np.stack([np.where(r.take, r.again, np.nan) for r in readings.values()])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # pings with no new pick on either side
+        per_ping = np.nanmean(new, axis=0)
+    return running_statistic(per_ping, 2 * (DECISION_PINGS // 2) + 1, statistic)  # odd: centred
 
 
 def _bins(range_m: np.ndarray, spacing_m: np.ndarray) -> np.ndarray:

@@ -12,7 +12,7 @@ from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import load_truth, simulate_survey
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
 from sssbathy.sparse.surface_echo import (BLOCK_PINGS, FOLLOW_PINGS, MIN_AT_SURFACE, SurfaceFinding, _SideReading,
-                                          _kept_at_the_seabed, follow_pings, followed_surfaces, reject_surface_echo_on_sides,
+                                          _kept_at_the_seabed, _without_repicks_beyond_a_shadow, follow_pings, followed_surfaces, reject_surface_echo_on_sides,
                                           surface_picks)
 from sssbathy.formats import read_swath
 
@@ -251,6 +251,53 @@ def test_a_seabed_at_the_surface_range_under_waves_stands_where_one_side_picks_t
     assert kept(1.0, 1.15, seabed_m=2.1, surface_m=1.0)["starboard"].rejected.all()
 
 
+def test_new_picks_beyond_a_shadow_are_not_taken() -> None:
+    # Both sides' first picks are the band's onset at 2.0 m. Port's re-track finds the seabed at
+    # 2.2 m in every ping but 100-129; starboard's at 2.2 m in every second ping, and at 3.7 m in
+    # pings 100-139, beyond the shadow of a ridge at nadir: 40 far re-picks against 15 near ones in
+    # starboard's stretch, most of the new picks over pings 60-180.
+    pings = 300
+    index = np.arange(pings)
+    finding = SurfaceFinding((2.0, 2.0), pings, pings, pings)
+    port_take = (index < 100) | (index >= 130)
+    starboard_far = (index >= 100) & (index < 140)
+    starboard_take = starboard_far | (index % 2 == 0)
+    port = _SideReading(np.full(pings, 2.0), np.where(port_take, 2.2, np.nan), port_take, ~port_take, finding)
+    starboard = _SideReading(np.full(pings, 2.0), np.where(starboard_far, 3.7, np.where(starboard_take, 2.2, np.nan)),
+                             starboard_take, ~starboard_take, finding)
+    readings = {"port": port, "starboard": starboard}
+    at_surface = {side: np.ones(pings, bool) for side in readings}
+    checked = _without_repicks_beyond_a_shadow(readings, at_surface, 0.03)
+    # 1.5 m beyond the lower quartile of the new picks nearby (2.2 m), more than 3 x 0.3 m.
+    assert not checked["starboard"].take[starboard_far].any() and checked["starboard"].rejected[starboard_far].all()
+    np.testing.assert_array_equal(checked["starboard"].take[~starboard_far], starboard_take[~starboard_far])
+    np.testing.assert_array_equal(checked["port"].take, port.take)
+    np.testing.assert_array_equal(checked["port"].rejected, port.rejected)
+    # A first pick away from the surface range keeps it: not taken, not rejected.
+    elsewhere = {"port": at_surface["port"], "starboard": ~starboard_far}
+    kept = _without_repicks_beyond_a_shadow(readings, elsewhere, 0.03)["starboard"]
+    assert not kept.take[starboard_far].any() and not kept.rejected[starboard_far].any()
+    # A seabed sloping from 2.2 m to 5.2 m under the track (3 m over 300 pings) is no shadow.
+    slope = 2.2 + 3.0 * index / pings
+    sloping = {side: _SideReading(np.full(pings, 2.0), slope, np.ones(pings, bool), np.zeros(pings, bool), finding)
+               for side in readings}
+    checked = _without_repicks_beyond_a_shadow(sloping, at_surface, 0.03)
+    assert all(r.take.all() and not r.rejected.any() for r in checked.values())
+
+
+def test_seabed_a_quarter_metre_behind_the_surface_range_with_a_ridge_is_tracked(tmp_path: Path) -> None:
+    # Sonar 2 m deep, 2.2-2.4 m above the seabed (seed 6). At strength 0.2 the seabed's own first
+    # picks, 0.36-0.42 m behind the recorded depth, were replaced by its onset re-found 0.26 m
+    # further in, where the division had dimmed it. At 0.5, starboard's re-track lay beyond a
+    # ridge's shadow (3.7 m against the seabed at 2.2 m) for a stretch, and the band's picks around
+    # it were dropped, a gap longer than is bridged. Measured at f33583c: 16.7 % and 2.8 % of pings
+    # off; 0.0 % and 0.0 % now.
+    for strength in (0.2, 0.5):
+        swath, true_altitude = _towed_line(tmp_path / str(strength), 2.0, 2.0, surface_echo=strength, seed=6)
+        median, off = _errors(swath, true_altitude)
+        assert median < 0.08 and off <= 0.01, strength
+
+
 def test_seabed_at_the_surface_range_under_waves_is_tracked(tmp_path: Path) -> None:
     # Sonar 2 m deep, 1.96-2.35 m above the seabed (seed 9): port picks a trough of the surface at
     # 1.77 m for a stretch where starboard has the seabed at 2.0-2.1 m, and that stretch was
@@ -418,7 +465,7 @@ def test_the_water_columns_noise_picks_lead_no_band(tmp_path: Path) -> None:
     # seabed return. The per-ping tracker's early picks in the water column cluster just after its
     # blanking, and a range that followed them alone no longer re-tracked the seabed behind
     # (measured at d0f6612: 95 % 5.9 m); the reading at the recorded depth re-tracks more and
-    # stands (0.312 m).
+    # stands (0.312 m at f33583c, 0.276 m now).
     settings, _ = resolve_settings("tiny", {"noise_level": 0.4, "looks": 1.0, "beam_tilt_deg": 30.0,
                                             "beam_width_deg": 60.0, "altimeter_dropout": 0.0}, seed=3)
     survey = simulate_survey(settings, tmp_path, seed=3)
