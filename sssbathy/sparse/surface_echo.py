@@ -63,10 +63,11 @@ Both trackers are therefore run twice at most, per side and surface range:
    that seabed, lying at the surface range, and stands; so does one within :func:`tolerance_m` of
    it and beyond the other side's surface pick in the same ping by :func:`separation_m` (the nearer
    of the two is the band's onset, brought nearer than the recorded depth by a wave trough).
-   Before that, a new pick more than ``ASTRAY_REPICK`` tolerances beyond the lower quartile of the
-   new picks nearby is no seabed behind the band but one beyond a shadow: a ridge or a boulder at
-   nadir, its echo divided out with the band, shadows the seabed behind it, and the re-track finds
-   the seabed after the shadow. It is not taken, and its surface pick is rejected.
+   Before the line decides, a new pick more than ``ASTRAY_REPICK`` tolerances beyond the lower
+   quartile of the new picks nearby is no seabed behind the band but one beyond a shadow: a ridge
+   or a boulder at nadir, its echo divided out with the band, shadows the seabed behind it, and
+   the re-track finds the seabed after the shadow. It is not taken, its surface pick is rejected,
+   and it counts for the band nowhere.
 
 Ping-to-ping continuity comes from the path tracker's dynamic programme (it runs on the whole
 line), and the port/starboard combination keeps the sides' agreement; both see the same surface
@@ -478,6 +479,11 @@ def _line_read(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surf
     readings = {side: reject_surface_echo(images[side], picks[side], surface_m, spacing_m, pick, ping_smoothing, persist_m,
                                           at_surface[side], resolution_m, strays,
                                           None if followed is None else followed[side]) for side in images}
+    spacing = float(np.median(spacing_m))
+    # Re-picks beyond a shadow are no evidence of the band: left out before the line decides (where
+    # they decided a stretch, the band's picks there were dropped with none re-tracked beside them,
+    # a gap longer than is bridged: seed 6, 2 m / 2.3 m, strength 1, 6.0 % of pings off).
+    readings = _without_repicks_beyond_a_shadow(readings, at_surface, spacing)
     taken = sum(int(r.take.sum()) for r in readings.values())
     rejected = sum(int(r.rejected.sum()) for r in readings.values())
     band = np.zeros(next(iter(picks.values())).size, dtype=bool)  # per ping: whether the band was picked there
@@ -486,9 +492,7 @@ def _line_read(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surf
         taken_near = np.convolve(sum(r.take.astype(np.float64) for r in readings.values()), window, mode="same")
         rejected_near = np.convolve(sum(r.rejected.astype(np.float64) for r in readings.values()), window, mode="same")
         band = (taken_near > 0) & (taken_near >= MIN_NEARBY_SHARE * (taken_near + rejected_near))
-        spacing = float(np.median(spacing_m))
-        readings = _kept_at_the_seabed(_without_repicks_beyond_a_shadow(readings, at_surface, spacing), at_surface,
-                                       spacing, resolution_m)
+        readings = _kept_at_the_seabed(readings, at_surface, spacing, resolution_m)
     out, findings = {}, {}
     for side, reading in readings.items():
         out[side], findings[side] = reading.resolved(band)
@@ -630,12 +634,16 @@ def _without_repicks_beyond_a_shadow(readings: dict[str, _SideReading], at_surfa
     both sides. ``at_surface``: per side, the pings whose first pick lies at the surface range
     (:func:`surface_picks`); a ping whose first pick lies elsewhere keeps it.
     """
+    if not any(r.take.any() for r in readings.values()):
+        return readings
     nearest = _seabed_nearby(readings, _lower_quartile)
     limit = ASTRAY_REPICK * tolerance_m(spacing)
     out = {}
     for side, r in readings.items():
         astray = r.take & (np.nan_to_num(r.again - nearest) > limit)
-        out[side] = dataclasses.replace(r, take=r.take & ~astray, rejected=r.rejected | (astray & at_surface[side]))
+        take = r.take & ~astray
+        out[side] = dataclasses.replace(r, take=take, rejected=r.rejected | (astray & at_surface[side]),
+                                        finding=dataclasses.replace(r.finding, repicked=int(take.sum())))
     return out
 
 

@@ -286,13 +286,13 @@ def test_new_picks_beyond_a_shadow_are_not_taken() -> None:
 
 
 def test_seabed_a_quarter_metre_behind_the_surface_range_with_a_ridge_is_tracked(tmp_path: Path) -> None:
-    # Sonar 2 m deep, 2.2-2.4 m above the seabed (seed 6). At strength 0.2 the seabed's own first
+    # Sonar 2 m deep, 2.0-2.4 m above the seabed (seed 6). At strength 0.2 the seabed's own first
     # picks, 0.36-0.42 m behind the recorded depth, were replaced by its onset re-found 0.26 m
-    # further in, where the division had dimmed it. At 0.5, starboard's re-track lay beyond a
+    # further in, where the division had dimmed it. At 0.5 and 1, starboard's re-track lay beyond a
     # ridge's shadow (3.7 m against the seabed at 2.2 m) for a stretch, and the band's picks around
-    # it were dropped, a gap longer than is bridged. Measured at f33583c: 16.7 % and 2.8 % of pings
-    # off; 0.0 % and 0.0 % now.
-    for strength in (0.2, 0.5):
+    # it were dropped, a gap longer than is bridged. Measured at f33583c: 16.7 %, 2.8 % and 9.1 %
+    # of pings off; 0.0 % at all three now.
+    for strength in (0.2, 0.5, 1.0):
         swath, true_altitude = _towed_line(tmp_path / str(strength), 2.0, 2.0, surface_echo=strength, seed=6)
         median, off = _errors(swath, true_altitude)
         assert median < 0.08 and off <= 0.01, strength
