@@ -252,16 +252,16 @@ def test_a_seabed_at_the_surface_range_under_waves_stands_where_one_side_picks_t
 
 
 def test_new_picks_beyond_a_shadow_are_not_taken() -> None:
-    # Both sides' first picks are the band's onset at 2.0 m. Port's re-track finds the seabed at
-    # 2.2 m in every ping but 100-129; starboard's at 2.2 m in every second ping, and at 3.7 m in
-    # pings 100-139, beyond the shadow of a ridge at nadir: 40 far re-picks against 15 near ones in
-    # starboard's stretch, most of the new picks over pings 60-180.
+    # Both sides' first picks are the band's onset at 2.0 m. Starboard's re-track finds the seabed
+    # beyond a ridge's shadow at 3.7 m in pings 90-150; elsewhere the two sides find the seabed at
+    # 2.2 m in every other ping between them. Around ping 120 the far re-picks are most of the new
+    # picks (61 of the 95 pings with one over 128 pings), so a median would keep them.
     pings = 300
     index = np.arange(pings)
     finding = SurfaceFinding((2.0, 2.0), pings, pings, pings)
-    port_take = (index < 100) | (index >= 130)
-    starboard_far = (index >= 100) & (index < 140)
-    starboard_take = starboard_far | (index % 2 == 0)
+    starboard_far = (index >= 90) & (index <= 150)
+    port_take = ~starboard_far & (index % 4 == 0)
+    starboard_take = starboard_far | (index % 4 == 2)
     port = _SideReading(np.full(pings, 2.0), np.where(port_take, 2.2, np.nan), port_take, ~port_take, finding)
     starboard = _SideReading(np.full(pings, 2.0), np.where(starboard_far, 3.7, np.where(starboard_take, 2.2, np.nan)),
                              starboard_take, ~starboard_take, finding)
@@ -270,6 +270,7 @@ def test_new_picks_beyond_a_shadow_are_not_taken() -> None:
     checked = _without_repicks_beyond_a_shadow(readings, at_surface, 0.03)
     # 1.5 m beyond the lower quartile of the new picks nearby (2.2 m), more than 3 x 0.3 m.
     assert not checked["starboard"].take[starboard_far].any() and checked["starboard"].rejected[starboard_far].all()
+    assert checked["starboard"].finding.repicked == int((starboard_take & ~starboard_far).sum())
     np.testing.assert_array_equal(checked["starboard"].take[~starboard_far], starboard_take[~starboard_far])
     np.testing.assert_array_equal(checked["port"].take, port.take)
     np.testing.assert_array_equal(checked["port"].rejected, port.rejected)
