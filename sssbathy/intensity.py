@@ -60,16 +60,26 @@ def normalize(image: np.ndarray) -> np.ndarray:
     return np.clip(ratio, -CLIP, CLIP).astype(np.float32)
 
 
+def centred_windows(values: np.ndarray, width: int) -> np.ndarray:
+    """The ``2 * (width // 2) + 1`` samples centred on each sample along the last axis of
+    ``values``, as float64, NaN beyond the ends: shape ``values.shape + (2 * (width // 2) + 1,)``
+    (a read-only view of a padded copy). An even ``width`` takes one sample more, so that the
+    window stays centred and there is one window per sample."""
+    half = max(int(width), 1) // 2
+    padding = [(0, 0)] * (values.ndim - 1) + [(half, half)]
+    padded = np.pad(values.astype(np.float64), padding, mode="constant", constant_values=np.nan)
+    return np.lib.stride_tricks.sliding_window_view(padded, 2 * half + 1, axis=-1)
+
+
 def running_statistic(values: np.ndarray, width: int, func) -> np.ndarray:
-    """Centred running statistic of a 1-D series over ``width`` samples: ``func`` is a nan-aware
-    reduction taking ``axis`` (``np.nanmedian``, ``np.nanmean``); NaN where a window holds no value.
+    """Centred running statistic of a 1-D series over ``width`` samples (an even width takes one
+    more, :func:`centred_windows`): ``func`` is a nan-aware reduction taking ``axis``
+    (``np.nanmedian``, ``np.nanmean``); NaN where a window holds no value.
 
     The series is padded with NaN, so at the ends the statistic uses only the samples that exist
     (edge padding would let one bad first sample fill half the window).
     """
-    half = width // 2
-    padded = np.pad(values.astype(np.float64), half, mode="constant", constant_values=np.nan)
-    windows = np.lib.stride_tricks.sliding_window_view(padded, width)
+    windows = centred_windows(values, width)
     with np.errstate(all="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN windows
         return func(windows, axis=1)

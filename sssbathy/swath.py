@@ -25,6 +25,7 @@ import numpy as np
 from pyproj import CRS, Transformer
 
 from sssbathy.errors import DataFileError
+from sssbathy.intensity import centred_windows
 
 log = logging.getLogger(__name__)
 
@@ -293,8 +294,7 @@ def drop_position_jumps(swath: Swath, path: Path) -> Swath:
     half = POSITION_WINDOW_PINGS // 2
 
     def windows(values: np.ndarray) -> np.ndarray:
-        padded = np.pad(values.astype(np.float64), half, mode="constant", constant_values=np.nan)
-        return np.lib.stride_tricks.sliding_window_view(padded, 2 * half + 1)
+        return centred_windows(values, 2 * half + 1)
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sssbathy.intensity import CLIP, downsample_bins, downsample_mean_valid, normalize
+from sssbathy.intensity import CLIP, centred_windows, downsample_bins, downsample_mean_valid, normalize, running_statistic
 from sssbathy.formats import read_swath
 from tests.helpers import flat_swath
 
@@ -41,3 +41,22 @@ def test_real_recording_normalises_like_simulated_data(scotsman_xtf: Path) -> No
             assert abs(float(np.median(n))) < 0.1
             spread = np.subtract(*np.percentile(n, [75, 25]))
             assert 0.1 < spread < 2.5
+
+
+def test_running_statistic_is_centred_with_one_value_per_sample() -> None:
+    values = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, np.nan, 8.0])
+    # Width 3: each sample's neighbours; at the ends only the samples that exist.
+    np.testing.assert_allclose(running_statistic(values, 3, np.nanmean), [1.5, 2, 3, 4, 5, 5.5, 7, 8])
+    # An even width takes one sample more (a window of 4 has no centre), never one value more:
+    # before, 4 gave 9 values for 8 samples and a tracker setting of median_pings 16 failed.
+    np.testing.assert_allclose(running_statistic(values, 4, np.nanmean), running_statistic(values, 5, np.nanmean))
+    assert running_statistic(values, 4, np.nanmedian).shape == values.shape
+    assert np.isnan(running_statistic(np.full(4, np.nan), 3, np.nanmedian)).all()
+
+
+def test_centred_windows_pool_along_the_last_axis() -> None:
+    values = np.arange(8.0).reshape(2, 4)
+    windows = centred_windows(values, 3)
+    assert windows.shape == (2, 4, 3)
+    np.testing.assert_array_equal(windows[1, 0], [np.nan, 4.0, 5.0])
+    np.testing.assert_array_equal(windows[0, 3], [2.0, 3.0, np.nan])

@@ -84,7 +84,7 @@ from typing import Callable
 
 import numpy as np
 
-from sssbathy.intensity import running_mean, running_statistic
+from sssbathy.intensity import centred_windows, running_mean, running_statistic
 from sssbathy.sparse.seabed_path import first_recorded, persist_bins, ring_down_end
 
 BLOCK_PINGS = 64
@@ -571,9 +571,8 @@ def _follow_waves(residuals: np.ndarray, offset: np.ndarray, window: float, wind
         with np.errstate(invalid="ignore"):
             near = (np.isfinite(residuals) & (np.abs(residuals - offset) <= reach)
                     & (np.abs(residuals) <= MAX_WAVE_M))
-        values = np.pad(np.where(near, residuals, np.nan), ((0, 0), (half, half)), constant_values=np.nan)
-        windows = np.lib.stride_tricks.sliding_window_view(values, 2 * half + 1, axis=1)  # (sides, pings, width)
-        windows = windows.transpose(1, 0, 2).reshape(pings, -1)
+        windows = centred_windows(np.where(near, residuals, np.nan), 2 * half + 1)  # (sides, pings, width)
+        windows = windows.transpose(1, 0, 2).reshape(pings, -1)  # both sides' windows pooled
         valid = np.isfinite(windows).sum(axis=1) >= MIN_FOLLOWED_SHARE * (2 * half + 1)
         if step == 0:
             seeded = float(valid.mean())

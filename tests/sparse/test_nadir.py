@@ -50,6 +50,15 @@ def test_with_the_sonars_beam_edge(scotsman) -> None:
     assert np.all(soundings.sigma_m > 0) and np.median(soundings.sigma_m) < 0.1
 
 
+def test_an_even_median_window_is_accepted(scotsman) -> None:
+    # median_pings is a stage option (at least 3); an even one made the running median one value
+    # longer than the line, and the tracker failed on the shapes (measured at f8e12a4 with 16).
+    swath, recorded = scotsman
+    track = track_bottom(swath, TrackerSettings(median_pings=16))
+    assert track.altitude_m.shape == (swath.n_pings,)
+    assert compare_with_recorded(track.altitude_m, recorded)["correlation"] >= 0.99
+
+
 def test_agrees_with_simulated_truth(tmp_path: Path) -> None:
     settings, _ = resolve_settings("tiny", {"beam_tilt_deg": 30.0, "beam_width_deg": 60.0, "noise_level": 0.05}, seed=3)
     survey = simulate_survey(settings, tmp_path, seed=3)
