@@ -44,7 +44,8 @@ class NadirOptions(SparseOptions):
     sonar_depth_m: float | None = option(
         None, description="sonar depth below the surface, for files that record none (hull-mounted sonars often record 0): "
         "where the surface echo starts", unit="m", gt=0)
-    median_pings: int = option(15, description="along-track running-median window for outlier rejection", unit="pings", ge=3)
+    median_pings: int = option(15, description="along-track running-median window for outlier rejection (an even count "
+                               "takes one ping more, to stay centred)", unit="pings", ge=3)
     max_gap_pings: int = option(50, description="interpolate gaps in the track up to this long", unit="pings", ge=0)
 
 
