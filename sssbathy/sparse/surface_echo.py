@@ -398,9 +398,10 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     # at least as bright as its far half. Asked at the recorded depth only where the first pick lies
     # more than the tolerance behind it and the new pick within persist_m of it: there the first
     # pick is the seabed's own onset, found again a little further in (seed 6, 2 m / 2.3 m, strength
-    # 0.2: 16.7 % of pings off without), where first picks in the water column of a sonar near the
-    # surface, its noise, lie metres before the seabed and their two halves differ by chance
-    # (benchmarks/nadir_noise.py at noise 0.4, per-ping tracker: asked of them all, 95 % 1.4 m).
+    # 0.2: 14.3 % of pings off without this test, 0.0 % with it), where first picks in the water
+    # column of a sonar near the surface, its noise, lie metres before the seabed and their two
+    # halves differ by chance (benchmarks/nadir_noise.py at noise 0.4, per-ping tracker: asked of
+    # them all, 95 % 1.4-1.5 m instead of 0.28 m).
     band_onset = level.mean(first_bin, np.maximum(middle, first_bin + 1))
     own_onset = (picks > surface + tolerance) & (again - picks <= persist_m)
     # And the ping must go on long enough beyond the new pick to show that it stays (at least half
