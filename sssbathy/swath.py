@@ -291,15 +291,11 @@ def drop_position_jumps(swath: Swath, path: Path) -> Swath:
     n = swath.n_pings
     if n < 3 or swath.crs.is_geographic:
         return swath
-    half = POSITION_WINDOW_PINGS // 2
-
-    def windows(values: np.ndarray) -> np.ndarray:
-        return centred_windows(values, 2 * half + 1)
-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        track_x, track_y = np.nanmedian(windows(swath.x), axis=1), np.nanmedian(windows(swath.y), axis=1)
-        times = windows(swath.time_s)
+        track_x = np.nanmedian(centred_windows(swath.x, POSITION_WINDOW_PINGS), axis=1)
+        track_y = np.nanmedian(centred_windows(swath.y, POSITION_WINDOW_PINGS), axis=1)
+        times = centred_windows(swath.time_s, POSITION_WINDOW_PINGS)
         span = np.nanmax(times, axis=1) - np.nanmin(times, axis=1)
     allowed = POSITION_SLACK_M + MAX_PLATFORM_SPEED_MPS * span
     jump = np.hypot(swath.x - track_x, swath.y - track_y) > allowed

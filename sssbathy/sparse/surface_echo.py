@@ -566,15 +566,15 @@ def _follow_waves(residuals: np.ndarray, offset: np.ndarray, window: float, wind
     ``offset``, by default ``window``)."""
     sides, pings = residuals.shape
     index = np.arange(pings)
-    half = window_pings // 2
     for step in range(WAVE_STEPS):
         reach = first_window if step == 0 and first_window is not None else window
         with np.errstate(invalid="ignore"):
             near = (np.isfinite(residuals) & (np.abs(residuals - offset) <= reach)
                     & (np.abs(residuals) <= MAX_WAVE_M))
-        windows = centred_windows(np.where(near, residuals, np.nan), 2 * half + 1)  # (sides, pings, width)
+        windows = centred_windows(np.where(near, residuals, np.nan), window_pings)  # (sides, pings, width)
+        width = windows.shape[-1]
         windows = windows.transpose(1, 0, 2).reshape(pings, -1)  # both sides' windows pooled
-        valid = np.isfinite(windows).sum(axis=1) >= MIN_FOLLOWED_SHARE * (2 * half + 1)
+        valid = np.isfinite(windows).sum(axis=1) >= MIN_FOLLOWED_SHARE * width
         if step == 0:
             seeded = float(valid.mean())
         if not valid.any():
@@ -660,7 +660,7 @@ def _seabed_nearby(readings: dict[str, _SideReading],
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # pings with no new pick on either side
         per_ping = np.nanmean(new, axis=0)
-    return running_statistic(per_ping, 2 * (DECISION_PINGS // 2) + 1, statistic)  # odd: centred
+    return running_statistic(per_ping, DECISION_PINGS, statistic)  # even: one ping more, centred
 
 
 def _bins(range_m: np.ndarray, spacing_m: np.ndarray) -> np.ndarray:
