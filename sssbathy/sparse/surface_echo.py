@@ -24,8 +24,10 @@ Both trackers are therefore run twice at most, per side and surface range:
    median over the at-surface pings of the intensity at ``u`` samples after each ping's surface
    range, less that ping's water level. The surface echo only fades once it has started, so the
    profile is made non-increasing after its peak (a running minimum): where the seabed's rise
-   lifts the median again, the running minimum holds the band's level at the seabed onset. This
-   needs no model of the surface and no cut: the seabed, brighter than the band, survives it.
+   lifts the median again (above ``SEABED_LIFT`` times the running minimum for a surface window),
+   the band's fade is continued from there as the power of range fitted between its peak and
+   there, rather than held at its level at the seabed's onset. This needs no model of the
+   surface and no cut: the seabed, brighter than the band, survives it.
    The band's peak is looked for only up to ``BAND_PEAK_M`` after where its at-surface pings'
    first returns lie: a seabed a few decimetres behind the surface range (a sonar about as deep
    as its altitude) is brighter than the band, and taken for its peak it would be divided out.
@@ -46,11 +48,14 @@ Both trackers are therefore run twice at most, per side and surface range:
    one still rising to its peak: a range that followed the first picks, or a first pick behind
    the recorded depth, may lie on the seabed's own onset, which the division dims so that the
    re-track finds it again a little further in), and, over as long a stretch as the band
-   lasted, on average at least ``MIN_SEABED_RISE`` times as bright as that band and brighter than the far half of the
-   stretch between the two picks, with the ping going on for at least half that stretch beyond
-   it. The last tests are what a seabed *at* the surface range fails: with its echo divided out,
-   the re-track finds only the dim far range, where a patch can rise above a shadow but does not
-   stay brighter than the seabed's own echo before it, or lies in the ping's last metres.
+   lasted, on average at least ``MIN_SEABED_RISE`` times as bright as that band (where the first
+   pick starts an echo that fades by ``BAND_FADE``, as it is or with the band divided out: the
+   band's tail before a seabed no brighter than the band's onset can be half the seabed's level)
+   and brighter than the far half of the stretch between the two picks, with the ping going on
+   for at least half that stretch beyond it. The last tests are what a seabed *at* the surface
+   range fails: with its echo divided out, the re-track finds only the dim far range, where a
+   patch can rise above a shadow but does not stay brighter than the seabed's own echo before
+   it, or lies in the ping's last metres.
 5. The line decides, on both sides' evidence: where the new picks replace at least
    ``MIN_REPICKED_SHARE`` of the first picks in the surface window over the line, and at least
    ``MIN_NEARBY_SHARE`` over the ``DECISION_PINGS`` pings around a ping, the band is the band in
@@ -108,6 +113,18 @@ MIN_NEARBY_SHARE = 0.05
 BAND_PEAK_M = 0.15
 # The seabed's onset beyond the band: the next persist_m at least this many times as bright as the persist_m before it.
 MIN_SEABED_RISE = 2.0
+# Or, where the first pick starts an echo that fades (its near half at least BAND_FADE times as
+# bright as its far half), as much brighter in the image with the band divided out: a band as
+# bright as the seabed leaves its fading tail at more than half the seabed's level where the
+# seabed starts (benchmarks/surface_echo.py, seed 5, 5 m / 6 m: the seabed 1.6-1.8 times the tail
+# over the next metre, 100 % of pings off without this; seed 10, 3 m / 3.9 m, the line's first
+# 21 pings).
+BAND_FADE = 1.5
+# Where the seabed lifts the band's profile (step 2): its median over the at-surface pings stays
+# above this many times its running minimum for a surface window (benchmarks/surface_echo.py,
+# 10 m / 20 m: a seabed that lifts it to twice the minimum only 1 m after its onset was divided
+# out with the band there, 26.2 % of pings off).
+SEABED_LIFT = 1.25
 # The surface range follows the waves (:func:`followed_surfaces`): this many steps of at most one
 # surface window each, never further than MAX_WAVE_M from the recorded depth (sea state 5's waves,
 # RMS 0.8 m, stay within it 98 % of the time), from the running median over FOLLOW_S seconds of
@@ -226,18 +243,31 @@ def surface_profile(smooth: np.ndarray, water: np.ndarray, start: np.ndarray, ro
     peak = int(np.argmax(profile[:end]))
     fading = profile.copy()
     fading[peak:] = np.minimum.accumulate(profile[peak:])
-    return np.maximum(_extrapolate_fading(profile, fading, peak, float(np.median(start[rows])) + 0.5 - onset_bins), 0.0)
+    first_range_bins = float(np.median(start[rows])) + 0.5 - onset_bins
+    return np.maximum(_extrapolate_fading(profile, fading, peak, first_range_bins, onset_bins), 0.0)
 
 
-def _extrapolate_fading(profile: np.ndarray, fading: np.ndarray, peak: int, first_range_bins: float) -> np.ndarray:
-    """Beyond where the seabed lifts the profile (twice the fading level), continue the band's fade as
-    the power of range fitted to it between its peak and there, instead of holding its last level
-    (which would dim the seabed behind it as much as the band). ``first_range_bins``: the range, in
-    bins, of profile index 0."""
-    rise = np.flatnonzero((profile[peak + 1 :] > 2.0 * fading[peak + 1 :]) & (fading[peak + 1 :] > 0))
+def _extrapolate_fading(profile: np.ndarray, fading: np.ndarray, peak: int, first_range_bins: float,
+                        lift_bins: int) -> np.ndarray:
+    """Beyond where the seabed lifts the profile, continue the band's fade as the power of range
+    fitted to it between its peak and there, instead of holding its last level (which would dim the
+    seabed behind it as much as the band). A seabed is there where the profile rises to twice the
+    fading level; it lifts the profile from where that rise began: the first sample before it from
+    which the profile stays above ``SEABED_LIFT`` times the fading level for ``lift_bins`` samples
+    (a seabed's echo grows over its first decimetres, and a sustained lift, unlike one sample's, is
+    no fluctuation of the median). ``first_range_bins``: the range, in bins, of profile index 0."""
+    tail, level = profile[peak + 1 :], fading[peak + 1 :]
+    rise = np.flatnonzero((tail > 2.0 * level) & (level > 0))
     if rise.size == 0:
         return fading
-    seabed = peak + 1 + int(rise[0])
+    start = int(rise[0])
+    if 1 <= lift_bins <= tail.size:
+        # The least of the profile over the lift_bins samples from each index on.
+        ahead = np.lib.stride_tricks.sliding_window_view(tail, lift_bins).min(axis=1)
+        lifted = np.flatnonzero((ahead > SEABED_LIFT * level[: ahead.size]) & (level[: ahead.size] > 0))
+        lifted = lifted[lifted <= start]
+        start = int(lifted[0]) if lifted.size else start
+    seabed = peak + 1 + start
     band = np.arange(peak + 1, seabed)
     band = band[fading[band] > 0]
     if band.size < 5:
@@ -374,7 +404,8 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     beyond_band = np.where(candidate & np.isfinite(picks), surface_bins + int(np.ceil(tolerance / spacing)), 0)
     first_bin = _bins(picks, spacing_m)
     peak_bins = int(np.ceil(max(3.0 * spacing, BAND_PEAK_M) / spacing))
-    again = pick(explain_surface(image, ping_smoothed, at_surface, surface_bins, onset, first_bin, peak_bins), beyond_band)
+    explained = explain_surface(image, ping_smoothed, at_surface, surface_bins, onset, first_bin, peak_bins)
+    again = pick(explained, beyond_band)
     # The seabed rises above the band where it starts: compare the original image after and before the new pick.
     level = _WindowMeans(np.log1p(ping_smoothed))
     persist = persist_bins(persist_m, spacing)
@@ -383,11 +414,10 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     # The band just before the seabed: the far half of the stretch between the two picks (at most
     # persist_m), clear of the band's bright onset, which can be as bright as the seabed.
     middle = (first_bin + new_bin + 1) // 2
-    valley = level.mean(np.minimum(np.maximum(new_bin - persist, middle), new_bin - 1), new_bin)
     # The seabed rises above the band before it, and stays above it for as long as the band lasted:
     # beyond a seabed at the surface range, the re-track finds only the dim far range, where a
     # patch that rises above a shadow passes the first test but not the second.
-    stays = level.after(new_bin, np.maximum(persist, new_bin - first_bin))
+    stays, valley = _beyond_and_before(level, first_bin, new_bin, persist)
     # Nor is a seabed behind the band dimmer than what lies between the band and it: over the far
     # half of that stretch there is water or the band's fading tail, where a seabed at the surface
     # range, divided out with the band, leaves its own echo, brighter than the far range beyond.
@@ -411,13 +441,45 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     # seabed comes first, the band's onset behind it is no seabed further out.
     separation = max(separation_m(spacing), resolution_m)
     seabed = (np.isfinite(again) & (again > np.fmax(surface, picks) + separation) & (after > valley)
-              & (stays - valley > np.log(MIN_SEABED_RISE)) & (stays > stretch) & room
+              & _rises(stays - valley, band_onset - stretch, explained, ping_smoothing, first_bin, new_bin, persist)
+              & (stays > stretch) & room
               & ((band_onset >= stretch) | ((followed_m is None) & ~own_onset))
               & ~(np.abs(picks - surface) >= again - surface))
     take = candidate & seabed
     # A surface pick that the re-track did not replace: dropped if the line decides for the band (step 5).
     rejected = candidate & ~take & (np.abs(picks - surface) <= window)
     return _SideReading(picks, again, take, rejected, SurfaceFinding(expected, count, pings, int(take.sum()), waves_m=moved))
+
+
+def _beyond_and_before(means: _WindowMeans, first_bin: np.ndarray, new_bin: np.ndarray,
+                       persist: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per ping, the mean from the new pick on over as long a stretch as the band lasted (at least
+    ``persist`` samples), and the mean over the far half of the stretch between the two picks (at
+    most ``persist`` samples before the new pick: the band just before the seabed, clear of its
+    bright onset, which can be as bright as the seabed)."""
+    middle = (first_bin + new_bin + 1) // 2
+    before = means.mean(np.minimum(np.maximum(new_bin - persist, middle), new_bin - 1), new_bin)
+    return means.after(new_bin, np.maximum(persist, new_bin - first_bin)), before
+
+
+def _rises(recorded_rise: np.ndarray, band_fade: np.ndarray, explained: np.ndarray, ping_smoothing: int,
+           first_bin: np.ndarray, new_bin: np.ndarray, persist: int) -> np.ndarray:
+    """Per ping, whether the image rises by ``MIN_SEABED_RISE`` at the new pick (module docs, step 4).
+
+    ``recorded_rise``: the rise (log) in the image as recorded (:func:`_beyond_and_before`). Where
+    the first pick starts an echo that fades (``band_fade``, the log ratio of the near half of the
+    stretch between the picks to its far half, at least ``BAND_FADE``), the band's own tail lies
+    before the new pick, and the rise may instead be found in ``explained``, the image with the band
+    divided out, smoothed over ``ping_smoothing`` pings as the recorded one is.
+    """
+    threshold = np.log(MIN_SEABED_RISE)
+    rises = recorded_rise > threshold
+    fades = band_fade > np.log(BAND_FADE)
+    if not (fades & ~rises).any():
+        return rises
+    divided = _WindowMeans(np.log1p(np.maximum(running_mean(explained, ping_smoothing, axis=0), 0.0)))
+    beyond, before = _beyond_and_before(divided, first_bin, new_bin, persist)
+    return rises | (fades & (beyond - before > threshold))
 
 
 def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surface_m: np.ndarray | None,

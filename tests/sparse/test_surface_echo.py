@@ -11,9 +11,10 @@ from sssbathy.formats.npz import load_swath
 from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import load_truth, simulate_survey
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
-from sssbathy.sparse.surface_echo import (BLOCK_PINGS, FOLLOW_PINGS, MIN_AT_SURFACE, SurfaceFinding, _SideReading,
-                                          _kept_at_the_seabed, _without_repicks_beyond_a_shadow, follow_pings, followed_surfaces, reject_surface_echo_on_sides,
-                                          surface_picks)
+from sssbathy.sparse.surface_echo import (BLOCK_PINGS, FOLLOW_PINGS, MIN_AT_SURFACE, SEABED_LIFT, SurfaceFinding,
+                                          _extrapolate_fading, _kept_at_the_seabed, _SideReading,
+                                          _without_repicks_beyond_a_shadow, follow_pings, followed_surfaces,
+                                          reject_surface_echo_on_sides, surface_picks)
 from sssbathy.formats import read_swath
 
 
@@ -114,6 +115,50 @@ def test_a_band_as_bright_as_the_seabed_is_rejected(tmp_path: Path) -> None:
     assert median > 3.0
     median, off = _errors(swath, true_altitude)
     assert median < 0.1 and off <= 0.01
+
+
+def test_the_band_at_a_lines_start_is_rejected_where_the_seabed_is_near_it(tmp_path: Path) -> None:
+    # Sonar 3 m deep, 3.6-4.1 m above the seabed (seed 10): over the line's first pings the seabed
+    # lies 0.6 m behind the band, where the band's tail is still bright. Measured at eef34b7: 2.4 %
+    # of pings off (the first 21, the band); 0.0 % now.
+    swath, true_altitude = _towed_line(tmp_path, 3.0, 4.0, seed=10)
+    median, off = _errors(swath, true_altitude)
+    assert median < 0.05 and off <= 0.01
+
+
+def test_the_bands_fade_is_continued_from_where_the_seabed_lifts_it() -> None:
+    # A band fading as range**-6 from its peak at index 2; a seabed from index 40 on that lifts the
+    # profile to 1.6 times the band's last level there and to 3 times from index 60.
+    first_range_bins, onset = 100.0, 10
+    r = first_range_bins + np.arange(120, dtype=np.float64)
+    band = 1000.0 * (r / r[2]) ** -6.0
+    band[:2] = 0.0
+
+    def fading(profile: np.ndarray) -> np.ndarray:
+        out = profile.copy()
+        out[2:] = np.minimum.accumulate(profile[2:])
+        return out
+
+    profile = band.copy()
+    profile[40:] = 1.6 * band[39]
+    profile[60:] = 3.0 * band[39]
+    out = _extrapolate_fading(profile, fading(profile), 2, first_range_bins, onset)
+    # Up to the seabed's onset the band is as measured; from it on the fitted fade, not the held level.
+    np.testing.assert_allclose(out[:40], fading(profile)[:40])
+    np.testing.assert_allclose(out[40:], band[40:], rtol=0.02)
+    # A lift that never reaches twice the fading level is no seabed: the level is held. So is one
+    # under SEABED_LIFT, or shorter than the window, before the rise: the fade is continued from
+    # where the profile reaches twice the level.
+    for held, start in ((np.r_[band[:40], np.full(80, 1.6 * band[39])], None),
+                        (np.r_[band[:40], np.full(20, 0.95 * SEABED_LIFT * band[39]), np.full(60, 3.0 * band[39])], 60),
+                        (np.r_[band[:40], np.full(onset - 1, 1.6 * band[39]), band[40 + onset - 1:60],
+                               np.full(60, 3.0 * band[39])], 60)):
+        out = _extrapolate_fading(held, fading(held), 2, first_range_bins, onset)
+        if start is None:
+            np.testing.assert_allclose(out, fading(held))
+        else:
+            np.testing.assert_allclose(out[:start], fading(held)[:start])
+            assert out[start + 5] < 0.9 * fading(held)[start + 5]
 
 
 def test_seabed_at_the_surface_range_keeps_its_picks(tmp_path: Path) -> None:
