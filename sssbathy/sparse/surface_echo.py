@@ -24,9 +24,10 @@ Both trackers are therefore run twice at most, per side and surface range:
    median over the at-surface pings of the intensity at ``u`` samples after each ping's surface
    range, less that ping's water level. The surface echo only fades once it has started, so the
    profile is made non-increasing after its peak (a running minimum): where the seabed's rise
-   lifts the median again (above ``SEABED_LIFT`` times the running minimum for a surface window),
-   the band's fade is continued from there as the power of range fitted between its peak and
-   there, rather than held at its level at the seabed's onset. This needs no model of the
+   lifts the median again (to twice the running minimum; from where it began to stay above
+   ``SEABED_LIFT`` times it for a surface window), the band's fade is continued from there as the
+   power of range fitted between its peak and there, rather than held at its level at the
+   seabed's onset. This needs no model of the
    surface and no cut: the seabed, brighter than the band, survives it.
    The band's peak is looked for only up to ``BAND_PEAK_M`` after where its at-surface pings'
    first returns lie: a seabed a few decimetres behind the surface range (a sonar about as deep
@@ -114,16 +115,16 @@ BAND_PEAK_M = 0.15
 # The seabed's onset beyond the band: the next persist_m at least this many times as bright as the persist_m before it.
 MIN_SEABED_RISE = 2.0
 # Or, where the first pick starts an echo that fades (its near half at least BAND_FADE times as
-# bright as its far half), as much brighter in the image with the band divided out: a band as
-# bright as the seabed leaves its fading tail at more than half the seabed's level where the
-# seabed starts (benchmarks/surface_echo.py, seed 5, 5 m / 6 m: the seabed 1.6-1.8 times the tail
-# over the next metre, 100 % of pings off without this; seed 10, 3 m / 3.9 m, the line's first
-# 21 pings).
+# bright as its far half), as much brighter in the image with the band divided out: the band's
+# tail can lie close to the seabed's level where the seabed starts just behind the band
+# (benchmarks/surface_echo.py, seed 10, 3 m / 3.9 m: over the line's first pings the seabed lies
+# 0.6 m behind the band and rises above its tail by less than twice; 6.1 % of pings off without
+# this, 0.0 % with it).
 BAND_FADE = 1.5
-# Where the seabed lifts the band's profile (step 2): its median over the at-surface pings stays
-# above this many times its running minimum for a surface window (benchmarks/surface_echo.py,
-# 10 m / 20 m: a seabed that lifts it to twice the minimum only 1 m after its onset was divided
-# out with the band there, 26.2 % of pings off).
+# Where the seabed lifts the band's profile (step 2): from the first sample before the profile
+# reaches twice its running minimum from which it stays above this many times that minimum for a
+# surface window (benchmarks/surface_echo.py, 10 m / 20 m: 26.2 % of pings off with the fade
+# continued only from where the profile reached twice its minimum, 0.0 % from where the lift began).
 SEABED_LIFT = 1.25
 # The surface range follows the waves (:func:`followed_surfaces`): this many steps of at most one
 # surface window each, never further than MAX_WAVE_M from the recorded depth (sea state 5's waves,
