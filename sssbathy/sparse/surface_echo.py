@@ -27,9 +27,8 @@ Both trackers are therefore run twice at most, per side and surface range:
    lifts the median again (to twice the running minimum; from where it began to stay above
    ``SEABED_LIFT`` times it for a surface window), the band's fade is continued from there as the
    power of range fitted between its peak and there, rather than held at its level at the
-   seabed's onset. This needs no model of the
-   surface and no cut: the seabed, brighter than the band, survives it.
-   The band's peak is looked for only up to ``BAND_PEAK_M`` after where its at-surface pings'
+   seabed's onset. This needs no model of the surface and no cut: the seabed, brighter than the
+   band, survives it. The band's peak is looked for only up to ``BAND_PEAK_M`` after where its at-surface pings'
    first returns lie: a seabed a few decimetres behind the surface range (a sonar about as deep
    as its altitude) is brighter than the band, and taken for its peak it would be divided out.
 3. Every sample is divided by ``(water + band) / water``: the band becomes water-column level,
