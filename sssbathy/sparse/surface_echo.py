@@ -24,13 +24,14 @@ Both trackers are therefore run twice at most, per side and surface range:
    median over the at-surface pings of the intensity at ``u`` samples after each ping's surface
    range, less that ping's water level. The surface echo only fades once it has started, so the
    profile is made non-increasing after its peak (a running minimum): where the seabed's rise
-   lifts the median again (to twice the running minimum; from where it began to stay above
-   ``SEABED_LIFT`` times it for a surface window), the band's fade is continued from there as the
-   power of range fitted between its peak and there, rather than held at its level at the
-   seabed's onset. This needs no model of the surface and no cut: the seabed, brighter than the
-   band, survives it. The band's peak is looked for only up to ``BAND_PEAK_M`` after where its at-surface pings'
-   first returns lie: a seabed a few decimetres behind the surface range (a sonar about as deep
-   as its altitude) is brighter than the band, and taken for its peak it would be divided out.
+   lifts the median again (to twice the running minimum, or above ``SEABED_HELD`` times it for a
+   surface window; from where it began to stay above ``SEABED_LIFT`` times it for a surface
+   window), the band's fade is continued from there as the power of range fitted between its
+   peak and there, rather than held at its level at the seabed's onset. This needs no model of
+   the surface and no cut: the seabed, brighter than the band, survives it. The band's peak is
+   looked for only up to ``BAND_PEAK_M`` after where its at-surface pings' first returns lie: a
+   seabed a few decimetres behind the surface range (a sonar about as deep as its altitude) is
+   brighter than the band, and taken for its peak it would be divided out.
 3. Every sample is divided by ``(water + band) / water``: the band becomes water-column level,
    a seabed echo brighter than the band stays above it. The tracker runs again on that image,
    told that up to the surface range plus :func:`tolerance_m` there is no seabed in the
@@ -125,6 +126,11 @@ BAND_FADE = 1.5
 # surface window (benchmarks/surface_echo.py, 10 m / 20 m: 26.2 % of pings off with the fade
 # continued only from where the profile reached twice its minimum, 0.0 % from where the lift began).
 SEABED_LIFT = 1.25
+# A seabed is there where the profile rises to twice its running minimum, or stays above this many
+# times it for a surface window: a band brighter than the seabed leaves a tail that the seabed
+# lifts by less than twice along parts of a line (benchmarks/surface_echo.py, seed 5, 5 m / 6 m:
+# 100 % of pings off with twice only, 2.1 % with this).
+SEABED_HELD = 1.5
 # The surface range follows the waves (:func:`followed_surfaces`): this many steps of at most one
 # surface window each, never further than MAX_WAVE_M from the recorded depth (sea state 5's waves,
 # RMS 0.8 m, stay within it 98 % of the time), from the running median over FOLLOW_S seconds of
@@ -252,22 +258,27 @@ def _extrapolate_fading(profile: np.ndarray, fading: np.ndarray, peak: int, firs
     """Beyond where the seabed lifts the profile, continue the band's fade as the power of range
     fitted to it between its peak and there, instead of holding its last level (which would dim the
     seabed behind it as much as the band). A seabed is there where the profile rises to twice the
-    fading level; it lifts the profile from where that rise began: the first sample before it from
+    fading level, or stays above ``SEABED_HELD`` times it for ``lift_bins`` samples; it lifts the
+    profile from where that rise began: the first sample before it from
     which the profile stays above ``SEABED_LIFT`` times the fading level for ``lift_bins`` samples
     (a seabed's echo grows over its first decimetres, and a sustained lift, unlike one sample's, is
     no fluctuation of the median). ``first_range_bins``: the range, in bins, of profile index 0."""
     tail, level = profile[peak + 1 :], fading[peak + 1 :]
-    rise = np.flatnonzero((tail > 2.0 * level) & (level > 0))
-    if rise.size == 0:
-        return fading
-    start = int(rise[0])
+    known = level > 0
+    risen = (tail > 2.0 * level) & known
+    lifted = np.zeros(0, dtype=np.int64)
     if 1 <= lift_bins <= tail.size:
         # The least of the profile over the lift_bins samples from each index on.
         ahead = np.lib.stride_tricks.sliding_window_view(tail, lift_bins).min(axis=1)
-        lifted = np.flatnonzero((ahead > SEABED_LIFT * level[: ahead.size]) & (level[: ahead.size] > 0))
-        lifted = lifted[lifted <= start]
-        start = int(lifted[0]) if lifted.size else start
-    seabed = peak + 1 + start
+        ratio = np.where(known[: ahead.size], ahead / np.where(known[: ahead.size], level[: ahead.size], 1.0), 0.0)
+        risen[: ahead.size] |= ratio > SEABED_HELD
+        lifted = np.flatnonzero(ratio > SEABED_LIFT)
+    rise = np.flatnonzero(risen)
+    if rise.size == 0:
+        return fading
+    start = int(rise[0])
+    lifted = lifted[lifted <= start]
+    seabed = peak + 1 + (int(lifted[0]) if lifted.size else start)
     band = np.arange(peak + 1, seabed)
     band = band[fading[band] > 0]
     if band.size < 5:

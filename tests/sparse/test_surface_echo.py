@@ -11,7 +11,8 @@ from sssbathy.formats.npz import load_swath
 from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import load_truth, simulate_survey
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
-from sssbathy.sparse.surface_echo import (BLOCK_PINGS, FOLLOW_PINGS, MIN_AT_SURFACE, SEABED_LIFT, SurfaceFinding,
+from sssbathy.sparse.surface_echo import (BLOCK_PINGS, FOLLOW_PINGS, MIN_AT_SURFACE, SEABED_HELD, SEABED_LIFT,
+                                          SurfaceFinding,
                                           _extrapolate_fading, _kept_at_the_seabed, _SideReading,
                                           _without_repicks_beyond_a_shadow, follow_pings, followed_surfaces,
                                           reject_surface_echo_on_sides, surface_picks)
@@ -117,6 +118,16 @@ def test_a_band_as_bright_as_the_seabed_is_rejected(tmp_path: Path) -> None:
     assert median < 0.1 and off <= 0.01
 
 
+def test_a_seabed_behind_a_band_brighter_than_it_is_found(tmp_path: Path) -> None:
+    # Sonar 5 m deep, 6 m above the seabed: the band's onset is brighter than the seabed, whose
+    # onset 1 m behind it lifts the band's fading tail by less than twice along parts of the line.
+    # Measured at 284d16d: 1.06 m, 100 % of pings off (the surface picks stood); 0.20 m, 2.1 % off
+    # now (the re-picks start a few decimetres into the seabed's slow rise).
+    swath, true_altitude = _towed_line(tmp_path, 5.0, 6.0)
+    median, off = _errors(swath, true_altitude)
+    assert median < 0.25 and off <= 0.03
+
+
 def test_the_band_at_a_lines_start_is_rejected_where_the_seabed_is_near_it(tmp_path: Path) -> None:
     # Sonar 3 m deep, 3.6-4.1 m above the seabed (seed 10): over the line's first pings the seabed
     # lies 0.6 m behind the band, where the band's tail is still bright. Measured at eef34b7: 2.4 %
@@ -128,7 +139,7 @@ def test_the_band_at_a_lines_start_is_rejected_where_the_seabed_is_near_it(tmp_p
 
 def test_the_bands_fade_is_continued_from_where_the_seabed_lifts_it() -> None:
     # A band fading as range**-6 from its peak at index 2; a seabed from index 40 on that lifts the
-    # profile to 1.6 times the band's last level there and to 3 times from index 60.
+    # profile to 1.3 times the band's last level there and to 3 times from index 60.
     first_range_bins, onset = 100.0, 10
     r = first_range_bins + np.arange(120, dtype=np.float64)
     band = 1000.0 * (r / r[2]) ** -6.0
@@ -140,16 +151,20 @@ def test_the_bands_fade_is_continued_from_where_the_seabed_lifts_it() -> None:
         return out
 
     profile = band.copy()
-    profile[40:] = 1.6 * band[39]
+    profile[40:] = 1.3 * band[39]
     profile[60:] = 3.0 * band[39]
     out = _extrapolate_fading(profile, fading(profile), 2, first_range_bins, onset)
     # Up to the seabed's onset the band is as measured; from it on the fitted fade, not the held level.
     np.testing.assert_allclose(out[:40], fading(profile)[:40])
     np.testing.assert_allclose(out[40:], band[40:], rtol=0.02)
-    # A lift that never reaches twice the fading level is no seabed: the level is held. So is one
-    # under SEABED_LIFT, or shorter than the window, before the rise: the fade is continued from
-    # where the profile reaches twice the level.
-    for held, start in ((np.r_[band[:40], np.full(80, 1.6 * band[39])], None),
+    # A lift above SEABED_HELD for the window is a seabed too, from its start.
+    held = np.r_[band[:40], np.full(80, 1.1 * SEABED_HELD * band[39])]
+    out = _extrapolate_fading(held, fading(held), 2, first_range_bins, onset)
+    np.testing.assert_allclose(out[40:], band[40:], rtol=0.02)
+    # A lift under SEABED_HELD that never reaches twice the fading level is no seabed: the level is
+    # held. So is one under SEABED_LIFT, or shorter than the window, before the rise: the fade is
+    # continued from where the profile reaches twice the level.
+    for held, start in ((np.r_[band[:40], np.full(80, 0.95 * SEABED_HELD * band[39])], None),
                         (np.r_[band[:40], np.full(20, 0.95 * SEABED_LIFT * band[39]), np.full(60, 3.0 * band[39])], 60),
                         (np.r_[band[:40], np.full(onset - 1, 1.6 * band[39]), band[40 + onset - 1:60],
                                np.full(60, 3.0 * band[39])], 60)):
