@@ -118,23 +118,23 @@ def test_a_band_as_bright_as_the_seabed_is_rejected(tmp_path: Path) -> None:
     assert median < 0.1 and off <= 0.01
 
 
-def test_a_seabed_behind_a_band_brighter_than_it_is_found(tmp_path: Path) -> None:
-    # Sonar 5 m deep, 6 m above the seabed: the band's onset is brighter than the seabed, whose
-    # onset 1 m behind it lifts the band's fading tail by less than twice along parts of the line.
-    # Measured at 284d16d: 1.06 m, 100 % of pings off (the surface picks stood); 0.20 m, 2.1 % off
-    # now (the re-picks start a few decimetres into the seabed's slow rise).
-    swath, true_altitude = _towed_line(tmp_path, 5.0, 6.0)
+# A seabed that rises slowly out of the band's bright tail (steps 2 and 4). Measured at eef34b7:
+# - sonar 5 m deep, 6 m above the seabed: the band's onset is brighter than the seabed, whose onset
+#   1 m behind it lifts the band's fading tail by less than twice along parts of the line; 1.06 m,
+#   100 % of pings off (the surface picks stood), 0.20 m and 2.1 % now (the re-picks start a few
+#   decimetres into the seabed's slow rise);
+# - sonar 3 m deep, 3.6-4.1 m above the seabed (seed 10): over the line's first pings the seabed
+#   lies 0.6 m behind the band, where its tail is still bright; 2.4 % of pings off (the first 21,
+#   the band), 0.0 % now.
+@pytest.mark.parametrize("sonar_depth, altitude, seed, median_max, off_max", [
+    pytest.param(5.0, 6.0, 5, 0.25, 0.03, id="band brighter than the seabed"),
+    pytest.param(3.0, 4.0, 10, 0.05, 0.01, id="seabed near the band at the line's start"),
+])
+def test_a_seabed_rising_slowly_out_of_the_bands_tail_is_found(tmp_path: Path, sonar_depth: float, altitude: float,
+                                                                 seed: int, median_max: float, off_max: float) -> None:
+    swath, true_altitude = _towed_line(tmp_path, sonar_depth, altitude, seed=seed)
     median, off = _errors(swath, true_altitude)
-    assert median < 0.25 and off <= 0.03
-
-
-def test_the_band_at_a_lines_start_is_rejected_where_the_seabed_is_near_it(tmp_path: Path) -> None:
-    # Sonar 3 m deep, 3.6-4.1 m above the seabed (seed 10): over the line's first pings the seabed
-    # lies 0.6 m behind the band, where the band's tail is still bright. Measured at eef34b7: 2.4 %
-    # of pings off (the first 21, the band); 0.0 % now.
-    swath, true_altitude = _towed_line(tmp_path, 3.0, 4.0, seed=10)
-    median, off = _errors(swath, true_altitude)
-    assert median < 0.05 and off <= 0.01
+    assert median < median_max and off <= off_max
 
 
 def test_the_bands_fade_is_continued_from_where_the_seabed_lifts_it() -> None:
