@@ -124,7 +124,8 @@ BAND_FADE = 1.5
 # Where the seabed lifts the band's profile (step 2): from the first sample before the profile
 # reaches twice its running minimum from which it stays above this many times that minimum for a
 # surface window (benchmarks/surface_echo.py, 10 m / 20 m: 26.2 % of pings off with the fade
-# continued only from where the profile reached twice its minimum, 0.0 % from where the lift began).
+# continued only from where the profile reached twice its minimum, 0.0 % from where the lift began,
+# both before SEABED_HELD; 0.6 % with it).
 SEABED_LIFT = 1.25
 # A seabed is there where the profile rises to twice its running minimum, or stays above this many
 # times it for a surface window: a band brighter than the seabed leaves a tail that the seabed
@@ -259,10 +260,10 @@ def _extrapolate_fading(profile: np.ndarray, fading: np.ndarray, peak: int, firs
     fitted to it between its peak and there, instead of holding its last level (which would dim the
     seabed behind it as much as the band). A seabed is there where the profile rises to twice the
     fading level, or stays above ``SEABED_HELD`` times it for ``lift_bins`` samples; it lifts the
-    profile from where that rise began: the first sample before it from
-    which the profile stays above ``SEABED_LIFT`` times the fading level for ``lift_bins`` samples
-    (a seabed's echo grows over its first decimetres, and a sustained lift, unlike one sample's, is
-    no fluctuation of the median). ``first_range_bins``: the range, in bins, of profile index 0."""
+    profile from where that rise began: the first sample before it from which the profile stays
+    above ``SEABED_LIFT`` times the fading level for ``lift_bins`` samples (a seabed's echo grows
+    over its first decimetres, and a sustained lift, unlike one sample's, is no fluctuation of the
+    median). ``first_range_bins``: the range, in bins, of profile index 0."""
     tail, level = profile[peak + 1 :], fading[peak + 1 :]
     known = level > 0
     risen = (tail > 2.0 * level) & known
@@ -422,12 +423,12 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     persist = persist_bins(persist_m, spacing)
     new_bin = _bins(again, spacing_m)  # picks lie inside the ping
     after = level.after(new_bin, persist)
-    # The band just before the seabed: the far half of the stretch between the two picks (at most
-    # persist_m), clear of the band's bright onset, which can be as bright as the seabed.
     middle = (first_bin + new_bin + 1) // 2
-    # The seabed rises above the band before it, and stays above it for as long as the band lasted:
-    # beyond a seabed at the surface range, the re-track finds only the dim far range, where a
-    # patch that rises above a shadow passes the first test but not the second.
+    # The seabed rises above the band just before it (valley: the far half of the stretch between
+    # the two picks, at most persist_m, clear of the band's bright onset, which can be as bright as
+    # the seabed), and stays above it for as long as the band lasted: beyond a seabed at the
+    # surface range, the re-track finds only the dim far range, where a patch that rises above a
+    # shadow passes the first test but not the second.
     stays, valley = _beyond_and_before(level, first_bin, new_bin, persist)
     # Nor is a seabed behind the band dimmer than what lies between the band and it: over the far
     # half of that stretch there is water or the band's fading tail, where a seabed at the surface
