@@ -271,7 +271,7 @@ def _extrapolate_fading(profile: np.ndarray, fading: np.ndarray, peak: int, firs
     if 1 <= lift_bins <= tail.size:
         # The least of the profile over the lift_bins samples from each index on.
         ahead = np.lib.stride_tricks.sliding_window_view(tail, lift_bins).min(axis=1)
-        ratio = np.where(known[: ahead.size], ahead / np.where(known[: ahead.size], level[: ahead.size], 1.0), 0.0)
+        ratio = np.divide(ahead, level[: ahead.size], out=np.zeros(ahead.size), where=known[: ahead.size])
         risen[: ahead.size] |= ratio > SEABED_HELD
         lifted = np.flatnonzero(ratio > SEABED_LIFT)
     rise = np.flatnonzero(risen)
@@ -429,7 +429,7 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     # the seabed), and stays above it for as long as the band lasted: beyond a seabed at the
     # surface range, the re-track finds only the dim far range, where a patch that rises above a
     # shadow passes the first test but not the second.
-    stays, valley = _beyond_and_before(level, first_bin, new_bin, persist)
+    stays, valley = _beyond_and_before(level, first_bin, new_bin, middle, persist)
     # Nor is a seabed behind the band dimmer than what lies between the band and it: over the far
     # half of that stretch there is water or the band's fading tail, where a seabed at the surface
     # range, divided out with the band, leaves its own echo, brighter than the far range beyond.
@@ -453,7 +453,8 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     # seabed comes first, the band's onset behind it is no seabed further out.
     separation = max(separation_m(spacing), resolution_m)
     seabed = (np.isfinite(again) & (again > np.fmax(surface, picks) + separation) & (after > valley)
-              & _rises(stays - valley, band_onset - stretch, explained, ping_smoothing, first_bin, new_bin, persist)
+              & _rises(stays - valley, band_onset - stretch, explained, ping_smoothing, first_bin, new_bin, middle,
+                       persist)
               & (stays > stretch) & room
               & ((band_onset >= stretch) | ((followed_m is None) & ~own_onset))
               & ~(np.abs(picks - surface) >= again - surface))
@@ -463,19 +464,18 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     return _SideReading(picks, again, take, rejected, SurfaceFinding(expected, count, pings, int(take.sum()), waves_m=moved))
 
 
-def _beyond_and_before(means: _WindowMeans, first_bin: np.ndarray, new_bin: np.ndarray,
+def _beyond_and_before(means: _WindowMeans, first_bin: np.ndarray, new_bin: np.ndarray, middle: np.ndarray,
                        persist: int) -> tuple[np.ndarray, np.ndarray]:
     """Per ping, the mean from the new pick on over as long a stretch as the band lasted (at least
-    ``persist`` samples), and the mean over the far half of the stretch between the two picks (at
-    most ``persist`` samples before the new pick: the band just before the seabed, clear of its
-    bright onset, which can be as bright as the seabed)."""
-    middle = (first_bin + new_bin + 1) // 2
+    ``persist`` samples), and the mean over the far half of the stretch between the two picks, from
+    ``middle`` (at most ``persist`` samples before the new pick: the band just before the seabed,
+    clear of its bright onset, which can be as bright as the seabed)."""
     before = means.mean(np.minimum(np.maximum(new_bin - persist, middle), new_bin - 1), new_bin)
     return means.after(new_bin, np.maximum(persist, new_bin - first_bin)), before
 
 
 def _rises(recorded_rise: np.ndarray, band_fade: np.ndarray, explained: np.ndarray, ping_smoothing: int,
-           first_bin: np.ndarray, new_bin: np.ndarray, persist: int) -> np.ndarray:
+           first_bin: np.ndarray, new_bin: np.ndarray, middle: np.ndarray, persist: int) -> np.ndarray:
     """Per ping, whether the image rises by ``MIN_SEABED_RISE`` at the new pick (module docs, step 4).
 
     ``recorded_rise``: the rise (log) in the image as recorded (:func:`_beyond_and_before`). Where
@@ -490,7 +490,7 @@ def _rises(recorded_rise: np.ndarray, band_fade: np.ndarray, explained: np.ndarr
     if not (fades & ~rises).any():
         return rises
     divided = _WindowMeans(np.log1p(np.maximum(running_mean(explained, ping_smoothing, axis=0), 0.0)))
-    beyond, before = _beyond_and_before(divided, first_bin, new_bin, persist)
+    beyond, before = _beyond_and_before(divided, first_bin, new_bin, middle, persist)
     return rises | (fades & (beyond - before > threshold))
 
 
