@@ -19,9 +19,9 @@ side (:mod:`sssbathy.sparse.seabed_path`). Then, for both methods:
 4. the port and starboard picks are combined (their mean where both have one, but the one alone
    where the other lies far from the pings around it where they agree, :func:`combined_sides`;
    where one side failed, the other), then along track a running median
-   rejects gross outliers (beyond 3 robust sigmas, 3 bins and 3 % of the range), short gaps are interpolated (at the
-   line's ends, pings whose surface picks were dropped take the nearest pick) and a short running median smooths
-   the result.
+   rejects gross outliers (beyond 3 robust sigmas, 3 bins and 3 % of the range), a few picks left alone among
+   dropped surface picks are removed, short gaps are interpolated (at the line's ends, pings whose surface picks
+   were dropped take the nearest pick) and a short running median smooths the result.
 
 The pick is a slant range to the nearest seabed point in the (pitch-tilted) fan, so the altitude
 is ``r cos(pitch)``. The uncertainty combines the bin size, the port/starboard disagreement and
@@ -38,7 +38,7 @@ from sssbathy.intensity import running_statistic
 from sssbathy.interpolation import bridge_gaps
 from sssbathy.sparse.seabed_path import (first_recorded, follow_first_return, range_smoothing_samples, ring_down_end,
                                          smoothed_log)
-from sssbathy.sparse.surface_echo import SurfaceFinding, follow_pings, reject_surface_echo_on_sides
+from sssbathy.sparse.surface_echo import SurfaceFinding, follow_pings, reject_surface_echo_on_sides, tolerance_m
 from sssbathy.swath import Swath
 
 
@@ -210,6 +210,8 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
     port, port_mad = _clean(port_raw, spacing, s)
     starboard, starboard_mad = _clean(starboard_raw, spacing, s)
     combined, mad = _clean(combined_sides(port, starboard, spacing, s.median_pings), spacing, s)
+    combined = _without_islands_among_dropped(combined, dropped, s.ping_smoothing, s.max_gap_pings,
+                                              tolerance_m(float(np.median(spacing))))
     filled = _hold_dropped_ends(bridge_gaps(combined, s.max_gap_pings), dropped, s.max_gap_pings)
     first_return = np.where(np.isfinite(filled), running_statistic(filled, 5, np.nanmedian), np.nan)
     altitude = first_return * np.cos(np.radians(swath.pitch_deg)) * np.sin(np.radians(beam_edge_depression_deg))
@@ -249,6 +251,38 @@ def combined_sides(port: np.ndarray, starboard: np.ndarray, spacing_m: np.ndarra
     starboard_only = (starboard_off <= limit) & (port_off > ASTRAY * limit)
     resolved = np.where(port_only, port, np.where(starboard_only, starboard, mean))
     return np.where(both, resolved, np.fmin(port, starboard))
+
+
+def _without_islands_among_dropped(values: np.ndarray, dropped: np.ndarray, longest: int, max_gap: int,
+                                   tolerance: float) -> np.ndarray:
+    """``values`` with each run of at most ``longest`` tracked pings between untracked ones removed
+    where the untracked pings just before or after it include pings whose surface picks were
+    dropped, the line through the tracked pings on either side misses the run by more than
+    ``tolerance``, and the gap left is at most ``max_gap`` pings (so it is bridged).
+
+    Where the line decided for the surface band, a few picks left standing among the band's
+    dropped ones can be the band's too, or strays in the water column between it and the seabed
+    (a wave crest's band moves faster than a side's surface range follows it): alone in the gap,
+    nothing around them outvotes them, and the gap is bridged through them
+    (benchmarks/surface_echo.py, sea state 5, seed 14, 3 m / 6.1 m: three pings 2.1-2.6 m short
+    took 19 pings of the bridge with them). Picks on the seabed there lie on the bridge, and stand.
+    """
+    out = values.copy()
+    tracked = np.isfinite(values).astype(np.int8)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], tracked, [0]])))
+    starts, ends = edges[::2], edges[1::2]  # runs of tracked pings [start, end)
+    for k in range(1, starts.size - 1):  # the first and last runs have no gap on one side
+        start, end = int(starts[k]), int(ends[k])
+        left, right = int(ends[k - 1]) - 1, int(starts[k + 1])  # the tracked pings either side
+        if end - start > longest or right - left - 1 > max_gap:
+            continue
+        if not (dropped[left + 1:start].any() or dropped[end:right].any()):
+            continue
+        run = np.arange(start, end)
+        bridge = np.interp(run, [left, right], [values[left], values[right]])
+        if np.all(np.abs(values[run] - bridge) > tolerance):
+            out[run] = np.nan
+    return out
 
 
 def _hold_dropped_ends(values: np.ndarray, dropped: np.ndarray, max_gap: int) -> np.ndarray:

@@ -69,6 +69,9 @@ Both trackers are therefore run twice at most, per side and surface range:
    that seabed, lying at the surface range, and stands; so does one within :func:`tolerance_m` of
    it and beyond the other side's surface pick in the same ping by :func:`separation_m` (the nearer
    of the two is the band's onset, brought nearer than the recorded depth by a wave trough).
+   A first pick in the same ping as another side's dropped surface pick, within the surface window
+   of it and more than :func:`tolerance_m` before that seabed, is the band too, and is dropped: a
+   side can pick a wave crest's band in too few pings for its own range to follow it there.
    Before the line decides, a new pick more than ``ASTRAY_REPICK`` tolerances beyond the lower
    quartile of the new picks nearby is no seabed behind the band but one beyond a shadow: a ridge
    or a boulder at nadir, its echo divided out with the band, shadows the seabed behind it, and
@@ -568,6 +571,7 @@ def _line_read(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surf
         rejected_near = np.convolve(sum(r.rejected.astype(np.float64) for r in readings.values()), window, mode="same")
         band = (taken_near > 0) & (taken_near >= MIN_NEARBY_SHARE * (taken_near + rejected_near))
         readings = _kept_at_the_seabed(readings, at_surface, spacing, resolution_m)
+        readings = _dropped_beside_the_other_sides_band(readings, band, spacing)
     out, findings = {}, {}
     for side, reading in readings.items():
         out[side], findings[side] = reading.resolved(band)
@@ -695,6 +699,36 @@ def _kept_at_the_seabed(readings: dict[str, _SideReading], at_surface: dict[str,
             behind = (at_surface[side] & (reading.picks >= nearest_other + apart)
                       & (np.abs(reading.picks - nearby) <= tolerance_m(spacing)))
         out[side] = dataclasses.replace(reading, rejected=reading.rejected & ~(seabed | behind))
+    return out
+
+
+def _dropped_beside_the_other_sides_band(readings: dict[str, _SideReading], band: np.ndarray,
+                                         spacing: float) -> dict[str, _SideReading]:
+    """Each side's readings with a first pick rejected where, in the same ping, another side's
+    surface pick is dropped as the band (``band``: where the line decided for it) and this one lies
+    within :func:`surface_window_m` of it and more than :func:`tolerance_m` before the seabed the
+    new picks find nearby (:func:`_seabed_nearby`).
+
+    Both sides hear the same surface at the same range, but a side can pick the band in too few
+    pings of a wave crest for its own range to follow it there (:func:`followed_surfaces`): its
+    picks at the crest then lie outside its surface window and would stand alone where the other
+    side's were dropped (benchmarks/surface_echo.py, sea state 4, seed 5, 2 m / 4 m: 3.8 % of pings
+    off). A pick at the seabed nearby stands.
+    """
+    nearby = _seabed_nearby(readings)
+    window, tolerance = surface_window_m(spacing), tolerance_m(spacing)
+    out = {}
+    for side, reading in readings.items():
+        rejected = reading.rejected.copy()
+        for other, theirs in readings.items():
+            if other == side:
+                continue
+            dropped = np.where(theirs.rejected & band, theirs.picks, np.nan)
+            with np.errstate(invalid="ignore"):
+                beside = (~reading.take & ~reading.rejected & (np.abs(reading.picks - dropped) <= window)
+                          & (reading.picks < nearby - tolerance))
+            rejected |= beside
+        out[side] = dataclasses.replace(reading, rejected=rejected)
     return out
 
 

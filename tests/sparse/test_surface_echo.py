@@ -13,7 +13,8 @@ from sssbathy.sim.simulate import load_truth, simulate_survey
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
 from sssbathy.sparse.surface_echo import (BLOCK_PINGS, FOLLOW_PINGS, MIN_AT_SURFACE, SEABED_HELD, SEABED_LIFT,
                                           SurfaceFinding,
-                                          _extrapolate_fading, _kept_at_the_seabed, _SideReading,
+                                          _dropped_beside_the_other_sides_band, _extrapolate_fading, _kept_at_the_seabed,
+                                          _SideReading,
                                           _without_repicks_beyond_a_shadow, follow_pings, followed_surfaces,
                                           reject_surface_echo_on_sides, surface_picks)
 from sssbathy.formats import read_swath
@@ -255,6 +256,34 @@ def test_dropped_surface_picks_at_the_line_ends_take_the_nearest_pick() -> None:
     assert np.isnan(_hold_dropped_ends(values, partly, max_gap=5)[:3]).all()
 
 
+def test_a_few_picks_left_among_dropped_surface_picks_are_removed() -> None:
+    from sssbathy.sparse.bottom_track import _without_islands_among_dropped
+
+    # The seabed at 6.2 m, a gap whose surface picks were dropped in pings 22-29 and 33-40, and
+    # three picks 2.4 m short between: removed, and the 21 pings left are bridged.
+    values = np.full(61, 6.2)
+    values[20:30], values[30:33], values[33:41] = np.nan, 3.8, np.nan
+    dropped = np.zeros(values.size, dtype=bool)
+    dropped[22:30] = dropped[33:41] = True
+    out = _without_islands_among_dropped(values, dropped, 5, 50, 0.3)
+    assert np.isnan(out[20:41]).all()
+    np.testing.assert_array_equal(out[:20], values[:20])
+    np.testing.assert_array_equal(out[41:], values[41:])
+    # Beside no dropped ping, or longer than five pings, or at the line's start: it stands.
+    assert np.isfinite(_without_islands_among_dropped(values, np.zeros(values.size, bool), 5, 50, 0.3)[30:33]).all()
+    longer = values.copy()
+    longer[27:33] = 3.8
+    assert np.isfinite(_without_islands_among_dropped(longer, dropped, 5, 50, 0.3)[27:33]).all()
+    # On the line through the seabed either side (within 0.3 m), or where the gap left would be
+    # longer than is bridged (here 20 pings): it stands.
+    on_bridge = values.copy()
+    on_bridge[30:33] = 6.0
+    np.testing.assert_array_equal(_without_islands_among_dropped(on_bridge, dropped, 5, 50, 0.3), on_bridge)
+    assert np.isfinite(_without_islands_among_dropped(values, dropped, 5, 20, 0.3)[30:33]).all()
+    head = np.r_[np.nan, 3.8, 3.8, np.full(5, np.nan), np.full(10, 6.2)]
+    np.testing.assert_array_equal(_without_islands_among_dropped(head, np.ones(head.size, bool), 5, 50, 0.3), head)
+
+
 def test_surface_picks_at_the_seabed_found_nearby_are_kept() -> None:
     # Port: the band's onset picked at 2.05 m everywhere, the seabed found beyond it at 2.35 m in
     # pings 0-149. Starboard: its first picks in pings 100-149 are the seabed itself (2.30 m), not
@@ -309,6 +338,34 @@ def test_a_seabed_at_the_surface_range_under_waves_stands_where_one_side_picks_t
     # A sonar 1 m deep, a band in front of a seabed 1.1 m behind its onset: the two sides' onsets
     # apart, but far from the seabed.
     assert kept(1.0, 1.15, seabed_m=2.1, surface_m=1.0)["starboard"].rejected.all()
+
+
+def test_a_pick_beside_the_other_sides_dropped_band_is_dropped_too() -> None:
+    # Port picks the band at 3.0 m in every ping and finds the seabed beyond it at 4.0 m in every
+    # fourth; its other surface picks are dropped. Starboard picks a wave crest's band at 3.3 m in
+    # pings 100-149, outside its own surface window (not rejected), and the seabed at 3.8 m in
+    # pings 150-199, where port's band lies at 3.4 m.
+    pings = 300
+    index = np.arange(pings)
+    finding = SurfaceFinding((2.0, 2.0), pings, pings, pings // 4)
+    port_take = index % 4 == 0
+    port_picks = np.where((index >= 150) & (index < 200), 3.4, 3.0)
+    port = _SideReading(port_picks, np.where(port_take, 4.0, np.nan), port_take, ~port_take, finding)
+    starboard_picks = np.full(pings, np.nan)
+    starboard_picks[100:150], starboard_picks[150:200] = 3.3, 3.8
+    nothing = np.zeros(pings, bool)
+    starboard = _SideReading(starboard_picks, np.full(pings, np.nan), nothing, nothing, finding)
+    readings = {"port": port, "starboard": starboard}
+    checked = _dropped_beside_the_other_sides_band(readings, np.ones(pings, bool), 0.03)["starboard"].rejected
+    crest = (index >= 100) & (index < 150)
+    # Within 0.5 m of port's dropped band, 0.7 m before the seabed found nearby: the band.
+    np.testing.assert_array_equal(checked[crest], ~port_take[crest])
+    # Within 0.3 m of the seabed nearby: the seabed, which stands; so does everything where the
+    # line did not decide for the band.
+    assert not checked[150:].any()
+    assert not _dropped_beside_the_other_sides_band(readings, nothing, 0.03)["starboard"].rejected.any()
+    np.testing.assert_array_equal(_dropped_beside_the_other_sides_band(readings, np.ones(pings, bool), 0.03)["port"].rejected,
+                                  port.rejected)
 
 
 def test_new_picks_beyond_a_shadow_are_not_taken() -> None:
