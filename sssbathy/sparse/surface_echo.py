@@ -31,7 +31,10 @@ Both trackers are therefore run twice at most, per side and surface range:
    the surface and no cut: the seabed, brighter than the band, survives it. The band's peak is
    looked for only up to ``BAND_PEAK_M`` after where its at-surface pings' first returns lie: a
    seabed a few decimetres behind the surface range (a sonar about as deep as its altitude) is
-   brighter than the band, and taken for its peak it would be divided out.
+   brighter than the band, and taken for its peak it would be divided out. Where the range
+   followed the waves, the pings at a trough (the range more than :func:`tolerance_m` before the
+   recorded depth) have their band measured on their own where there are enough of them: the
+   other at-surface pings can be the seabed's own first picks at the recorded depth.
 3. Every sample is divided by ``(water + band) / water``: the band becomes water-column level,
    a seabed echo brighter than the band stays above it. The tracker runs again on that image,
    told that up to the surface range plus :func:`tolerance_m` there is no seabed in the
@@ -58,7 +61,8 @@ Both trackers are therefore run twice at most, per side and surface range:
    patch can rise above a shadow but does not stay brighter than the seabed's own echo before
    it, or lies in the ping's last metres.
 5. The line decides, on both sides' evidence: where the new picks replace at least
-   ``MIN_REPICKED_SHARE`` of the first picks in the surface window over the line, and at least
+   ``MIN_REPICKED_SHARE`` of the first picks in the surface window over the line (not counting
+   those at the seabed the new picks find nearby, below), and at least
    ``MIN_NEARBY_SHARE`` over the ``DECISION_PINGS`` pings around a ping, the band is the band in
    the other pings there too, and their surface picks are dropped and bridged along track from
    their neighbours. Otherwise every first pick stands: where the seabed lies at the surface
@@ -298,12 +302,16 @@ def _extrapolate_fading(profile: np.ndarray, fading: np.ndarray, peak: int, firs
 
 
 def explain_surface(image: np.ndarray, ping_smoothed: np.ndarray, at_surface: np.ndarray, surface_bins: np.ndarray,
-                    onset_bins: int, first_bins: np.ndarray, peak_bins: int) -> np.ndarray:
+                    onset_bins: int, first_bins: np.ndarray, peak_bins: int,
+                    troughs: np.ndarray | None = None) -> np.ndarray:
     """The image with the surface band divided out (module docs, steps 2-3); float64.
 
     ``ping_smoothed``: the image as float64, running-mean smoothed over the tracker's pings;
     ``first_bins``: each ping's first pick, in bins; ``peak_bins``: how far after the at-surface
-    pings' median first pick the band's peak may lie.
+    pings' median first pick the band's peak may lie; ``troughs``: the pings whose surface range
+    lies before the recorded depth by more than :func:`tolerance_m` (a wave trough over the
+    sonar), whose band is measured on their own where a block and its neighbours hold at least
+    ``MIN_AT_SURFACE`` of them at the surface.
     """
     pings, n = image.shape
     data = image.astype(np.float64)
@@ -340,11 +348,20 @@ def explain_surface(image: np.ndarray, ping_smoothed: np.ndarray, at_surface: np
                 some = everywhere[:: max(1, everywhere.size // 512)]
                 line_profile = surface_profile(smooth, water, surface_bins, some, onset_bins, peak_end(some))
             profile = line_profile
-        u = np.arange(profile.size) - onset_bins
-        for k in rows:
-            index = surface_bins[k] + u
-            keep = (index >= 0) & (index < n)
-            out[k, index[keep]] *= water[k] / (water[k] + profile[keep])
+        profiles = [(rows, profile)]
+        if troughs is not None and np.count_nonzero(troughs[near]) >= MIN_AT_SURFACE:
+            # Where a trough brings the band nearer than the recorded depth, it is measured on the
+            # troughs' pings alone: elsewhere the at-surface pings can be the seabed's own first
+            # picks at the recorded depth, whose profile would dim the seabed behind the trough's band.
+            dips = near[troughs[near]]
+            dip_profile = surface_profile(smooth, water, surface_bins, dips, onset_bins, peak_end(dips))
+            profiles = [(rows[~troughs[rows]], profile), (rows[troughs[rows]], dip_profile)]
+        for some_rows, some_profile in profiles:
+            u = np.arange(some_profile.size) - onset_bins
+            for k in some_rows:
+                index = surface_bins[k] + u
+                keep = (index >= 0) & (index < n)
+                out[k, index[keep]] *= water[k] / (water[k] + some_profile[keep])
     return out
 
 
@@ -419,7 +436,8 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     beyond_band = np.where(candidate & np.isfinite(picks), surface_bins + int(np.ceil(tolerance / spacing)), 0)
     first_bin = _bins(picks, spacing_m)
     peak_bins = int(np.ceil(max(3.0 * spacing, BAND_PEAK_M) / spacing))
-    explained = explain_surface(image, ping_smoothed, at_surface, surface_bins, onset, first_bin, peak_bins)
+    troughs = (surface < surface_m - tolerance) if followed_m is not None else None
+    explained = explain_surface(image, ping_smoothed, at_surface, surface_bins, onset, first_bin, peak_bins, troughs)
     again = pick(explained, beyond_band)
     # The seabed rises above the band where it starts: compare the original image after and before the new pick.
     level = _WindowMeans(np.log1p(ping_smoothed))
@@ -563,15 +581,22 @@ def _line_read(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surf
     # a gap longer than is bridged: seed 6, 2 m / 2.3 m, strength 1, 6.0 % of pings off).
     readings = _without_repicks_beyond_a_shadow(readings, at_surface, spacing)
     taken = sum(int(r.take.sum()) for r in readings.values())
-    rejected = sum(int(r.rejected.sum()) for r in readings.values())
     band = np.zeros(next(iter(picks.values())).size, dtype=bool)  # per ping: whether the band was picked there
+    # Over the line, surface picks at the seabed the new picks find nearby are that seabed, no
+    # evidence against the band: where the seabed lies at the recorded depth and the troughs'
+    # band comes before it, they outnumber the troughs' re-picks (seed 5, 2 m / 2 m, sea state 4,
+    # per-ping tracker: 18.2 % of pings off). Around each ping they still count (a seabed's own
+    # onset, re-found a little further in, lies more than a separation from it: counted there,
+    # the line decided for the band along seed 6's 2 m / 2.3 m at strength 0.2 and dropped 62
+    # of its pings).
+    kept = _kept_at_the_seabed(readings, at_surface, spacing, resolution_m) if taken > 0 else readings
+    rejected = sum(int(r.rejected.sum()) for r in kept.values())
     if taken > 0 and taken >= MIN_REPICKED_SHARE * (taken + rejected):
         window = np.ones(DECISION_PINGS)
         taken_near = np.convolve(sum(r.take.astype(np.float64) for r in readings.values()), window, mode="same")
         rejected_near = np.convolve(sum(r.rejected.astype(np.float64) for r in readings.values()), window, mode="same")
         band = (taken_near > 0) & (taken_near >= MIN_NEARBY_SHARE * (taken_near + rejected_near))
-        readings = _kept_at_the_seabed(readings, at_surface, spacing, resolution_m)
-        readings = _dropped_beside_the_other_sides_band(readings, band, spacing)
+        readings = _dropped_beside_the_other_sides_band(kept, band, spacing)
     out, findings = {}, {}
     for side, reading in readings.items():
         out[side], findings[side] = reading.resolved(band)

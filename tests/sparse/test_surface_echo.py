@@ -12,11 +12,9 @@ from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import load_truth, simulate_survey
 from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
 from sssbathy.sparse.surface_echo import (BLOCK_PINGS, FOLLOW_PINGS, MIN_AT_SURFACE, SEABED_HELD, SEABED_LIFT,
-                                          SurfaceFinding,
-                                          _dropped_beside_the_other_sides_band, _extrapolate_fading, _kept_at_the_seabed,
-                                          _SideReading,
-                                          _without_repicks_beyond_a_shadow, follow_pings, followed_surfaces,
-                                          reject_surface_echo_on_sides, surface_picks)
+                                          SurfaceFinding, _dropped_beside_the_other_sides_band, _extrapolate_fading,
+                                          _kept_at_the_seabed, _SideReading, _without_repicks_beyond_a_shadow,
+                                          follow_pings, followed_surfaces, reject_surface_echo_on_sides, surface_picks)
 from sssbathy.formats import read_swath
 
 
@@ -549,6 +547,22 @@ def test_surface_echo_at_sea_state_4_is_rejected(tmp_path: Path) -> None:
     swath, true_altitude = _towed_line(tmp_path, 2.0, 6.0, seed=13, sea_state=4.0)
     median, off = _errors(swath, true_altitude)
     assert median < 0.05 and off <= 0.03
+
+
+@pytest.mark.parametrize("sonar_depth, altitude, seed, sea_state, method", [
+    # A sonar 2 m deep over a seabed at the surface range, sea state 4: the troughs bring the band
+    # 0.4-0.9 m nearer; measured on the seabed's own first picks, its profile dimmed the seabed
+    # behind the troughs' band, and those first picks outvoted the new ones (18.2 % of pings off).
+    (2.0, 2.0, 5, 4.0, "ping"),
+    # Sea state 5, sonar 3 m deep: 9.2 % off, the troughs' band divided by the crests' profile.
+    (3.0, 4.0, 14, 5.0, "path"),
+])
+def test_the_band_nearer_than_the_recorded_depth_at_a_trough_is_rejected(tmp_path: Path, sonar_depth: float,
+                                                                          altitude: float, seed: int,
+                                                                          sea_state: float, method: str) -> None:
+    swath, true_altitude = _towed_line(tmp_path, sonar_depth, altitude, seed=seed, sea_state=sea_state)
+    median, off = _errors(swath, true_altitude, method=method)
+    assert median < 0.05 and off <= 0.01
 
 
 def test_surface_echo_under_waves_of_a_few_seconds_is_rejected(tmp_path: Path) -> None:
