@@ -585,10 +585,10 @@ def _line_read(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surf
     # Over the line, surface picks at the seabed the new picks find nearby are that seabed, no
     # evidence against the band: where the seabed lies at the recorded depth and the troughs'
     # band comes before it, they outnumber the troughs' re-picks (seed 5, 2 m / 2 m, sea state 4,
-    # per-ping tracker: 18.2 % of pings off). Around each ping they still count (a seabed's own
-    # onset, re-found a little further in, lies more than a separation from it: counted there,
-    # the line decided for the band along seed 6's 2 m / 2.3 m at strength 0.2 and dropped 62
-    # of its pings).
+    # per-ping tracker: 18.2 % of pings off). In the share around each ping they still count: left
+    # out there too, seed 6's 2 m / 2.3 m at strength 0.2 lost 62 pings (its seabed's own onset,
+    # re-found a little further in, lies more than a separation from the new picks, is no pick at
+    # the seabed by that test, and the stretch was decided for the band).
     kept = _kept_at_the_seabed(readings, at_surface, spacing, resolution_m) if taken > 0 else readings
     rejected = sum(int(r.rejected.sum()) for r in kept.values())
     if taken > 0 and taken >= MIN_REPICKED_SHARE * (taken + rejected):
