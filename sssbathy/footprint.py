@@ -8,6 +8,7 @@ from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from sssbathy.geometry import PORT, STARBOARD, ground_offsets, to_map
+from sssbathy.intensity import true_runs
 from sssbathy.products import DepthEstimate
 from sssbathy.swath import Swath
 
@@ -36,7 +37,7 @@ def line_footprint(swath: Swath, estimate: DepthEstimate, simplify_m: float = 0.
         pick = lambda idx: (along[rows, idx], across[rows, idx])  # noqa: E731
         ie, in_ = to_map(swath, *pick(inner_idx), side)
         oe, on = to_map(swath, *pick(outer_idx), side)
-        for run in _runs(has):
+        for run in true_runs(has):
             if run.size < 2:
                 continue
             step = max(1, int(np.ceil((run.size - 1) / MAX_QUADS_PER_RUN)))
@@ -52,12 +53,3 @@ def line_footprint(swath: Swath, estimate: DepthEstimate, simplify_m: float = 0.
         return MultiPolygon()
     merged = shapely.union_all(quads)
     return merged.simplify(simplify_m, preserve_topology=True) if simplify_m > 0 else merged
-
-
-def _runs(mask: np.ndarray) -> list[np.ndarray]:
-    """Index arrays of the consecutive True runs of ``mask``."""
-    idx = np.flatnonzero(mask)
-    if idx.size == 0:
-        return []
-    breaks = np.flatnonzero(np.diff(idx) > 1) + 1
-    return np.split(idx, breaks)

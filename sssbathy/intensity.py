@@ -85,6 +85,15 @@ def running_statistic(values: np.ndarray, width: int, func) -> np.ndarray:
         return func(windows, axis=1)
 
 
+def true_runs(mask: np.ndarray) -> list[np.ndarray]:
+    """Index arrays of the consecutive True runs of a 1-D ``mask``, in order."""
+    idx = np.flatnonzero(mask)
+    if idx.size == 0:
+        return []
+    breaks = np.flatnonzero(np.diff(idx) > 1) + 1
+    return np.split(idx, breaks)
+
+
 def running_mean(image: np.ndarray, width: int, axis: int) -> np.ndarray:
     """Centred running mean of ``width`` samples along ``axis`` (edges padded with their value)."""
     if width <= 1:

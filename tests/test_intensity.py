@@ -6,7 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sssbathy.intensity import CLIP, centred_windows, downsample_bins, downsample_mean_valid, normalize, running_statistic
+from sssbathy.intensity import (CLIP, centred_windows, downsample_bins, downsample_mean_valid, normalize, running_statistic,
+                                true_runs)
 from sssbathy.formats import read_swath
 from tests.helpers import flat_swath
 
@@ -60,3 +61,9 @@ def test_centred_windows_pool_along_the_last_axis() -> None:
     assert windows.shape == (2, 4, 3)
     np.testing.assert_array_equal(windows[1, 0], [np.nan, 4.0, 5.0])
     np.testing.assert_array_equal(windows[0, 3], [2.0, 3.0, np.nan])
+
+
+def test_true_runs_are_the_consecutive_true_stretches_in_order() -> None:
+    runs = true_runs(np.array([True, True, False, False, True, False, True, True, True]))
+    assert [r.tolist() for r in runs] == [[0, 1], [4], [6, 7, 8]]
+    assert true_runs(np.zeros(5, bool)) == []

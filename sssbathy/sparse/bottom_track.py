@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sssbathy.intensity import running_statistic
+from sssbathy.intensity import running_statistic, true_runs
 from sssbathy.interpolation import bridge_gaps
 from sssbathy.sparse.seabed_path import (first_recorded, follow_first_return, range_smoothing_samples, ring_down_end,
                                          smoothed_log)
@@ -268,17 +268,14 @@ def _without_islands_among_dropped(values: np.ndarray, dropped: np.ndarray, long
     took 19 pings of the bridge with them). Picks on the seabed there lie on the bridge, and stand.
     """
     out = values.copy()
-    tracked = np.isfinite(values).astype(np.int8)
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], tracked, [0]])))
-    starts, ends = edges[::2], edges[1::2]  # runs of tracked pings [start, end)
-    for k in range(1, starts.size - 1):  # the first and last runs have no gap on one side
-        start, end = int(starts[k]), int(ends[k])
-        left, right = int(ends[k - 1]) - 1, int(starts[k + 1])  # the tracked pings either side
-        if end - start > longest or right - left - 1 > max_gap:
+    runs = true_runs(np.isfinite(values))
+    # The first and last runs have no gap on one side.
+    for before, run, after in zip(runs, runs[1:], runs[2:]):
+        left, right = int(before[-1]), int(after[0])  # the tracked pings either side
+        if run.size > longest or right - left - 1 > max_gap:
             continue
-        if not (dropped[left + 1:start].any() or dropped[end:right].any()):
+        if not (dropped[left + 1:run[0]].any() or dropped[run[-1] + 1:right].any()):
             continue
-        run = np.arange(start, end)
         bridge = np.interp(run, [left, right], [values[left], values[right]])
         if np.all(np.abs(values[run] - bridge) > tolerance):
             out[run] = np.nan
