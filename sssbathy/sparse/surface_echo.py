@@ -589,14 +589,16 @@ def _line_read(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surf
     # out there too, seed 6's 2 m / 2.3 m at strength 0.2 lost 62 pings (its seabed's own onset,
     # re-found a little further in, lies more than a separation from the new picks, is no pick at
     # the seabed by that test, and the stretch was decided for the band).
-    kept = _kept_at_the_seabed(readings, at_surface, spacing, resolution_m) if taken > 0 else readings
+    # The seabed the new picks find nearby, for both rules below (keeping a pick there changes no new pick).
+    nearby = _seabed_nearby(readings) if taken > 0 else None
+    kept = _kept_at_the_seabed(readings, at_surface, spacing, resolution_m, nearby) if taken > 0 else readings
     rejected = sum(int(r.rejected.sum()) for r in kept.values())
     if taken > 0 and taken >= MIN_REPICKED_SHARE * (taken + rejected):
         window = np.ones(DECISION_PINGS)
         taken_near = np.convolve(sum(r.take.astype(np.float64) for r in readings.values()), window, mode="same")
         rejected_near = np.convolve(sum(r.rejected.astype(np.float64) for r in readings.values()), window, mode="same")
         band = (taken_near > 0) & (taken_near >= MIN_NEARBY_SHARE * (taken_near + rejected_near))
-        readings = _dropped_beside_the_other_sides_band(kept, band, spacing)
+        readings = _dropped_beside_the_other_sides_band(kept, band, spacing, nearby)
     out, findings = {}, {}
     for side, reading in readings.items():
         out[side], findings[side] = reading.resolved(band)
@@ -700,7 +702,7 @@ def surface_picks(picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np
 
 
 def _kept_at_the_seabed(readings: dict[str, _SideReading], at_surface: dict[str, np.ndarray], spacing: float,
-                        resolution_m: float = 0.0) -> dict[str, _SideReading]:
+                        resolution_m: float = 0.0, nearby: np.ndarray | None = None) -> dict[str, _SideReading]:
     """Each side's readings with the surface picks that are the seabed itself, lying at the surface
     range, no longer rejected (module docs, step 5).
 
@@ -711,9 +713,10 @@ def _kept_at_the_seabed(readings: dict[str, _SideReading], at_surface: dict[str,
     the same range, so of two first returns in the surface window that one ping's sides put apart,
     the nearer is the band's onset (a wave trough over the sonar brings it nearer than the recorded
     depth says) and the further, where the seabed lies, the seabed. ``at_surface``: per side, the
-    pings whose first pick lies at the surface range (:func:`surface_picks`).
+    pings whose first pick lies at the surface range (:func:`surface_picks`); ``nearby``: that
+    seabed, where the caller has it already (:func:`_seabed_nearby` of ``readings``).
     """
-    nearby = _seabed_nearby(readings)
+    nearby = _seabed_nearby(readings) if nearby is None else nearby
     apart = max(separation_m(spacing), resolution_m)
     out = {}
     for side, reading in readings.items():
@@ -727,8 +730,8 @@ def _kept_at_the_seabed(readings: dict[str, _SideReading], at_surface: dict[str,
     return out
 
 
-def _dropped_beside_the_other_sides_band(readings: dict[str, _SideReading], band: np.ndarray,
-                                         spacing: float) -> dict[str, _SideReading]:
+def _dropped_beside_the_other_sides_band(readings: dict[str, _SideReading], band: np.ndarray, spacing: float,
+                                         nearby: np.ndarray | None = None) -> dict[str, _SideReading]:
     """Each side's readings with a first pick rejected where, in the same ping, another side's
     surface pick is dropped as the band (``band``: where the line decided for it) and this one lies
     within :func:`surface_window_m` of it and more than :func:`tolerance_m` before the seabed the
@@ -738,9 +741,10 @@ def _dropped_beside_the_other_sides_band(readings: dict[str, _SideReading], band
     pings of a wave crest for its own range to follow it there (:func:`followed_surfaces`): its
     picks at the crest then lie outside its surface window and would stand alone where the other
     side's were dropped (benchmarks/surface_echo.py, sea state 4, seed 5, 2 m / 4 m: 3.8 % of pings
-    off). A pick at the seabed nearby stands.
+    off). A pick at the seabed nearby stands. ``nearby``: that seabed, where the caller has it
+    already.
     """
-    nearby = _seabed_nearby(readings)
+    nearby = _seabed_nearby(readings) if nearby is None else nearby
     window, tolerance = surface_window_m(spacing), tolerance_m(spacing)
     out = {}
     for side, reading in readings.items():
