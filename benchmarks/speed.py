@@ -14,6 +14,7 @@ points (binary input, same 0.5 m cells), when GMT is installed (Debian package g
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
 import shutil
 import subprocess
@@ -97,7 +98,8 @@ def campaign(args: argparse.Namespace) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         keep = args.work or Path(tmp)
         survey = keep / "campaign" if (keep / "campaign" / "manifest.json").is_file() else simulate(keep / "campaign", args.lines, args.samples)
-        report: dict = {"lines": args.lines, "samples_per_side": args.samples, "survey_check": args.survey_check, "runs": {}}
+        report: dict = {"date": datetime.date.today().isoformat(), "lines": args.lines, "samples_per_side": args.samples,
+                        "survey_check": args.survey_check, "runs": {}}
         for executor, workers in (("local", 0), ("processes", 2), ("dask", 2)):
             label = executor if executor == "local" else f"{executor} ({workers} workers)"
             report["runs"][label] = whole_run(survey, args.weights, Path(tmp) / executor, args.survey_check, executor, workers)

@@ -136,7 +136,9 @@ def main() -> None:
         parts += ["", "Target for `processes`: 45x real time. A worker's peak is one line and the network; the run's own",
                   "process holds the survey's soundings, merges the fused tiles on disk a tile at a time, and assembles",
                   "the final grid once every line is merged (`python -m benchmarks.big_grid` measures that part at 10^8 cells).",
-                  "The same run has taken up to 17 % longer at one time of day than at another on this machine.", ""]
+                  "This machine's speed varies from run to run and from day to day, by up to two times for the same run",
+                  "(docs/lab.md, \"The campaign from day to day\"): compare the executors within one run"
+                  + (f" (this one: {c['date']})." if "date" in c else "."), ""]
     parts += [f"Ablation run time: {results['seconds'] / 60:.1f} min (`python -m benchmarks.ablation --weights {results['weights']}`)."]
     (DOCS / "results.md").write_text("\n".join(parts) + "\n")
     print("wrote", DOCS / "results.md")
