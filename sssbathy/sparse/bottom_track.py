@@ -232,9 +232,10 @@ def combined_sides(port: np.ndarray, starboard: np.ndarray, spacing_m: np.ndarra
     Where both sides have a pick, their mean: the first return is the same nadir seabed seen from
     both sides, and across a slope the mean of the two nearest points is nearer the nadir than
     either. Where one side lies within the agreement limit (3 bins, 0.3 m and 3 % of the range) of
-    the running median of the agreeing pings around it (over ``3 * median_pings``) and the other
-    more than :data:`ASTRAY` times that from it, the other is astray (a short excursion into a
-    surface band or the water column) and the first stands alone. Where one side failed, the
+    the running median of the agreeing pings around it (over ``3 * median_pings``; where none
+    agree there, the nearest such median up to ``3 * median_pings`` further) and the other more
+    than :data:`ASTRAY` times that from it, the other is astray (a short excursion into a surface
+    band or the water column) and the first stands alone. Where one side failed, the
     other. Taking the nearer of the two whenever they disagree by more than 0.3 m, or the one
     nearer the agreeing pings, made more pings worse than better (docs/lab.md).
     """
@@ -242,7 +243,8 @@ def combined_sides(port: np.ndarray, starboard: np.ndarray, spacing_m: np.ndarra
     mean = 0.5 * (port + starboard)
     limit = np.maximum(np.maximum(3.0 * spacing_m, 0.3), 0.03 * np.abs(mean))
     agree = both & (np.abs(port - starboard) <= limit)
-    reference = running_statistic(np.where(agree, mean, np.nan), 3 * median_pings, np.nanmedian)
+    reach = 3 * median_pings
+    reference = _nearest_within(running_statistic(np.where(agree, mean, np.nan), reach, np.nanmedian), reach)
     with np.errstate(invalid="ignore"):
         port_off, starboard_off = np.abs(port - reference), np.abs(starboard - reference)
     # Astray: three times as far from the agreeing pings as the sides may differ (a ridge or a
@@ -251,6 +253,20 @@ def combined_sides(port: np.ndarray, starboard: np.ndarray, spacing_m: np.ndarra
     starboard_only = (starboard_off <= limit) & (port_off > ASTRAY * limit)
     resolved = np.where(port_only, port, np.where(starboard_only, starboard, mean))
     return np.where(both, resolved, np.fmin(port, starboard))
+
+
+def _nearest_within(values: np.ndarray, reach: int) -> np.ndarray:
+    """``values`` with each NaN replaced by the nearest finite value at most ``reach`` pings away
+    (the earlier one on a tie); NaN where there is none."""
+    finite = np.flatnonzero(np.isfinite(values))
+    if finite.size == 0:
+        return values.copy()
+    pings = np.arange(values.size)
+    after = np.minimum(np.searchsorted(finite, pings), finite.size - 1)
+    before = np.maximum(after - 1, 0)
+    nearest = np.where(np.abs(finite[before] - pings) <= np.abs(finite[after] - pings), finite[before], finite[after])
+    near = np.abs(nearest - pings) <= reach
+    return np.where(np.isfinite(values), values, np.where(near, values[nearest], np.nan))
 
 
 def _without_islands_among_dropped(values: np.ndarray, dropped: np.ndarray, longest: int, max_gap: int,
