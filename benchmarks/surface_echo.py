@@ -1,7 +1,7 @@
 """sparse.nadir with a sea-surface echo: sonar depth 0.3-20 m, altitude 2-30 m, several echo strengths.
 
     python -m benchmarks.surface_echo [--seed 5] [--shallow-seeds 6,7] [--out docs/results/surface_echo.md]
-        [--quick] [--work DIR [--reuse]] [--sea-state 2]
+        [--quick] [--work DIR [--reuse]] [--sea-state 2] [--sonar benchmark]
 
 Each case is one simulated 60 m line (a towed sonar at the given depth over a seabed at the given
 altitude, +-0.5 m of relief, the simulator's surface echo at sea state 2 (``--sea-state``) with a surface-bounced
@@ -16,6 +16,8 @@ the shallow towed cases (sonar 1-3 m, altitude 2-6 m); ``--shallow-seeds`` repea
 cases (every strength) on other seeds, i.e. other seabeds, waves and speckle. Prints a markdown
 table (also written to ``--out``) and the acceptance summary of the shallow cases. ``--work DIR`` keeps the simulated
 lines there and ``--reuse`` tracks the ones already there again (the simulation is most of the time).
+``--sonar`` replaces the sonar and its image formation in every case (:data:`SONARS`): another
+range and sample count, another speckle, scattering law and gain.
 """
 
 from __future__ import annotations
@@ -42,16 +44,29 @@ MAIN_STRENGTH = 0.5
 
 SEA_STATE = 2.0
 
+SONARS: dict[str, dict] = {
+    "benchmark": {},
+    # A 50 m range in 2,048 samples a side, as on the recording in issue #17 (the far range on
+    # seabed: an apron beyond the terrain's edge).
+    "range-50m": {"range_m": 50.0, "samples": 2048, "apron_m": 20.0},
+    # Another image formation: 40 m in 1,500 samples, K-distributed speckle, a mixture scattering
+    # law, a 40 log r gain and a strong surface-bounced copy of the seabed.
+    "speckled-40m": {"range_m": 40.0, "samples": 1500, "apron_m": 20.0, "scattering_law": "mixture",
+                     "speckle": "k_distributed", "tvg_law": "40log", "multipath": 0.3},
+}
+"""``--sonar``: simulator settings that replace the benchmark's own for every case."""
 
-def case_settings(depth: float, altitude: float, strength: float, seed: int, sea_state: float = SEA_STATE):
-    """Simulation settings of one case (module docs)."""
+
+def case_settings(depth: float, altitude: float, strength: float, seed: int, sea_state: float = SEA_STATE,
+                  sonar: str = "benchmark"):
+    """Simulation settings of one case (module docs), with the ``sonar``'s settings (:data:`SONARS`)."""
     water = depth + altitude
     overrides = dict(
         lines=1, crossing_lines=0, platform="towed", tow_depth_m=depth, tow_min_altitude_m=0.5,
         min_depth_m=water - 0.5, max_depth_m=water + 0.5, boulders_per_ha=30.0, range_m=max(30.0, 1.5 * water + 10.0),
         samples=1024, beam_tilt_deg=30.0, beam_width_deg=60.0, surface_echo=strength, sea_state=sea_state,
         multipath=0.15, near_blanking_m=0.5, altimeter_dropout=0.02, altimeter_noise_m=0.02,
-    )
+    ) | SONARS[sonar]
     settings, _ = resolve_settings("tiny", overrides, seed)
     return settings
 
@@ -66,12 +81,13 @@ def score(errors: np.ndarray) -> tuple[float, float, float]:
 
 
 def run_case(depth: float, altitude: float, strength: float, seed: int, root: Path, reuse: bool = False,
-             sea_state: float = SEA_STATE) -> dict[str, dict[str, tuple]]:
+             sea_state: float = SEA_STATE, sonar: str = "benchmark") -> dict[str, dict[str, tuple]]:
     """Per tracker: scores against the truth and against the altimeter."""
-    folder = root / (f"d{depth}_a{altitude}_s{strength}_seed{seed}" + ("" if sea_state == SEA_STATE else f"_sea{sea_state:g}"))
+    folder = root / (f"d{depth}_a{altitude}_s{strength}_seed{seed}" + ("" if sea_state == SEA_STATE else f"_sea{sea_state:g}")
+                     + ("" if sonar == "benchmark" else f"_{sonar}"))
     line, truth_file = folder / "lines" / "line_000.npz", folder / "truth" / "line_000.npz"
     if not (reuse and line.exists() and truth_file.exists()):
-        survey = simulate_survey(case_settings(depth, altitude, strength, seed, sea_state), folder, seed)
+        survey = simulate_survey(case_settings(depth, altitude, strength, seed, sea_state, sonar), folder, seed)
         line, truth_file = survey.lines_npz[0], survey.truth[0]
     swath, truth = load_swath(line), load_truth(truth_file)
     true_altitude = truth["nadir_depth_m"] - swath.sensor_depth_m
@@ -101,6 +117,8 @@ def main() -> None:
     parser.add_argument("--work", type=Path, default=None, help="keep the simulated lines here (default: a temporary folder)")
     parser.add_argument("--reuse", action="store_true", help="with --work: track the lines already there again")
     parser.add_argument("--sea-state", type=float, default=SEA_STATE, help="Douglas sea state of every case (the waves)")
+    parser.add_argument("--sonar", default="benchmark", choices=sorted(SONARS),
+                        help="the sonar and image formation of every case (SONARS in this module)")
     args = parser.parse_args()
     cases = [(d, a, MAIN_STRENGTH, args.seed) for d in DEPTHS for a in ALTITUDES]
     cases += shallow_cases(STRENGTHS, args.seed)
@@ -115,7 +133,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         root = args.work or Path(tmp)
         for depth, altitude, strength, seed in cases:
-            result = run_case(depth, altitude, strength, seed, root, args.reuse, args.sea_state)
+            result = run_case(depth, altitude, strength, seed, root, args.reuse, args.sea_state, args.sonar)
             for method, r in result.items():
                 tracked, median, off = r["truth"]
                 _, median_alt, off_alt = r["altimeter"]
@@ -141,6 +159,8 @@ def main() -> None:
             command += f" --shallow-seeds {','.join(map(str, extra))}"
         if args.sea_state != SEA_STATE:
             command += f" --sea-state {args.sea_state:g}"
+        if args.sonar != "benchmark":
+            command += f" --sonar {args.sonar}"
         args.out.write_text(f"# sparse.nadir with a sea-surface echo\n\n`{command}`\n\n" + "\n".join(lines + summary) + "\n")
 
 

@@ -10,7 +10,7 @@ reader: {type: readers.xtf, options: {paths: [data/scotsman-iver2.xtf]}}
 sparse_depth:
   type: sparse.nadir
   # From `sssbathy calibrate-nadir data/scotsman-iver2.xtf` (this sonar's first echo starts 66 deg below horizontal).
-  options: {tracker: path, beam_edge_depression_deg: 65.7}
+  options: {tracker: path, beam_edge_depression_deg: 65.5}
 estimator: {type: estimators.flat}
 fuser: {type: fusers.weighted}
 grid: {resolution_m: 0.5}

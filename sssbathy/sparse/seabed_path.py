@@ -27,7 +27,8 @@ Boundary score
 Path
     ``score[k, b] - step_penalty * |b - b_prev|`` summed over pings, with ``|b - b_prev|`` at
     most ``max_step_m`` per ping. A ping gets NaN when its samples do not fall into two clearly
-    different classes (no seabed in view) and its pick is no clear step either
+    different classes (no seabed in view), nor those up to its pick and just after it
+    (:func:`two_classes_up_to`, on a first pass), and its pick is no clear step either
     (:func:`clear_step_at`), or when its pick is not followed by mostly bright
     samples (less than half of the next ``persist_m`` above the threshold), so that a ping
     without seabed does not get a made-up pick.
@@ -204,6 +205,30 @@ def clear_step_at(z: np.ndarray, start: np.ndarray, bins: np.ndarray, persist: i
     return ok & (mean_after - mean_before >= CLEAR_STEP_SIGMAS * np.sqrt(var_before))
 
 
+def two_classes_up_to(z: np.ndarray, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """Whether each ping's samples from ``start`` up to ``end`` (the pick and the ``persist_m``
+    after it) fall into two clearly different classes, as :func:`boundary_scores` asks of the
+    whole ping.
+
+    Where the water is a short stretch of a long ping (a sonar near the surface over a shallow
+    seabed), the whole ping's classes can be bright and dim seabed, too close for the test, though
+    the water before the pick and the seabed after it differ clearly (a simulated 40 m range,
+    K-distributed speckle, sonar 1.5 m over 2.4 m: 58 pings in a row left untracked). Pure noise
+    split in two fails this test too, whatever stretch of it is taken. ``z`` is any per-ping
+    increasing affine map of the intensities: the test does not change under one.
+
+    :func:`follow_first_return` asks it on a first pass only: a re-track behind a surface band
+    knows its water (``no_seabed_end``) and sets its threshold by it, and there the extra picks
+    this test lets through, in the band where the seabed lies at the surface range, changed which
+    picks the band's checks drop (benchmarks/surface_echo.py, seed 6, sonar 2 m over 2.3 m: 0.0 %
+    of pings off became 8.1 %).
+    """
+    bins = np.arange(z.shape[1])[None, :]
+    window = (bins >= start[:, None]) & (bins < np.asarray(end)[:, None])
+    dark, spread, bright = two_class_levels(z, window)
+    return np.isfinite(dark) & (bright - dark >= MIN_CONTRAST_SIGMAS * np.maximum(spread, 1e-6))
+
+
 def best_path(score: np.ndarray, max_step: int, step_penalty: float) -> np.ndarray:
     """Bin per ping maximising the summed score less ``step_penalty`` per bin moved between pings.
 
@@ -262,6 +287,8 @@ def follow_first_return(image: np.ndarray, spacing_m: float, *, blanking_m: floa
     end = np.minimum(path + persist, n)
     share_bright = (bright[np.arange(pings), end] - bright[np.arange(pings), path]) / np.maximum(end - path, 1)
     has_seabed = has_seabed | clear_step_at(z, start, path, persist)
+    if no_seabed_end is None:
+        has_seabed |= two_classes_up_to(z, start, path + persist)
     good = has_seabed & np.isfinite(score[np.arange(pings), path]) & (share_bright >= 0.5) & (path + persist <= n)
     picks[good] = (path[good] + 0.5) * spacing_m
     return picks

@@ -202,3 +202,21 @@ def test_no_seabed_threshold_is_a_high_quantile_of_enough_known_samples() -> Non
     threshold = no_seabed_threshold(x, start, np.array([20, MIN_NO_SEABED_SAMPLES - 1, 20]))
     assert threshold[0] == pytest.approx(0.95 * 19)  # linear quantile of 0..19
     assert np.isnan(threshold[1:]).all()  # 7 and 5 known samples: too few
+
+
+def test_two_classes_up_to_the_pick_and_not_in_noise() -> None:
+    from sssbathy.sparse.seabed_path import two_class_levels, two_classes_up_to
+
+    rng = np.random.default_rng(4)
+    samples = 1000
+    # Ping 0: 40 samples of water (level 1), then a seabed whose far range alternates between
+    # bright and dim stretches with a wide spread: as a whole, its two classes are seabed and
+    # seabed. Ping 1: noise alone.
+    seabed = np.repeat(rng.choice([3.0, 4.6], size=24), 40)[: samples - 40] + rng.normal(0.0, 0.6, samples - 40)
+    z = np.stack([np.concatenate([rng.normal(1.0, 0.1, 40), seabed]), rng.normal(0.0, 1.0, samples)])
+    whole = np.ones_like(z, dtype=bool)
+    dark, spread, bright = two_class_levels(z, whole)
+    assert bright[0] - dark[0] < 3.0 * spread[0]  # the whole-ping test says no seabed
+    start, end = np.zeros(2, dtype=np.int64), np.full(2, 40 + 25)  # the pick and what follows it
+    assert two_classes_up_to(z, start, end).tolist() == [True, False]
+    assert not two_classes_up_to(z, start, np.full(2, samples))[1]
