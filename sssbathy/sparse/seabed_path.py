@@ -287,8 +287,10 @@ def follow_first_return(image: np.ndarray, spacing_m: float, *, blanking_m: floa
     end = np.minimum(path + persist, n)
     share_bright = (bright[np.arange(pings), end] - bright[np.arange(pings), path]) / np.maximum(end - path, 1)
     has_seabed = has_seabed | clear_step_at(z, start, path, persist)
-    if no_seabed_end is None:
-        has_seabed |= two_classes_up_to(z, start, path + persist)
+    undecided = np.flatnonzero(~has_seabed)
+    if no_seabed_end is None and undecided.size:
+        # Only where the other tests found no seabed: the split sorts each ping's window.
+        has_seabed[undecided] = two_classes_up_to(z[undecided], start[undecided], end[undecided])
     good = has_seabed & np.isfinite(score[np.arange(pings), path]) & (share_bright >= 0.5) & (path + persist <= n)
     picks[good] = (path[good] + 0.5) * spacing_m
     return picks
