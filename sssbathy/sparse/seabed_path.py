@@ -32,6 +32,16 @@ Path
     (:func:`clear_step_at`), or when its pick is not followed by mostly bright
     samples (less than half of the next ``persist_m`` above the threshold), so that a ping
     without seabed does not get a made-up pick.
+
+Far range as dark as the water
+    In shallow water recorded to a long range, the seabed can be bright for a few metres and then
+    as dark as the water column for tens of metres; that darkness, counted as water, draws the
+    path to the end of the ping, where no pick passes the tests. Where a ping is left without
+    seabed behind a long bright stretch (:func:`first_bright_stretch_end`), a second path is run
+    on scores that no longer count darkness beyond that stretch as water, and the ping takes its
+    pick where it passes the same tests. Not for every ping: a surface band is such a stretch too,
+    and the water behind it is water (the first pass would take the band, and the re-track behind
+    it lies a few centimetres before the seabed that the first pass finds).
 """
 
 from __future__ import annotations
@@ -145,15 +155,46 @@ def boundary_scores(image: np.ndarray, spacing_m: float, *, blanking_m: float, p
     if no_seabed_end is not None:
         threshold = np.fmin(threshold, no_seabed_threshold(x, start, no_seabed_end))
     z = np.where(valid, (x - threshold[:, None]) / contrast[:, None], 0.0)
-    cumulative = np.concatenate([np.zeros((pings, 1)), np.cumsum(z, axis=1)], axis=1)
-    before = cumulative[:, :-1]
-    persist = persist_bins(persist_m, spacing_m)
-    # Range beyond the end of the ping counts as dark: a boundary there has no seabed after it.
-    beyond = np.maximum(np.arange(n) + persist - n, 0)
-    after = cumulative[:, np.minimum(np.arange(n) + persist, n)] - before - beyond
-    score = np.where(valid, np.minimum(after, 0.0) - before, -np.inf)
+    score = scores_from(z, valid, persist_bins(persist_m, spacing_m))
     has_seabed = np.isfinite(dark) & (bright - dark >= MIN_CONTRAST_SIGMAS * np.maximum(spread, 1e-6))
     return score, z, has_seabed, start
+
+
+def scores_from(z: np.ndarray, valid: np.ndarray, persist: int, water_before: np.ndarray | None = None) -> np.ndarray:
+    """The boundary score of every bin (module docs) from the scaled intensities ``z``.
+
+    ``water_before``, where given, is per ping the bin from which on darkness no longer counts as
+    water column in front of a boundary (:func:`first_bright_stretch_end`).
+    """
+    pings, n = z.shape
+    cumulative = np.concatenate([np.zeros((pings, 1)), np.cumsum(z, axis=1)], axis=1)
+    if water_before is None:
+        before = cumulative[:, :-1]
+    else:
+        water_z = np.where(np.arange(n)[None, :] < np.asarray(water_before)[:, None], z, np.maximum(z, 0.0))
+        before = np.concatenate([np.zeros((pings, 1)), np.cumsum(water_z, axis=1)], axis=1)[:, :-1]
+    # Range beyond the end of the ping counts as dark: a boundary there has no seabed after it.
+    beyond = np.maximum(np.arange(n) + persist - n, 0)
+    after = cumulative[:, np.minimum(np.arange(n) + persist, n)] - cumulative[:, :-1] - beyond
+    return np.where(valid, np.minimum(after, 0.0) - before, -np.inf)
+
+
+SEABED_STRETCH_PERSISTS = 3
+SEABED_STRETCH_SHARE = 0.75
+# A long bright stretch (first_bright_stretch_end): this many persist_m with this share of it above
+# the threshold, longer than the seabed's onset must stay bright (persist_m) by far.
+
+
+def first_bright_stretch_end(z: np.ndarray, start: np.ndarray, persist: int) -> np.ndarray:
+    """Per ping, the end bin of its first long bright stretch from ``start`` on (the number of bins where none)."""
+    pings, n = z.shape
+    span = SEABED_STRETCH_PERSISTS * persist
+    ends = np.arange(span, n + 1)
+    if ends.size == 0:
+        return np.full(pings, n)
+    count = np.concatenate([np.zeros((pings, 1)), np.cumsum(z > 0, axis=1)], axis=1)
+    stretch = ((count[:, ends] - count[:, ends - span]) >= SEABED_STRETCH_SHARE * span) & (ends - span >= start[:, None])
+    return np.where(stretch.any(axis=1), ends[np.argmax(stretch, axis=1)], n)
 
 
 MIN_NO_SEABED_SAMPLES = 8
@@ -281,16 +322,37 @@ def follow_first_return(image: np.ndarray, spacing_m: float, *, blanking_m: floa
     score, z, has_seabed, start = boundary_scores(image, spacing_m, blanking_m=blanking_m, ping_smoothing=ping_smoothing,
                                            noise_sigmas=noise_sigmas, persist_m=persist_m, range_smoothing_m=range_smoothing_m,
                                            no_seabed_end=no_seabed_end)
-    path = best_path(score, max(1, int(round(max_step_m / spacing_m))), step_penalty)
+    max_step = max(1, int(round(max_step_m / spacing_m)))
     persist = persist_bins(persist_m, spacing_m)
-    bright = np.concatenate([np.zeros((pings, 1)), np.cumsum(z > 0, axis=1)], axis=1)
-    end = np.minimum(path + persist, n)
-    share_bright = (bright[np.arange(pings), end] - bright[np.arange(pings), path]) / np.maximum(end - path, 1)
-    has_seabed = has_seabed | clear_step_at(z, start, path, persist)
-    undecided = np.flatnonzero(~has_seabed)
-    if no_seabed_end is None and undecided.size:
-        # Only where the other tests found no seabed: the split sorts each ping's window.
-        has_seabed[undecided] = two_classes_up_to(z[undecided], start[undecided], end[undecided])
-    good = has_seabed & np.isfinite(score[np.arange(pings), path]) & (share_bright >= 0.5) & (path + persist <= n)
+    path = best_path(score, max_step, step_penalty)
+    good = _accepted(score, z, has_seabed, start, path, persist, first_pass=no_seabed_end is None)
+    # Where the path found no seabed behind a long bright stretch, what lies beyond that stretch is
+    # dim far seabed rather than water: in shallow water over a long range, darkness that outlasts
+    # the seabed's bright start draws the path to the ping's end (benchmarks/surface_echo.py,
+    # --sonar range-50m, seed 20, 1 m over 2 m: no pick in 99 % of the pings). Only there, since
+    # a surface band is such a stretch too, and the water behind it is water.
+    stretch_end = first_bright_stretch_end(z, start if no_seabed_end is None else np.maximum(start, no_seabed_end), persist)
+    lost = ~good & (stretch_end <= path)
+    if lost.any():
+        valid = np.isfinite(score)
+        second = best_path(scores_from(z, valid, persist, stretch_end), max_step, step_penalty)
+        found = lost & _accepted(score, z, has_seabed, start, second, persist, first_pass=no_seabed_end is None)
+        path, good = np.where(found, second, path), good | found
     picks[good] = (path[good] + 0.5) * spacing_m
     return picks
+
+
+def _accepted(score: np.ndarray, z: np.ndarray, has_seabed: np.ndarray, start: np.ndarray, path: np.ndarray,
+              persist: int, first_pass: bool) -> np.ndarray:
+    """Whether each ping's pick on ``path`` is seabed (module docs, "Path")."""
+    pings, n = z.shape
+    rows = np.arange(pings)
+    bright = np.concatenate([np.zeros((pings, 1)), np.cumsum(z > 0, axis=1)], axis=1)
+    end = np.minimum(path + persist, n)
+    share_bright = (bright[rows, end] - bright[rows, path]) / np.maximum(end - path, 1)
+    has_seabed = has_seabed | clear_step_at(z, start, path, persist)
+    undecided = np.flatnonzero(~has_seabed)
+    if first_pass and undecided.size:
+        # Only where the other tests found no seabed: the split sorts each ping's window.
+        has_seabed[undecided] = two_classes_up_to(z[undecided], start[undecided], end[undecided])
+    return has_seabed & np.isfinite(score[rows, path]) & (share_bright >= 0.5) & (path + persist <= n)

@@ -220,3 +220,17 @@ def test_two_classes_up_to_the_pick_and_not_in_noise() -> None:
     start, end = np.zeros(2, dtype=np.int64), np.full(2, 40 + 25)  # the pick and what follows it
     assert two_classes_up_to(z, start, end).tolist() == [True, False]
     assert not two_classes_up_to(z, start, np.full(2, samples))[1]
+
+
+
+def test_first_bright_stretch_end_is_where_three_persists_are_mostly_bright() -> None:
+    from sssbathy.sparse.seabed_path import first_bright_stretch_end
+
+    persist = 4  # a stretch is 12 bins with at least 9 above the threshold
+    z = -np.ones((3, 60))
+    z[0, 20:26] = 1.0  # 6 bright bins: too short
+    z[0, 30:42] = 1.0
+    z[0, 33:36] = -1.0  # 9 of the 12 bins 30-41 bright: the stretch ends at bin 42
+    z[1, 5:50] = 1.0  # bright from bin 5, but only bins from 10 on count
+    ends = first_bright_stretch_end(z, np.array([0, 10, 0]), persist)
+    assert ends.tolist() == [42, 22, 60]  # ping 2: no stretch, the number of bins

@@ -636,3 +636,13 @@ def test_a_short_water_column_before_a_speckled_seabed_is_tracked(tmp_path: Path
                                        multipath=0.3)
     median, off = _errors(swath, true_altitude)
     assert median < 0.05 and off < 0.01  # measured 0.020 m, 0.0 %
+
+
+def test_a_far_range_as_dark_as_the_water_does_not_draw_the_path_past_the_seabed(tmp_path: Path) -> None:
+    # A 50 m range in 2,048 samples, sonar 1 m deep, 2 m above the seabed (as on the recording in
+    # issue #17): the seabed is bright for 4 m and then darker than the path tracker's threshold
+    # for most of 45 m, which outweighed the seabed's onset and drew the path to the ping's end:
+    # no pick in 99 % of the pings (seabed_path.first_bright_stretch_end).
+    swath, true_altitude = _towed_line(tmp_path, 1.0, 2.0, seed=20, range_m=50.0, samples=2048, apron_m=20.0)
+    median, off = _errors(swath, true_altitude)
+    assert median < 0.05 and off < 0.01  # measured 0.019 m, 0.0 %
