@@ -94,20 +94,24 @@ class BottomTrack:
 
 
 def pick_side(image: np.ndarray, spacing_m: np.ndarray, settings: TrackerSettings,
-              no_seabed_end: np.ndarray | None = None) -> np.ndarray:
+              no_seabed_end: np.ndarray | None = None, earliest: np.ndarray | None = None) -> np.ndarray:
     """Slant range (m) of the first seabed return in each ping of one side; NaN where none.
 
     ``no_seabed_end``: per ping, the first sample that may be seabed, where that is known (the
     re-track behind a surface echo); the path tracker caps its threshold by what comes before it
     (:func:`sssbathy.sparse.seabed_path.boundary_scores`), the per-ping one needs no level.
+    ``earliest``: per ping, the first sample the path tracker may pick (the re-track: the surface
+    range). The per-ping tracker ignores it: its edge window reaches back before any such sample,
+    and held to start there it lost the onset of a seabed 0.3 m behind the surface range
+    (benchmarks/surface_echo.py, seed 20, 2 m / 2.3 m: 0.0 % of pings off became 6.7 %).
     """
     if settings.method == "path":
-        return _pick_side_path(image, spacing_m, settings, no_seabed_end)
+        return _pick_side_path(image, spacing_m, settings, no_seabed_end, earliest)
     return _pick_side_per_ping(image, spacing_m, settings)
 
 
 def _pick_side_path(image: np.ndarray, spacing_m: np.ndarray, s: TrackerSettings,
-                    no_seabed_end: np.ndarray | None = None) -> np.ndarray:
+                    no_seabed_end: np.ndarray | None = None, earliest: np.ndarray | None = None) -> np.ndarray:
     """The path tracker, run separately on each run of pings with the same sample spacing (a
     range change mid-line changes what one bin means, so a path in bins cannot cross it)."""
     picks = np.full(image.shape[0], np.nan)
@@ -119,7 +123,8 @@ def _pick_side_path(image: np.ndarray, spacing_m: np.ndarray, s: TrackerSettings
             image[run], float(spacing_m[run[0]]), blanking_m=s.blanking_m, persist_m=s.persist_m,
             ping_smoothing=s.ping_smoothing, noise_sigmas=s.noise_sigmas,
             max_step_m=s.max_step_m, step_penalty=s.step_penalty, range_smoothing_m=s.range_smoothing_m,
-            no_seabed_end=None if no_seabed_end is None else no_seabed_end[run])
+            no_seabed_end=None if no_seabed_end is None else no_seabed_end[run],
+            earliest=None if earliest is None else earliest[run])
     return picks
 
 
@@ -196,8 +201,8 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
     surface: dict[str, SurfaceFinding] = {}
     dropped = np.zeros(swath.n_pings, dtype=bool)
     if s.surface_echo:
-        def retrack(explained: np.ndarray, no_seabed_end: np.ndarray) -> np.ndarray:
-            return pick_side(explained, spacing, s, no_seabed_end)
+        def retrack(explained: np.ndarray, no_seabed_end: np.ndarray, earliest: np.ndarray) -> np.ndarray:
+            return pick_side(explained, spacing, s, no_seabed_end, earliest)
 
         first_picks = raw
         # The per-ping tracker's edge window is as wide as edge_m: it cannot tell apart two echoes nearer than that.

@@ -311,10 +311,12 @@ def best_path(score: np.ndarray, max_step: int, step_penalty: float) -> np.ndarr
 
 def follow_first_return(image: np.ndarray, spacing_m: float, *, blanking_m: float, persist_m: float,
                         ping_smoothing: int, noise_sigmas: float, max_step_m: float, step_penalty: float,
-                        range_smoothing_m: float | None = None, no_seabed_end: np.ndarray | None = None) -> np.ndarray:
+                        range_smoothing_m: float | None = None, no_seabed_end: np.ndarray | None = None,
+                        earliest: np.ndarray | None = None) -> np.ndarray:
     """Slant range (m) of the first seabed return along one side at a constant sample spacing; NaN where none.
 
-    ``no_seabed_end``: per ping, the first bin that may be seabed, where known (:func:`boundary_scores`)."""
+    ``no_seabed_end``: per ping, the first bin that may be seabed, where known (:func:`boundary_scores`);
+    ``earliest``: per ping, the first bin the path may pass through (no seabed is looked for before it)."""
     pings, n = image.shape
     picks = np.full(pings, np.nan)
     if pings == 0 or n < 4:
@@ -322,6 +324,8 @@ def follow_first_return(image: np.ndarray, spacing_m: float, *, blanking_m: floa
     score, z, has_seabed, start = boundary_scores(image, spacing_m, blanking_m=blanking_m, ping_smoothing=ping_smoothing,
                                            noise_sigmas=noise_sigmas, persist_m=persist_m, range_smoothing_m=range_smoothing_m,
                                            no_seabed_end=no_seabed_end)
+    if earliest is not None:
+        score = np.where(np.arange(n)[None, :] < np.asarray(earliest)[:, None], -np.inf, score)
     max_step = max(1, int(round(max_step_m / spacing_m)))
     persist = persist_bins(persist_m, spacing_m)
     path = best_path(score, max_step, step_penalty)

@@ -39,7 +39,9 @@ Both trackers are therefore run twice at most, per side and surface range:
    a seabed echo brighter than the band stays above it. The tracker runs again on that image,
    told that up to the surface range plus :func:`tolerance_m` there is no seabed in the
    pings whose first pick lies from the surface window on (the path tracker's threshold comes
-   from those samples: :func:`sssbathy.sparse.seabed_path.no_seabed_threshold`).
+   from those samples: :func:`sssbathy.sparse.seabed_path.no_seabed_threshold`); at a range that
+   followed the waves, the path tracker may pick nothing before it in those pings and the ones the
+   first pass left empty.
 4. A ping whose first pick lies from the surface window on (or that has none) takes the new pick
    where it is a seabed beyond the band: further out than both the surface range and the first
    pick by at least :func:`separation_m` (by the edge window for the per-ping tracker), further
@@ -391,13 +393,14 @@ class _SideReading:
 
 
 def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.ndarray,
-                        pick: Callable[[np.ndarray, np.ndarray], np.ndarray], ping_smoothing: int, persist_m: float,
+                        pick: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray], ping_smoothing: int, persist_m: float,
                         at_surface: np.ndarray, resolution_m: float = 0.0, strays: bool = False,
                         followed_m: np.ndarray | None = None) -> _SideReading:
     """One side read for the surface echo (module docs, steps 1-4); the line decides (step 5).
 
     ``surface_m``: the recorded sensor depth per ping (None or non-positive where unknown);
-    ``pick``: the tracker, (image, first sample per ping that may be seabed) -> slant range per ping;
+    ``pick``: the tracker, (image, first sample per ping that may be seabed, first sample per ping
+    that it may pick) -> slant range per ping;
     ``at_surface``: the pings whose first pick lies at the surface range (:func:`surface_picks`);
     ``resolution_m``: how far apart two echoes in one ping must start for the tracker to tell them
     apart, where that is more than :func:`separation_m` (the per-ping tracker's edge window);
@@ -438,7 +441,15 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     peak_bins = int(np.ceil(max(3.0 * spacing, BAND_PEAK_M) / spacing))
     troughs = (surface < surface_m - tolerance) if followed_m is not None else None
     explained = explain_surface(image, ping_smoothed, at_surface, surface_bins, onset, first_bin, peak_bins, troughs)
-    again = pick(explained, beyond_band)
+    # At a range that followed the waves, nor does the path tracker look for it before that range
+    # in those pings: a new pick there is no seabed beyond the band (step 4), and where a ping's
+    # band starts before the range followed there (which only interpolates where the band was not
+    # picked), its undivided onset held the re-track's path in the band for the pings around it
+    # (seed 14, sonar 2 m over 6 m, sea state 4: 22 pings of a crest's band left standing). Not at
+    # the recorded depth: there the re-track then found the onset of a seabed lying at the surface
+    # range just behind it, and decided a stretch for the band (tests: seed 14, 2 m over 1.8-2.1 m,
+    # blanking to 1.2 m: 5.2 % of pings off, 0.0 % without).
+    again = pick(explained, beyond_band, np.where(candidate & (followed_m is not None), surface_bins, 0))
     # The seabed rises above the band where it starts: compare the original image after and before the new pick.
     level = _WindowMeans(np.log1p(ping_smoothed))
     persist = persist_bins(persist_m, spacing)
@@ -516,7 +527,7 @@ def _rises(recorded_rise: np.ndarray, band_fade: np.ndarray, explained: np.ndarr
 
 
 def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surface_m: np.ndarray | None,
-                                 spacing_m: np.ndarray, pick: Callable[[np.ndarray, np.ndarray], np.ndarray], ping_smoothing: int,
+                                 spacing_m: np.ndarray, pick: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray], ping_smoothing: int,
                                  persist_m: float, resolution_m: float = 0.0, window_pings: int = FOLLOW_PINGS
                                  ) -> tuple[dict[str, np.ndarray], dict[str, SurfaceFinding]]:
     """Both sides' picks with the surface echo rejected, decided for the line (module docs, step 5).
@@ -562,7 +573,7 @@ def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str,
 
 
 def _line_read(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surface_m: np.ndarray | None,
-               spacing_m: np.ndarray, pick: Callable[[np.ndarray, np.ndarray], np.ndarray], ping_smoothing: int,
+               spacing_m: np.ndarray, pick: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray], ping_smoothing: int,
                persist_m: float, resolution_m: float,
                followed: dict[str, np.ndarray] | None
                ) -> tuple[dict[str, np.ndarray], dict[str, SurfaceFinding], int, int]:

@@ -234,3 +234,15 @@ def test_first_bright_stretch_end_is_where_three_persists_are_mostly_bright() ->
     z[1, 5:50] = 1.0  # bright from bin 5, but only bins from 10 on count
     ends = first_bright_stretch_end(z, np.array([0, 10, 0]), persist)
     assert ends.tolist() == [42, 22, 60]  # ping 2: no stretch, the number of bins
+
+
+def test_the_path_passes_nothing_before_the_earliest_bin() -> None:
+    rng = np.random.default_rng(5)
+    pings, samples = 80, 400
+    image = _weak_echo_side(pings, samples, np.full(pings, 120), rng)
+    image[:, 60:70] += 400  # a bright echo before the seabed in every ping
+    common = dict(blanking_m=0.5, persist_m=1.0, ping_smoothing=5, noise_sigmas=1.0, max_step_m=0.25, step_penalty=0.5)
+    free = follow_first_return(image, 0.05, **common)
+    held = follow_first_return(image, 0.05, earliest=np.full(pings, 80), **common)
+    assert np.nanmedian(free) < 80 * 0.05  # the echo is taken where nothing holds the path back
+    assert np.all(np.abs(held - 120.5 * 0.05) <= 0.2)  # within 4 bins: 3 late (1-2 without the echo)

@@ -434,7 +434,7 @@ def test_stray_picks_at_the_surface_range_are_no_band() -> None:
     image[:, int(12.0 / spacing):] = 100.0
     spacing_m, surface_m = np.full(pings, spacing), np.full(pings, 0.5)
 
-    def retrack(explained: np.ndarray, no_seabed_end: np.ndarray) -> np.ndarray:
+    def retrack(explained: np.ndarray, no_seabed_end: np.ndarray, earliest: np.ndarray) -> np.ndarray:
         return np.full(explained.shape[0], 12.0 + spacing / 2)
 
     def checked(share: float):
@@ -619,7 +619,7 @@ def test_no_recorded_depth_at_all_changes_nothing() -> None:
     images = {side: rng.integers(0, 50, (200, 300)).astype(np.uint16) for side in ("port", "starboard")}
     picks = {side: np.full(200, 3.0) for side in images}
     out, findings = reject_surface_echo_on_sides(images, picks, None, np.full(200, 0.03),
-                                                 lambda image, start: np.full(200, np.nan), 5, 1.0)
+                                                 lambda image, start, earliest: np.full(200, np.nan), 5, 1.0)
     for side in images:
         np.testing.assert_array_equal(out[side], picks[side])
         assert findings[side].expected_m is None and "not checked" in findings[side].describe()
@@ -644,5 +644,15 @@ def test_a_far_range_as_dark_as_the_water_does_not_draw_the_path_past_the_seabed
     # for most of 45 m, which outweighed the seabed's onset and drew the path to the ping's end:
     # no pick in 99 % of the pings (seabed_path.first_bright_stretch_end).
     swath, true_altitude = _towed_line(tmp_path, 1.0, 2.0, seed=20, range_m=50.0, samples=2048, apron_m=20.0)
+    median, off = _errors(swath, true_altitude)
+    assert median < 0.05 and off < 0.01  # measured 0.019 m, 0.0 %
+
+
+def test_a_crests_band_between_seabed_picks_is_re_tracked_at_sea_state_4(tmp_path: Path) -> None:
+    # Sonar 2 m deep over 6 m at sea state 4: where a crest's band is picked for a few dozen pings
+    # between picks of the seabed, the pings around them hold the band's onset a little before the
+    # range followed there, undivided; the re-track's path stayed in the band through them, and the
+    # band's picks stood (4.2 % of pings off). The re-track picks nothing before the surface range.
+    swath, true_altitude = _towed_line(tmp_path, 2.0, 6.0, seed=16, sea_state=4.0)
     median, off = _errors(swath, true_altitude)
     assert median < 0.05 and off < 0.01  # measured 0.019 m, 0.0 %
