@@ -400,7 +400,7 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
 
     ``surface_m``: the recorded sensor depth per ping (None or non-positive where unknown);
     ``pick``: the tracker, (image, first sample per ping that may be seabed, first sample per ping
-    that it may pick) -> slant range per ping;
+    that the path tracker may pick) -> slant range per ping;
     ``at_surface``: the pings whose first pick lies at the surface range (:func:`surface_picks`);
     ``resolution_m``: how far apart two echoes in one ping must start for the tracker to tell them
     apart, where that is more than :func:`separation_m` (the per-ping tracker's edge window);
@@ -441,14 +441,14 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     peak_bins = int(np.ceil(max(3.0 * spacing, BAND_PEAK_M) / spacing))
     troughs = (surface < surface_m - tolerance) if followed_m is not None else None
     explained = explain_surface(image, ping_smoothed, at_surface, surface_bins, onset, first_bin, peak_bins, troughs)
-    # At a range that followed the waves, nor does the path tracker look for it before that range
-    # in those pings: a new pick there is no seabed beyond the band (step 4), and where a ping's
-    # band starts before the range followed there (which only interpolates where the band was not
-    # picked), its undivided onset held the re-track's path in the band for the pings around it
-    # (seed 14, sonar 2 m over 6 m, sea state 4: 22 pings of a crest's band left standing). Not at
-    # the recorded depth: there the re-track then found the onset of a seabed lying at the surface
-    # range just behind it, and decided a stretch for the band (tests: seed 14, 2 m over 1.8-2.1 m,
-    # blanking to 1.2 m: 5.2 % of pings off, 0.0 % without).
+    # At a range that followed the waves, the path tracker's re-track looks for no seabed before
+    # that range in those pings: a new pick there is no seabed beyond the band (step 4), and where
+    # a ping's band starts before the range followed there (which only interpolates where the band
+    # was not picked), its undivided onset held the re-track's path in the band for the pings
+    # around it (seed 14, sonar 2 m over 6 m, sea state 4: 22 pings of a crest's band left
+    # standing). Not at the recorded depth: there the re-track then found the onset of a seabed
+    # lying at the surface range just behind it, and decided a stretch for the band (tests: seed
+    # 14, 2 m over 1.8-2.1 m, blanking to 1.2 m: 5.2 % of pings off, 0.0 % without).
     again = pick(explained, beyond_band, np.where(candidate & (followed_m is not None), surface_bins, 0))
     # The seabed rises above the band where it starts: compare the original image after and before the new pick.
     level = _WindowMeans(np.log1p(ping_smoothed))
