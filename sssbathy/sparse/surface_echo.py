@@ -84,6 +84,12 @@ Both trackers are therefore run twice at most, per side and surface range:
    the re-track finds the seabed after the shadow. It is not taken, its surface pick is rejected,
    and it counts for the band nowhere.
 
+6. Once the line has decided, a side's short excursions into the band are dropped and bridged
+   along track (:func:`without_band_excursions`): a run of picks, no longer than a bridgeable gap,
+   more than ``EXCURSION_M`` before the seabed along the line and reaching the band's range. A wave
+   crest brings the band before a seabed well behind the surface range for a second or so, in too
+   few pings for the follower (step 1) and outside the recorded depth's window.
+
 Ping-to-ping continuity comes from the path tracker's dynamic programme (it runs on the whole
 line), and the port/starboard combination keeps the sides' agreement; both see the same surface
 at the same range, so the surface cannot be told apart by that alone, only by where the file
@@ -99,7 +105,7 @@ from typing import Callable
 
 import numpy as np
 
-from sssbathy.intensity import centred_windows, running_mean, running_statistic
+from sssbathy.intensity import centred_windows, running_mean, running_statistic, true_runs
 from sssbathy.sparse.seabed_path import first_recorded, persist_bins, ring_down_end
 
 BLOCK_PINGS = 64
@@ -614,6 +620,62 @@ def _line_read(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surf
     for side, reading in readings.items():
         out[side], findings[side] = reading.resolved(band)
     return out, findings, sum(f.repicked for f in findings.values()), sum(int(m.sum()) for m in at_surface.values())
+
+
+EXCURSION_M = 1.0
+# How far before the seabed along the line (its running median over EXCURSION_MEDIAN_GAPS times the
+# longest bridged gap) a run of picks must come to be an excursion into the band
+# (without_band_excursions): more than a boulder's height above its seabed in most cases (the
+# simulator's stand 0.1-1.4 m), less than a wave crest's band lies before a seabed 4-6 m down.
+EXCURSION_MEDIAN_GAPS = 3
+MIN_COHERENT_SHARE = 0.5
+# That running median is the seabed only where at least this share of the picks over it lie
+# within EXCURSION_M of it: the per-ping tracker's picks can scatter over the far range, and their
+# median with them (benchmarks/surface_echo.py, seed 8, 2 m / 1.7 m: without this, picks of the
+# seabed at 1.7 m were dropped, 4.3 % of pings off became 24.4 %).
+
+
+def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.ndarray,
+                            max_gap_pings: int) -> np.ndarray:
+    """One side's picks without its short excursions into the band, NaN there (bridged along track later).
+
+    A wave crest can bring the band's onset before a seabed that lies well behind the surface
+    range for a second or so, in both sides, while the band is picked nowhere else: the follower
+    (:func:`followed_surfaces`) finds too few picks to follow it there and the line is read at the
+    recorded depth, outside whose window the crest's band lies. Such a run is an excursion: the
+    picks come more than ``EXCURSION_M`` before the seabed along the line (their running median over
+    ``EXCURSION_MEDIAN_GAPS * max_gap_pings`` pings), at least one of them within the band's reach
+    (from the surface window before the recorded depth to ``MAX_WAVE_M`` beyond it), the run is no
+    longer than ``max_gap_pings`` and the seabed around it lies more than ``EXCURSION_M`` beyond the
+    surface window, where at least ``MIN_COHERENT_SHARE`` of the picks around lie within
+    ``EXCURSION_M`` of that seabed. The picks on its way there and back that come that far before
+    the seabed (the path tracker moves a few bins a ping) belong to it. A seabed does not rise by
+    metres to the surface range and fall back within a bridgeable gap; a boulder higher than
+    ``EXCURSION_M`` at that range does, and is lost with it.
+    """
+    known = _known(surface_m, picks.size)
+    if not known.any() or picks.size == 0:
+        return picks
+    surface = np.where(known, surface_m, np.nan)
+    window = surface_window_m(float(np.median(spacing_m)))
+    width = EXCURSION_MEDIAN_GAPS * max_gap_pings + 1
+    seabed = running_statistic(picks, width, np.nanmedian)
+    with np.errstate(invalid="ignore"):
+        near_seabed = np.where(np.isfinite(picks), np.abs(picks - seabed) <= EXCURSION_M, np.nan)
+        coherent = running_statistic(near_seabed, width, np.nanmean) >= MIN_COHERENT_SHARE
+        before = picks < seabed - EXCURSION_M
+        in_reach = before & (picks >= surface - window) & (picks <= surface + MAX_WAVE_M)
+        clear = (seabed > surface + window + EXCURSION_M) & coherent
+    out = picks.copy()
+    # Pings without a pick among the excursion's are part of it (the tracker rejects some on its way).
+    for stretch in true_runs(before | np.isnan(picks)):
+        marked = stretch[before[stretch]]
+        if marked.size == 0:
+            continue
+        run = np.arange(marked[0], marked[-1] + 1)
+        if run.size <= max_gap_pings and in_reach[run].any() and np.all(clear[marked]):
+            out[run] = np.nan
+    return out
 
 
 def _known(surface_m: np.ndarray | None, pings: int) -> np.ndarray:

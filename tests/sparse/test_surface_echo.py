@@ -656,3 +656,35 @@ def test_a_crests_band_between_seabed_picks_is_re_tracked_at_sea_state_4(tmp_pat
     swath, true_altitude = _towed_line(tmp_path, 2.0, 6.0, seed=16, sea_state=4.0)
     median, off = _errors(swath, true_altitude)
     assert median < 0.05 and off < 0.01  # measured 0.019 m, 0.0 %
+
+
+def test_an_excursion_into_a_crests_band_is_dropped_and_a_boulder_is_not() -> None:
+    from sssbathy.sparse.surface_echo import without_band_excursions
+
+    pings, spacing = 600, np.full(600, 0.03)
+    surface = np.full(pings, 2.0)
+    picks = np.full(pings, 6.0)
+    picks[100:104] = [5.2, 4.4, np.nan, 3.6]  # on the way to a crest's band 0.8 m beyond the recorded depth
+    picks[104:124] = 2.8
+    picks[124:127] = [np.nan, 3.9, 5.0]
+    picks[300:320] = 5.2  # a boulder 0.8 m high: not an excursion
+    picks[400:470] = 2.8  # 70 pings in the band: too long to be bridged, left to the along-track checks
+    out = without_band_excursions(picks, surface, spacing, max_gap_pings=50)
+    # From the first pick more than 1 m before the seabed to the last; 5.2 and 5.0 m are within it.
+    assert np.isnan(out[101:126]).all()
+    kept = np.r_[0:101, 126:400, 470:600]
+    np.testing.assert_array_equal(out[kept], picks[kept])
+    # A seabed at 3 m (within a metre of the surface window) is no clear seabed behind the band: unchanged.
+    shallow = np.where(np.arange(pings) % 100 < 20, 2.0, 3.0)
+    np.testing.assert_array_equal(without_band_excursions(shallow, surface, spacing, 50), shallow)
+    # Without a recorded depth nothing is checked.
+    np.testing.assert_array_equal(without_band_excursions(picks, None, spacing, 50), picks)
+
+
+def test_a_crests_band_picked_for_a_second_between_seabed_picks_is_dropped(tmp_path: Path) -> None:
+    # Sonar 2 m deep over 6 m at sea state 4, seed 23: a crest brings the band before the seabed in
+    # both sides for a second or so, too few picks for the follower, outside the recorded depth's
+    # window: 4.7 % of pings off without surface_echo.without_band_excursions.
+    swath, true_altitude = _towed_line(tmp_path, 2.0, 6.0, seed=23, sea_state=4.0)
+    median, off = _errors(swath, true_altitude)
+    assert median < 0.05 and off < 0.01  # measured 0.015 m, 0.0 %
