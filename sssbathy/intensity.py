@@ -71,6 +71,13 @@ def centred_windows(values: np.ndarray, width: int) -> np.ndarray:
     return np.lib.stride_tricks.sliding_window_view(padded, 2 * half + 1, axis=-1)
 
 
+def prefix_sums(values: np.ndarray) -> np.ndarray:
+    """Cumulative sums along the last axis with a leading zero, as float64: ``out[..., j]`` is the
+    sum of ``values[..., :j]``, so the sum over samples ``[a, b)`` is ``out[..., b] - out[..., a]``."""
+    values = np.asarray(values)
+    return np.concatenate([np.zeros(values.shape[:-1] + (1,)), np.cumsum(values, axis=-1)], axis=-1)
+
+
 def running_statistic(values: np.ndarray, width: int, func) -> np.ndarray:
     """Centred running statistic of a 1-D series over ``width`` samples (an even width takes one
     more, :func:`centred_windows`): ``func`` is a nan-aware reduction taking ``axis``

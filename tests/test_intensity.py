@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sssbathy.intensity import (CLIP, centred_windows, downsample_bins, downsample_mean_valid, normalize, running_statistic,
-                                true_runs)
+from sssbathy.intensity import (CLIP, centred_windows, downsample_bins, downsample_mean_valid, normalize, prefix_sums,
+                                running_statistic, true_runs)
 from sssbathy.formats import read_swath
 from tests.helpers import flat_swath
 
@@ -67,3 +67,12 @@ def test_true_runs_are_the_consecutive_true_stretches_in_order() -> None:
     runs = true_runs(np.array([True, True, False, False, True, False, True, True, True]))
     assert [r.tolist() for r in runs] == [[0, 1], [4], [6, 7, 8]]
     assert true_runs(np.zeros(5, bool)) == []
+
+
+def test_prefix_sums_give_window_sums_from_a_leading_zero() -> None:
+    values = np.array([[1.0, 2.0, 3.0, 4.0], [0.5, -1.0, 0.0, 2.0]])
+    sums = prefix_sums(values)
+    assert sums.shape == (2, 5) and sums.dtype == np.float64
+    np.testing.assert_array_equal(sums[0], [0.0, 1.0, 3.0, 6.0, 10.0])
+    assert sums[1, 4] - sums[1, 1] == 1.0  # samples 1-3 of the second row
+    np.testing.assert_array_equal(prefix_sums(values > 0.6)[:, -1], [4.0, 1.0])  # booleans count

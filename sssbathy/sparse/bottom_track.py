@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sssbathy.intensity import running_statistic, true_runs
+from sssbathy.intensity import prefix_sums, running_statistic, true_runs
 from sssbathy.interpolation import bridge_gaps
 from sssbathy.sparse.seabed_path import (first_recorded, follow_first_return, range_smoothing_samples, ring_down_end,
                                          smoothed_log)
@@ -146,7 +146,7 @@ def _pick_side_per_ping(image: np.ndarray, spacing_m: np.ndarray, settings: Trac
         row = smooth[k]
         if start + after + w >= n:
             continue
-        c = np.r_[0.0, np.cumsum(row)]
+        c = prefix_sums(row)
         i = np.arange(start, n - after)
         # The seabed stays bright once it starts: compare the next persist_m with the last edge_m,
         # so short bright blips (ring-down tails, fish) make weak edges.

@@ -48,7 +48,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sssbathy.intensity import running_mean
+from sssbathy.intensity import prefix_sums, running_mean
 
 
 MIN_CONTRAST_SIGMAS = 3.0
@@ -166,13 +166,13 @@ def scores_from(z: np.ndarray, valid: np.ndarray, persist: int, water_before: np
     ``water_before``, where given, is per ping the bin from which on darkness no longer counts as
     water column in front of a boundary (:func:`first_bright_stretch_end`).
     """
-    pings, n = z.shape
-    cumulative = np.concatenate([np.zeros((pings, 1)), np.cumsum(z, axis=1)], axis=1)
+    n = z.shape[1]
+    cumulative = prefix_sums(z)
     if water_before is None:
         before = cumulative[:, :-1]
     else:
         water_z = np.where(np.arange(n)[None, :] < np.asarray(water_before)[:, None], z, np.maximum(z, 0.0))
-        before = np.concatenate([np.zeros((pings, 1)), np.cumsum(water_z, axis=1)], axis=1)[:, :-1]
+        before = prefix_sums(water_z)[:, :-1]
     # Range beyond the end of the ping counts as dark: a boundary there has no seabed after it.
     beyond = np.maximum(np.arange(n) + persist - n, 0)
     after = cumulative[:, np.minimum(np.arange(n) + persist, n)] - cumulative[:, :-1] - beyond
@@ -192,7 +192,7 @@ def first_bright_stretch_end(z: np.ndarray, start: np.ndarray, persist: int) -> 
     ends = np.arange(span, n + 1)
     if ends.size == 0:
         return np.full(pings, n)
-    count = np.concatenate([np.zeros((pings, 1)), np.cumsum(z > 0, axis=1)], axis=1)
+    count = prefix_sums(z > 0)
     stretch = ((count[:, ends] - count[:, ends - span]) >= SEABED_STRETCH_SHARE * span) & (ends - span >= start[:, None])
     return np.where(stretch.any(axis=1), ends[np.argmax(stretch, axis=1)], n)
 
@@ -233,8 +233,8 @@ def clear_step_at(z: np.ndarray, start: np.ndarray, bins: np.ndarray, persist: i
     """
     pings, n = z.shape
     rows = np.arange(pings)
-    c1 = np.concatenate([np.zeros((pings, 1)), np.cumsum(z, axis=1)], axis=1)
-    c2 = np.concatenate([np.zeros((pings, 1)), np.cumsum(z * z, axis=1)], axis=1)
+    c1 = prefix_sums(z)
+    c2 = prefix_sums(z * z)
     lo = np.maximum(bins - persist, start)
     hi = np.minimum(bins + persist, n)
     count_before = bins - lo
@@ -335,6 +335,9 @@ def follow_first_return(image: np.ndarray, spacing_m: float, *, blanking_m: floa
     # the seabed's bright start draws the path to the ping's end (benchmarks/surface_echo.py,
     # --sonar range-50m, seed 20, 1 m over 2 m: no pick in 99 % of the pings). Only there, since
     # a surface band is such a stretch too, and the water behind it is water.
+    if good.all():
+        picks[:] = (path + 0.5) * spacing_m
+        return picks
     stretch_end = first_bright_stretch_end(z, start if no_seabed_end is None else np.maximum(start, no_seabed_end), persist)
     lost = ~good & (stretch_end <= path)
     if lost.any():
@@ -351,7 +354,7 @@ def _accepted(score: np.ndarray, z: np.ndarray, has_seabed: np.ndarray, start: n
     """Whether each ping's pick on ``path`` is seabed (module docs, "Path")."""
     pings, n = z.shape
     rows = np.arange(pings)
-    bright = np.concatenate([np.zeros((pings, 1)), np.cumsum(z > 0, axis=1)], axis=1)
+    bright = prefix_sums(z > 0)
     end = np.minimum(path + persist, n)
     share_bright = (bright[rows, end] - bright[rows, path]) / np.maximum(end - path, 1)
     has_seabed = has_seabed | clear_step_at(z, start, path, persist)

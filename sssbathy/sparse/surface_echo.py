@@ -105,7 +105,7 @@ from typing import Callable
 
 import numpy as np
 
-from sssbathy.intensity import centred_windows, running_mean, running_statistic, true_runs
+from sssbathy.intensity import centred_windows, prefix_sums, running_mean, running_statistic, true_runs
 from sssbathy.sparse.seabed_path import first_recorded, persist_bins, ring_down_end
 
 BLOCK_PINGS = 64
@@ -884,7 +884,7 @@ class _WindowMeans:
     def __init__(self, values: np.ndarray) -> None:
         self.n = values.shape[1]
         self.rows = np.arange(values.shape[0])
-        self.cumulative = np.concatenate([np.zeros((values.shape[0], 1)), np.cumsum(values, axis=1)], axis=1)
+        self.cumulative = prefix_sums(values)
 
     def mean(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
         """Mean over samples ``[start, end)`` of each ping."""
