@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import signal
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -11,6 +12,13 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SHARED_XTF = ROOT.parent / "shared" / "data" / "xtf"
 EXAMPLE_XTF = ROOT / "examples" / "data" / "scotsman-iver2.xtf"
+
+
+def default_sigint() -> None:
+    """``preexec_fn`` for a child the test interrupts with SIGINT: the default disposition, as at a
+    terminal. A suite started in the background (``nohup make test &``) hands its children SIGINT
+    ignored, and Python then leaves it ignored."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 @pytest.fixture(autouse=True)

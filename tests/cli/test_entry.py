@@ -60,10 +60,10 @@ main()
 def test_ctrl_c_during_the_start_up_imports_is_one_line() -> None:
     from sssbathy.cli.entry import INTERRUPTED
 
-    # A suite started in the background (`nohup make test &`) hands its children SIGINT ignored, and
-    # Python then leaves it ignored: the child gets the default disposition, as at a terminal.
+    from tests.conftest import default_sigint
+
     process = subprocess.Popen([sys.executable, "-c", SLOW_IMPORT], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+                               preexec_fn=default_sigint)
     try:
         assert process.stdout.readline().strip() == "importing"
         process.send_signal(signal.SIGINT)

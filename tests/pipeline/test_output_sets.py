@@ -17,6 +17,7 @@ import pytest
 
 from sssbathy.atomic import JOURNAL_GLOB, atomic_path, finish_interrupted_sets, output_set
 from sssbathy.errors import DataError
+from tests.conftest import default_sigint
 from tests.helpers import flat_xtf_pipeline
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -34,7 +35,7 @@ def _hashes(folder: Path) -> dict[str, str]:
 
 def _run(pipeline: Path, *extra: str, **popen) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "sssbathy", "run", str(pipeline), *extra],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **popen)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint, **popen)
 
 
 def test_outputs_in_a_set_replace_the_previous_ones_together_or_not_at_all(tmp_path: Path) -> None:
