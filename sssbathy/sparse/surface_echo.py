@@ -148,14 +148,16 @@ SEABED_LIFT = 1.25
 # 100 % of pings off with twice only, 2.1 % with this).
 SEABED_HELD = 1.5
 # The surface range follows the waves (:func:`followed_surfaces`): this many steps of at most one
-# surface window each, never further than MAX_WAVE_M from the recorded depth (sea state 5's waves,
-# RMS 0.8 m, stay within it 98 % of the time), from the running median over FOLLOW_S seconds of
-# pings (FOLLOW_PINGS where the ping times are unknown, at least MIN_FOLLOW_PINGS) of the first
-# picks there, where at least MIN_FOLLOWED_SHARE of those pings have one. Sea state 4's 6.8 s waves
-# move the surface at 0.6 m/s RMS: over longer windows the median lags the crests
+# surface window each, never further than MAX_WAVE_M from the recorded depth (about three times the
+# RMS of sea state 5's waves, 0.8 m: at two and a half times, the crests' band lay beyond that
+# reach, and benchmarks/surface_echo.py's per-ping tracker had 1.6-3.4 % of pings off on 1-3 m over
+# 6.1 m at sea state 5, seed 14, against 0.0 % at three), from the running median over FOLLOW_S
+# seconds of pings (FOLLOW_PINGS where the ping times are unknown, at least MIN_FOLLOW_PINGS) of the
+# first picks there, where at least MIN_FOLLOWED_SHARE of those pings have one. Sea state 4's 6.8 s
+# waves move the surface at 0.6 m/s RMS: over longer windows the median lags the crests
 # (benchmarks/surface_echo.py, sea state 4: 64 pings, 2.8 s, left up to 31.8 % of pings off).
 WAVE_STEPS = 3
-MAX_WAVE_M = 2.0
+MAX_WAVE_M = 2.5
 MIN_FOLLOWED_SHARE = 0.25
 FOLLOW_S = 0.4
 FOLLOW_PINGS = 9

@@ -511,6 +511,20 @@ def test_the_following_window_is_a_fraction_of_a_second() -> None:
     assert follow_pings(np.zeros(100)) == FOLLOW_PINGS  # no increasing times
 
 
+def test_the_surface_range_follows_a_sea_state_5_crest() -> None:
+    # Sea state 5's waves (RMS 0.8 m, 9 s) pinged at 10 Hz: crests bring the band's start 2.3 m
+    # beyond the recorded 3 m. A reach of 2 m left the followed range 0.45 m short there.
+    pings, rate = 1800, 10.0
+    time_s = np.arange(pings) / rate
+    surface, spacing = np.full(pings, 3.0), np.full(pings, 0.03)
+    wave = 2.3 * np.sin(2 * np.pi * time_s / 9.0)
+    picks = {"port": _picks_around(surface, wave, 12), "starboard": _picks_around(surface, wave, 13)}
+    window = follow_pings(time_s)
+    inside = slice(window, pings - window)
+    for side in followed_surfaces(picks, surface, spacing, window).values():
+        assert np.max(np.abs(side - surface - wave)[inside]) < 0.15
+
+
 def test_a_band_outside_the_first_window_all_along_is_found() -> None:
     # A line-long crest: the band starts 0.7-1.1 m beyond the recorded depth in every ping.
     pings = 900
