@@ -485,22 +485,33 @@ def test_the_surface_range_follows_the_waves() -> None:
     assert surface_picks(starboard, surface, spacing).mean() < 0.6
 
 
+def _followed_error(depth: float, height: float, period_s: float, rate_hz: float, pings: int, seeds: tuple[int, int],
+                    window: int | None = None) -> dict[str, float]:
+    """Per side, the largest distance of the followed surface range from the true one away from the
+    line's ends, for sinusoidal waves of ``height`` (m) and ``period_s`` under a sonar ``depth`` deep,
+    with both sides' first picks on the band; over ``window`` pings (by default follow_pings')."""
+    time_s = np.arange(pings) / rate_hz
+    surface, spacing = np.full(time_s.size, depth), np.full(time_s.size, 0.03)
+    wave = height * np.sin(2 * np.pi * time_s / period_s)
+    picks = {"port": _picks_around(surface, wave, seeds[0]), "starboard": _picks_around(surface, wave, seeds[1])}
+    inside = slice(follow_pings(time_s), time_s.size - follow_pings(time_s))
+    followed = followed_surfaces(picks, surface, spacing, window or follow_pings(time_s))
+    return {side: float(np.max(np.abs(range_m - surface - wave)[inside])) for side, range_m in followed.items()}
+
+
 def test_the_surface_range_follows_waves_of_a_few_seconds() -> None:
     # Sea state 4's waves: 6.8 s, up to 1.2 m, pinged at 22.5 Hz (a 30 m range). Over 64 pings
     # (2.8 s) the running median flattened the crests, and the band's picks there lay outside
-    # the surface window; over follow_pings' 0.4 s it keeps up.
-    pings, rate = 2000, 22.5
-    time_s = np.arange(pings) / rate
-    surface, spacing = np.full(pings, 2.0), np.full(pings, 0.03)
-    wave = 1.2 * np.sin(2 * np.pi * time_s / 6.8)
-    picks = {"port": _picks_around(surface, wave, 10), "starboard": _picks_around(surface, wave, 11)}
-    window = follow_pings(time_s)
-    assert window == 9
-    inside = slice(window, pings - window)
-    for side in followed_surfaces(picks, surface, spacing, window).values():
-        assert np.max(np.abs(side - surface - wave)[inside]) < 0.15
-    slow = followed_surfaces(picks, surface, spacing, 65)["port"]
-    assert np.max(np.abs(slow - surface - wave)[inside]) > 0.3
+    # the surface window; over follow_pings' 0.4 s (9 pings) it keeps up.
+    assert follow_pings(np.arange(100) / 22.5) == 9
+    assert max(_followed_error(2.0, 1.2, 6.8, 22.5, 2000, (10, 11)).values()) < 0.15
+    assert _followed_error(2.0, 1.2, 6.8, 22.5, 2000, (10, 11), window=65)["port"] > 0.3
+
+
+def test_the_surface_range_follows_a_sea_state_5_crest() -> None:
+    # Sea state 5's waves (RMS 0.8 m, 9 s) pinged at 10 Hz: crests bring the band's start 2.3 m
+    # beyond the recorded 3 m. A reach of 2 m left the followed range 0.45 m short there.
+    assert max(_followed_error(3.0, 2.3, 9.0, 10.0, 1800, (12, 13)).values()) < 0.15
 
 
 def test_the_following_window_is_a_fraction_of_a_second() -> None:
@@ -509,20 +520,6 @@ def test_the_following_window_is_a_fraction_of_a_second() -> None:
     assert follow_pings(np.arange(100) / 40.0) == 17  # 16 pings, made odd (centred)
     assert follow_pings(None) == FOLLOW_PINGS
     assert follow_pings(np.zeros(100)) == FOLLOW_PINGS  # no increasing times
-
-
-def test_the_surface_range_follows_a_sea_state_5_crest() -> None:
-    # Sea state 5's waves (RMS 0.8 m, 9 s) pinged at 10 Hz: crests bring the band's start 2.3 m
-    # beyond the recorded 3 m. A reach of 2 m left the followed range 0.45 m short there.
-    pings, rate = 1800, 10.0
-    time_s = np.arange(pings) / rate
-    surface, spacing = np.full(pings, 3.0), np.full(pings, 0.03)
-    wave = 2.3 * np.sin(2 * np.pi * time_s / 9.0)
-    picks = {"port": _picks_around(surface, wave, 12), "starboard": _picks_around(surface, wave, 13)}
-    window = follow_pings(time_s)
-    inside = slice(window, pings - window)
-    for side in followed_surfaces(picks, surface, spacing, window).values():
-        assert np.max(np.abs(side - surface - wave)[inside]) < 0.15
 
 
 def test_a_band_outside_the_first_window_all_along_is_found() -> None:
