@@ -202,7 +202,7 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
     surface: dict[str, SurfaceFinding] = {}
     dropped = np.zeros(swath.n_pings, dtype=bool)
     if s.surface_echo:
-        def retrack(explained: np.ndarray, no_seabed_end: np.ndarray, earliest: np.ndarray) -> np.ndarray:
+        def retrack(explained: np.ndarray, no_seabed_end: np.ndarray, earliest: np.ndarray | None) -> np.ndarray:
             return pick_side(explained, spacing, s, no_seabed_end, earliest)
 
         first_picks = raw

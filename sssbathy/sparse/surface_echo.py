@@ -108,6 +108,10 @@ import numpy as np
 from sssbathy.intensity import centred_windows, prefix_sums, running_mean, running_statistic, true_runs
 from sssbathy.sparse.seabed_path import first_recorded, persist_bins, ring_down_end
 
+Retrack = Callable[[np.ndarray, np.ndarray, np.ndarray | None], np.ndarray]
+"""The tracker run again on the band-divided image: (image, first sample per ping that may be
+seabed, first sample per ping that the path tracker may pick or None) -> slant range per ping."""
+
 BLOCK_PINGS = 64
 MIN_AT_SURFACE = 10
 # A surface echo that fools the tracker does so in a stretch of pings (the band is in every ping);
@@ -401,14 +405,13 @@ class _SideReading:
 
 
 def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.ndarray,
-                        pick: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray], ping_smoothing: int, persist_m: float,
+                        pick: Retrack, ping_smoothing: int, persist_m: float,
                         at_surface: np.ndarray, resolution_m: float = 0.0, strays: bool = False,
                         followed_m: np.ndarray | None = None) -> _SideReading:
     """One side read for the surface echo (module docs, steps 1-4); the line decides (step 5).
 
     ``surface_m``: the recorded sensor depth per ping (None or non-positive where unknown);
-    ``pick``: the tracker, (image, first sample per ping that may be seabed, first sample per ping
-    that the path tracker may pick) -> slant range per ping;
+    ``pick``: the tracker, run again (:data:`Retrack`);
     ``at_surface``: the pings whose first pick lies at the surface range (:func:`surface_picks`);
     ``resolution_m``: how far apart two echoes in one ping must start for the tracker to tell them
     apart, where that is more than :func:`separation_m` (the per-ping tracker's edge window);
@@ -457,7 +460,7 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     # standing). Not at the recorded depth: there the re-track then found the onset of a seabed
     # lying at the surface range just behind it, and decided a stretch for the band (tests: seed
     # 14, 2 m over 1.8-2.1 m, blanking to 1.2 m: 5.2 % of pings off, 0.0 % without).
-    again = pick(explained, beyond_band, np.where(candidate & (followed_m is not None), surface_bins, 0))
+    again = pick(explained, beyond_band, None if followed_m is None else np.where(candidate, surface_bins, 0))
     # The seabed rises above the band where it starts: compare the original image after and before the new pick.
     level = _WindowMeans(np.log1p(ping_smoothed))
     persist = persist_bins(persist_m, spacing)
@@ -535,7 +538,7 @@ def _rises(recorded_rise: np.ndarray, band_fade: np.ndarray, explained: np.ndarr
 
 
 def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surface_m: np.ndarray | None,
-                                 spacing_m: np.ndarray, pick: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray], ping_smoothing: int,
+                                 spacing_m: np.ndarray, pick: Retrack, ping_smoothing: int,
                                  persist_m: float, resolution_m: float = 0.0, window_pings: int = FOLLOW_PINGS
                                  ) -> tuple[dict[str, np.ndarray], dict[str, SurfaceFinding]]:
     """Both sides' picks with the surface echo rejected, decided for the line (module docs, step 5).
@@ -581,7 +584,7 @@ def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str,
 
 
 def _line_read(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surface_m: np.ndarray | None,
-               spacing_m: np.ndarray, pick: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray], ping_smoothing: int,
+               spacing_m: np.ndarray, pick: Retrack, ping_smoothing: int,
                persist_m: float, resolution_m: float,
                followed: dict[str, np.ndarray] | None
                ) -> tuple[dict[str, np.ndarray], dict[str, SurfaceFinding], int, int]:

@@ -491,11 +491,12 @@ def _followed_error(depth: float, height: float, period_s: float, rate_hz: float
     line's ends, for sinusoidal waves of ``height`` (m) and ``period_s`` under a sonar ``depth`` deep,
     with both sides' first picks on the band; over ``window`` pings (by default follow_pings')."""
     time_s = np.arange(pings) / rate_hz
-    surface, spacing = np.full(time_s.size, depth), np.full(time_s.size, 0.03)
+    surface, spacing = np.full(pings, depth), np.full(pings, 0.03)
     wave = height * np.sin(2 * np.pi * time_s / period_s)
     picks = {"port": _picks_around(surface, wave, seeds[0]), "starboard": _picks_around(surface, wave, seeds[1])}
-    inside = slice(follow_pings(time_s), time_s.size - follow_pings(time_s))
-    followed = followed_surfaces(picks, surface, spacing, window or follow_pings(time_s))
+    following = follow_pings(time_s)
+    inside = slice(following, pings - following)
+    followed = followed_surfaces(picks, surface, spacing, window or following)
     return {side: float(np.max(np.abs(range_m - surface - wave)[inside])) for side, range_m in followed.items()}
 
 
