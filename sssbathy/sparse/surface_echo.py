@@ -627,11 +627,15 @@ def _line_read(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surf
     return out, findings, sum(f.repicked for f in findings.values()), sum(int(m.sum()) for m in at_surface.values())
 
 
-EXCURSION_M = 1.0
+EXCURSION_M = 0.5
 # How far before the seabed along the line (its running median over EXCURSION_MEDIAN_GAPS times the
 # longest bridged gap) a run of picks must come to be an excursion into the band
-# (without_band_excursions): more than a boulder's height above its seabed in most cases (the
-# simulator's stand 0.1-1.4 m), less than a wave crest's band lies before a seabed 4-6 m down.
+# (without_band_excursions): less than a wave crest's band can lie before the seabed. At sea
+# states 4-5 the crests bring the band of a sonar 2 m deep to 0.5-0.9 m before a seabed 4 m
+# down (benchmarks/surface_echo.py, sea state 4, seed 14, 2 m / 4.1 m: 1.8 % of pings off at 1 m,
+# 0.0 % at 0.5 m; at sea state 5 three more cases). A boulder higher than this whose top lies within
+# the band's reach for no longer than a bridged gap is bridged over: an error of its height there,
+# as large as the band's pick would have been.
 EXCURSION_MEDIAN_GAPS = 3
 MIN_COHERENT_SHARE = 0.5
 # That running median is the seabed only where at least this share of the picks over it lie
@@ -653,27 +657,33 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
     (from the surface window before the recorded depth to ``MAX_WAVE_M`` beyond it), the run is no
     longer than ``max_gap_pings`` and the seabed around it lies more than ``EXCURSION_M`` beyond the
     surface window, where at least ``MIN_COHERENT_SHARE`` of the picks around lie within
-    ``EXCURSION_M`` of that seabed. The picks on its way there and back that come that far before
-    the seabed (the path tracker moves a few bins a ping) belong to it. A seabed does not rise by
-    metres to the surface range and fall back within a bridgeable gap; a boulder higher than
-    ``EXCURSION_M`` at that range does, and is lost with it.
+    ``EXCURSION_M`` of that seabed. The picks between its first and last that lie more than
+    :func:`tolerance_m` before the seabed belong to it: the band can come nearer the seabed at a
+    crest than on its way there and back. A seabed does not rise to the surface range and fall
+    back within a bridgeable gap; a boulder higher than ``EXCURSION_M`` whose top lies in the band's
+    reach does, and is bridged over with it.
     """
     known = _known(surface_m, picks.size)
     if not known.any() or picks.size == 0:
         return picks
     surface = np.where(known, surface_m, np.nan)
-    window = surface_window_m(float(np.median(spacing_m)))
+    spacing = float(np.median(spacing_m))
+    window = surface_window_m(spacing)
     width = EXCURSION_MEDIAN_GAPS * max_gap_pings + 1
     seabed = running_statistic(picks, width, np.nanmedian)
     with np.errstate(invalid="ignore"):
         near_seabed = np.where(np.isfinite(picks), np.abs(picks - seabed) <= EXCURSION_M, np.nan)
         coherent = running_statistic(near_seabed, width, np.nanmean) >= MIN_COHERENT_SHARE
         before = picks < seabed - EXCURSION_M
+        off_seabed = picks < seabed - tolerance_m(spacing)
         in_reach = before & (picks >= surface - window) & (picks <= surface + MAX_WAVE_M)
         clear = (seabed > surface + window + EXCURSION_M) & coherent
     out = picks.copy()
-    # Pings without a pick among the excursion's are part of it (the tracker rejects some on its way).
-    for stretch in true_runs(before | np.isnan(picks)):
+    # Pings without a pick among the excursion's are part of it (the tracker rejects some on its way),
+    # and so are those still off the seabed between its far picks (benchmarks/surface_echo.py, sea
+    # state 5, seed 23, 2 m / 3.8 m: the band 0.5-0.7 m before the seabed on its way, 0.50 m at its
+    # crest; 1.3 % of pings off when the run ended at the crest's picks, 0.0 % now).
+    for stretch in true_runs(off_seabed | np.isnan(picks)):
         marked = stretch[before[stretch]]
         if marked.size == 0:
             continue

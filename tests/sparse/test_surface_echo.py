@@ -676,18 +676,27 @@ def test_an_excursion_into_a_crests_band_is_dropped_and_a_boulder_is_not() -> No
     pings, spacing = 600, np.full(600, 0.03)
     surface = np.full(pings, 2.0)
     picks = np.full(pings, 6.0)
-    picks[100:104] = [5.2, 4.4, np.nan, 3.6]  # on the way to a crest's band 0.8 m beyond the recorded depth
+    picks[100:104] = [5.8, 4.4, np.nan, 3.6]  # on the way to a crest's band 0.8 m beyond the recorded depth
     picks[104:124] = 2.8
-    picks[124:127] = [np.nan, 3.9, 5.0]
-    picks[300:320] = 5.2  # a boulder 0.8 m high: not an excursion
+    picks[124:128] = [np.nan, 3.9, 5.2, 5.8]
+    picks[300:320] = 5.2  # a boulder 0.8 m high, its top beyond the band's reach: not an excursion
     picks[400:470] = 2.8  # 70 pings in the band: too long to be bridged, left to the along-track checks
     out = without_band_excursions(picks, surface, spacing, max_gap_pings=50)
-    # From the first pick more than 1 m before the seabed to the last; 5.2 and 5.0 m are within it.
-    assert np.isnan(out[101:126]).all()
-    kept = np.r_[0:101, 126:400, 470:600]
+    # From the first pick more than 0.5 m before the seabed to the last; 5.2 m is within it, 5.8 m not.
+    assert np.isnan(out[101:127]).all()
+    kept = np.r_[0:101, 127:400, 470:600]
     np.testing.assert_array_equal(out[kept], picks[kept])
-    # A seabed at 3 m (within a metre of the surface window) is no clear seabed behind the band: unchanged.
-    shallow = np.where(np.arange(pings) % 100 < 20, 2.0, 3.0)
+    # A seabed 4.1 m down: a crest's band 0.6 m before it is an excursion, a boulder 0.4 m high is not.
+    near = np.full(pings, 4.1)
+    near[200:220] = 3.5
+    near[260:270], near[270:276], near[276:286] = 3.5, 3.65, 3.5  # nearer the seabed at the crest
+    near[400:420] = 3.7
+    out = without_band_excursions(near, surface, spacing, max_gap_pings=50)
+    assert np.isnan(out[200:220]).all() and np.isnan(out[260:286]).all()
+    kept = np.r_[0:200, 220:260, 286:600]
+    np.testing.assert_array_equal(out[kept], near[kept])
+    # A seabed at 2.9 m (within 0.5 m of the surface window) is no clear seabed behind the band: unchanged.
+    shallow = np.where(np.arange(pings) % 100 < 20, 2.0, 2.9)
     np.testing.assert_array_equal(without_band_excursions(shallow, surface, spacing, 50), shallow)
     # Without a recorded depth nothing is checked.
     np.testing.assert_array_equal(without_band_excursions(picks, None, spacing, 50), picks)
@@ -700,3 +709,14 @@ def test_a_crests_band_picked_for_a_second_between_seabed_picks_is_dropped(tmp_p
     swath, true_altitude = _towed_line(tmp_path, 2.0, 6.0, seed=23, sea_state=4.0)
     median, off = _errors(swath, true_altitude)
     assert median < 0.05 and off < 0.01  # measured 0.015 m, 0.0 %
+
+
+@pytest.mark.parametrize("seed", [24, 23])
+def test_a_crests_band_just_before_the_seabed_is_dropped(tmp_path: Path, seed: int) -> None:
+    # Sonar 2 m deep over 4 m at sea state 5: the crests bring the band to 0.5-1 m before the
+    # seabed, in both sides, for a second or so. Seed 24: 2.7 % of pings off where an excursion had
+    # to come more than 1 m before the seabed (surface_echo.EXCURSION_M); seed 23: 1.3 % where it
+    # ended at the crest, whose picks lay 0.5 m before the seabed, nearer than on the way there.
+    swath, true_altitude = _towed_line(tmp_path, 2.0, 4.0, seed=seed, sea_state=5.0)
+    median, off = _errors(swath, true_altitude)
+    assert median < 0.05 and off < 0.01  # measured 0.014 and 0.011 m, 0.0 % both
