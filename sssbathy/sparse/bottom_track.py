@@ -21,7 +21,8 @@ side (:mod:`sssbathy.sparse.seabed_path`). Then, for both methods:
    where one side failed, the other), then along track a running median
    rejects gross outliers (beyond 3 robust sigmas, 3 bins and 3 % of the range), a few picks left alone among
    dropped surface picks are removed, short gaps are interpolated (at the line's ends, pings whose surface picks
-   were dropped take the nearest pick) and a short running median smooths the result.
+   were dropped, and those left out beside them, take the nearest pick) and a short running median smooths the
+   result.
 
 The pick is a slant range to the nearest seabed point in the (pitch-tilted) fan, so the altitude
 is ``r cos(pitch)``. The uncertainty combines the bin size, the port/starboard disagreement and
@@ -219,7 +220,12 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
     combined, mad = _clean(combined_sides(port, starboard, spacing, s.median_pings), spacing, s)
     combined = _without_islands_among_dropped(combined, dropped, s.ping_smoothing, s.max_gap_pings,
                                               tolerance_m(float(np.median(spacing))))
-    filled = _hold_dropped_ends(bridge_gaps(combined, s.max_gap_pings), dropped, s.max_gap_pings)
+    # Pings with a pick on either side that the along-track checks left out (_clean, the sides'
+    # combination, the islands among dropped picks): at a line's end they can lie between the
+    # band's dropped picks and the first tracked ping (benchmarks/surface_echo.py, sea state 5,
+    # seed 31, 3 m / 4 m: 11 pings untracked at the line's start, 0 now).
+    left_out = np.isnan(combined) & (np.isfinite(port_raw) | np.isfinite(starboard_raw))
+    filled = _hold_dropped_ends(bridge_gaps(combined, s.max_gap_pings), dropped, s.max_gap_pings, left_out)
     first_return = np.where(np.isfinite(filled), running_statistic(filled, 5, np.nanmedian), np.nan)
     altitude = first_return * np.cos(np.radians(swath.pitch_deg)) * np.sin(np.radians(beam_edge_depression_deg))
     disagreement = np.abs(port - starboard) / 2.0
@@ -305,23 +311,29 @@ def _without_islands_among_dropped(values: np.ndarray, dropped: np.ndarray, long
     return out
 
 
-def _hold_dropped_ends(values: np.ndarray, dropped: np.ndarray, max_gap: int) -> np.ndarray:
+def _hold_dropped_ends(values: np.ndarray, dropped: np.ndarray, max_gap: int,
+                       left_out: np.ndarray | None = None) -> np.ndarray:
     """At either end of the line, a run of at most ``max_gap`` untracked pings whose surface picks
     were dropped takes the nearest tracked value.
 
     Inside the line such pings are bridged from both sides (:func:`bridge_gaps`); at an end there
     is one side only. The seabed is there (the line decided that their first picks were the
-    surface band, step 5 of :mod:`sssbathy.sparse.surface_echo`) and as continuous as inside, so
-    the nearest pick stands in for it, as far as a gap would be bridged.
+    surface band, steps 5-6 of :mod:`sssbathy.sparse.surface_echo`) and as continuous as inside, so
+    the nearest pick stands in for it, as far as a gap would be bridged. ``left_out``: pings whose
+    picks the along-track checks left out; they may be part of such a run (between the band's
+    dropped picks and the first tracked ping, where the picks move from the band to the seabed),
+    as long as some of its pings were dropped. A run with a ping that had no pick at all is left
+    untracked.
     """
     out = values.copy()
     finite = np.flatnonzero(np.isfinite(out))
     if finite.size == 0:
         return out
+    claimed = dropped if left_out is None else dropped | left_out
     head, tail = int(finite[0]), int(finite[-1]) + 1
-    if 0 < head <= max_gap and dropped[:head].all():
+    if 0 < head <= max_gap and claimed[:head].all() and dropped[:head].any():
         out[:head] = out[head]
-    if 0 < out.size - tail <= max_gap and dropped[tail:].all():
+    if 0 < out.size - tail <= max_gap and claimed[tail:].all() and dropped[tail:].any():
         out[tail:] = out[tail - 1]
     return out
 

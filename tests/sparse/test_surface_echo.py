@@ -252,6 +252,26 @@ def test_dropped_surface_picks_at_the_line_ends_take_the_nearest_pick() -> None:
     partly = dropped.copy()
     partly[0] = False  # a ping with no pick at all, not a surface pick
     assert np.isnan(_hold_dropped_ends(values, partly, max_gap=5)[:3]).all()
+    # A ping whose pick the along-track checks left out, between the band's dropped picks and the
+    # first tracked ping, is part of the run; a run of such pings alone is no band's.
+    between = dropped.copy()
+    between[2] = False
+    left_out = ~between
+    held = _hold_dropped_ends(values, between, max_gap=5, left_out=left_out)
+    np.testing.assert_array_equal(held[:3], [4.0, 4.0, 4.0])
+    assert np.isnan(_hold_dropped_ends(values, between, max_gap=5)[:3]).all()
+    none_dropped = np.zeros(values.size, dtype=bool)
+    assert np.isnan(_hold_dropped_ends(values, none_dropped, max_gap=5, left_out=np.ones(values.size, bool))[:3]).all()
+
+
+def test_a_line_that_starts_in_the_band_takes_the_nearest_seabed_pick(tmp_path: Path) -> None:
+    # Sonar 3 m deep over 4 m at sea state 5, seed 31: both sides pick a crest's band over the
+    # line's first 9-10 pings, dropped as an excursion; the next ping's pick, on its way to the
+    # seabed, is left out along track. Holding only runs of dropped pings left 11 pings untracked
+    # (1.3 % of pings off).
+    swath, true_altitude = _towed_line(tmp_path, 3.0, 4.0, seed=31, sea_state=5.0)
+    median, off = _errors(swath, true_altitude)
+    assert median < 0.05 and off < 0.01  # measured 0.026 m, 0.0 %
 
 
 def test_a_few_picks_left_among_dropped_surface_picks_are_removed() -> None:
