@@ -422,15 +422,16 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     it may lie on the seabed's own onset).
     """
     pings = picks.size
-    known = _known(surface_m, pings)
+    recorded = _recorded_surface(surface_m, pings)
+    known = np.isfinite(recorded)
     if not known.any():
         return _SideReading.unchanged(picks, SurfaceFinding(None, 0, pings, 0))
-    expected = (float(np.min(surface_m[known])), float(np.max(surface_m[known])))
+    expected = (float(np.min(recorded[known])), float(np.max(recorded[known])))
     spacing = float(np.median(spacing_m))
     tolerance = tolerance_m(spacing)
     window = surface_window_m(spacing)
-    surface = np.where(known, surface_m if followed_m is None else followed_m, np.nan)
-    waves = surface - surface_m
+    surface = recorded if followed_m is None else np.where(known, followed_m, np.nan)
+    waves = surface - recorded
     moved = (float(np.nanmin(waves)), float(np.nanmax(waves))) if np.nanmax(np.abs(waves)) > window else None
     count = int(at_surface.sum())
     if count < MIN_AT_SURFACE or strays:
@@ -554,11 +555,12 @@ def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str,
     """
     args = (images, picks, surface_m, spacing_m, pick, ping_smoothing, persist_m, resolution_m)
     recorded = _line_read(*args, None)
-    known = _known(surface_m, next(iter(picks.values())).size)
+    surface = _recorded_surface(surface_m, next(iter(picks.values())).size)
+    known = np.isfinite(surface)
     if not known.any():
         return recorded[:2]
     followed = followed_surfaces(picks, surface_m, spacing_m, window_pings)
-    if not any(np.any(followed[side][known] != surface_m[known]) for side in followed):
+    if not any(np.any(followed[side][known] != surface[known]) for side in followed):
         return recorded[:2]
     # Where the waves moved the range, the line is read at both, and the reading at the moved range
     # stands where it takes in more first picks at the surface and finds the seabed behind the band
@@ -663,10 +665,9 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
     back within a bridgeable gap; a boulder higher than ``EXCURSION_M`` whose top lies in the band's
     reach does, and is bridged over with it.
     """
-    known = _known(surface_m, picks.size)
-    if not known.any() or picks.size == 0:
+    surface = _recorded_surface(surface_m, picks.size)
+    if not np.isfinite(surface).any():
         return picks
-    surface = np.where(known, surface_m, np.nan)
     spacing = float(np.median(spacing_m))
     window = surface_window_m(spacing)
     width = EXCURSION_MEDIAN_GAPS * max_gap_pings + 1
@@ -693,9 +694,14 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
     return out
 
 
-def _known(surface_m: np.ndarray | None, pings: int) -> np.ndarray:
-    """Pings whose sensor depth is recorded (positive)."""
-    return np.isfinite(surface_m) & (surface_m > 0) if surface_m is not None else np.zeros(pings, bool)
+def _recorded_surface(surface_m: np.ndarray | None, pings: int) -> np.ndarray:
+    """The surface range per ping from the recorded sensor depth: NaN where it is not recorded (missing or
+    not positive)."""
+    if surface_m is None:
+        return np.full(pings, np.nan)
+    recorded = np.asarray(surface_m, dtype=np.float64)
+    with np.errstate(invalid="ignore"):
+        return np.where(np.isfinite(recorded) & (recorded > 0), recorded, np.nan)
 
 
 def follow_pings(time_s: np.ndarray | None) -> int:
@@ -735,10 +741,9 @@ def followed_surfaces(picks: dict[str, np.ndarray], surface_m: np.ndarray | None
     the reading at the recorded depth unless the one at this range explains more.
     """
     pings = next(iter(picks.values())).size
-    known = _known(surface_m, pings)
-    if not known.any():
+    surface = _recorded_surface(surface_m, pings)
+    if not np.isfinite(surface).any():
         return {side: np.full(pings, np.nan) for side in picks}
-    surface = np.where(known, surface_m, np.nan)
     window = surface_window_m(float(np.median(spacing_m)))
     residuals = {side: p - surface for side, p in picks.items()}
     pooled = np.stack(list(residuals.values()))
@@ -782,11 +787,9 @@ def _follow_waves(residuals: np.ndarray, offset: np.ndarray, window: float, wind
 def surface_picks(picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.ndarray) -> np.ndarray:
     """Pings whose first pick lies within :func:`surface_window_m` of the surface range (step 1):
     the recorded depth, or where the waves moved it (:func:`followed_surfaces`)."""
-    known = _known(surface_m, picks.size)
-    if not known.any():
-        return known
-    surface = np.where(known, surface_m, np.nan)
-    return known & np.isfinite(picks) & (np.abs(picks - surface) <= surface_window_m(float(np.median(spacing_m))))
+    surface = _recorded_surface(surface_m, picks.size)
+    with np.errstate(invalid="ignore"):
+        return np.abs(picks - surface) <= surface_window_m(float(np.median(spacing_m)))
 
 
 def _kept_at_the_seabed(readings: dict[str, _SideReading], at_surface: dict[str, np.ndarray], spacing: float,
