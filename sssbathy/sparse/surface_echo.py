@@ -12,7 +12,9 @@ Both trackers are therefore run twice at most, per side and surface range:
 1. as usual; the pings whose first return lies within ``surface_window_m`` (0.5 m) of the
    surface range are *at the surface*. The surface range is the recorded sensor depth; the waves
    shift the band's start by metres at sea state 4, so where a range that follows the first picks
-   along track (:func:`followed_surfaces`) differs from it, the line is read at both (steps 1-5),
+   along track (:func:`followed_surfaces`; not where it lies before the recorded depth over the
+   line, on the seabed of a sonar deeper than its altitude) differs from it, the line is read at
+   both (steps 1-5),
    and the reading at the followed range stands where it takes in more first picks at the surface
    and finds the seabed behind the band in more pings, or in nearly as many while leaving fewer
    picks at the band (:func:`reject_surface_echo_on_sides`). Fewer than ``MIN_AT_SURFACE`` at-surface
@@ -738,7 +740,10 @@ def followed_surfaces(picks: dict[str, np.ndarray], surface_m: np.ndarray | None
     calm sea's band stays where it was recorded. The range can also follow what is not the band:
     a seabed lying along the line within ``MAX_WAVE_M`` of the recorded depth, or the water
     column's noise picks where they cluster; :func:`reject_surface_echo_on_sides` therefore keeps
-    the reading at the recorded depth unless the one at this range explains more.
+    the reading at the recorded depth unless the one at this range explains more. A range whose
+    median over the line (both sides) lies more than :func:`tolerance_m` before the recorded depth
+    follows no waves, which move the band both ways about it, but a seabed nearer than the
+    surface (a sonar deeper than its altitude): the recorded depth stands.
     """
     pings = next(iter(picks.values())).size
     surface = _recorded_surface(surface_m, pings)
@@ -753,7 +758,16 @@ def followed_surfaces(picks: dict[str, np.ndarray], surface_m: np.ndarray | None
         if seeded > 0 and (reach == window or seeded >= MIN_FAR_SEEDED_SHARE):
             both = offset
             break
-    return {side: surface + _follow_waves(r[None, :], both, window, window_pings)[0] for side, r in residuals.items()}
+    followed = {side: surface + _follow_waves(r[None, :], both, window, window_pings)[0] for side, r in residuals.items()}
+    # The seabed of a sonar deeper than its altitude lies before the surface range in every ping,
+    # and the range walks onto it or is seeded there; read there, the seabed's echo is divided out
+    # as the band and the band behind it re-tracked as the seabed (benchmarks/surface_echo.py,
+    # --sonar speckled-40m, seed 48, 3 m / 2.3 m: 0.322 m too deep; its line median -0.7 m, where
+    # the followed reading stood with the path tracker in that benchmark's shallow sets, at least -0.2 m).
+    median_offset = np.nanmedian(np.concatenate([f - surface for f in followed.values()]))
+    if median_offset < -tolerance_m(float(np.median(spacing_m))):
+        return {side: surface.copy() for side in picks}
+    return followed
 
 
 def _follow_waves(residuals: np.ndarray, offset: np.ndarray, window: float, window_pings: int,

@@ -564,6 +564,38 @@ def test_a_seabed_near_the_surface_range_for_a_stretch_is_not_followed() -> None
         np.testing.assert_array_equal(side, surface)
 
 
+def test_a_seabed_before_the_surface_range_all_along_is_not_followed() -> None:
+    # A sonar 3 m deep, 2.3 m above the seabed: its first picks lie 0.7 m before the recorded depth,
+    # and 0.45 m before it for a stretch, within the first window, from where the range walks on.
+    pings = 900
+    surface, spacing = np.full(pings, 3.0), np.full(pings, 0.03)
+    offset = np.where((np.arange(pings) >= 600) & (np.arange(pings) < 700), -0.45, -0.7)
+    picks = {"port": _picks_around(surface, offset, 10), "starboard": _picks_around(surface, offset, 11)}
+    for side in followed_surfaces(picks, surface, spacing).values():
+        np.testing.assert_array_equal(side, surface)
+    # Seeded further out only: the seabed 0.7 m before the recorded depth in every ping.
+    offset = np.full(pings, -0.7)
+    picks = {"port": _picks_around(surface, offset, 12), "starboard": _picks_around(surface, offset, 13)}
+    for side in followed_surfaces(picks, surface, spacing).values():
+        np.testing.assert_array_equal(side, surface)
+
+
+# benchmarks/surface_echo.py's --sonar speckled-40m: K-distributed speckle, a mixture scattering law,
+# a 40 log r gain and a strong surface-bounced copy; its seabed's near-nadir echo fades before the
+# band behind it (a sonar deeper than its altitude) lifts the ping again.
+SPECKLED_40M = dict(range_m=40.0, samples=1500, apron_m=20.0, scattering_law="mixture", speckle="k_distributed",
+                    tvg_law="40log", multipath=0.3)
+
+
+def test_a_seabed_before_the_surface_range_keeps_its_picks_on_another_sonar(tmp_path: Path) -> None:
+    # Measured: path 0.011 m, per-ping 0.009 m, 0.0 % off (0.366 m and 0.570 m too deep when the
+    # surface range followed the seabed and the band behind it was taken for the seabed).
+    swath, true_altitude = _towed_line(tmp_path, 3.0, 2.3, seed=1, **SPECKLED_40M)
+    for method in ("path", "ping"):
+        median, off = _errors(swath, true_altitude, method=method)
+        assert median < 0.05 and off <= 0.01, method
+
+
 def test_a_calm_sea_band_stays_where_it_was_recorded() -> None:
     pings = 600
     surface, spacing = np.full(pings, 1.0), np.full(pings, 0.03)
