@@ -177,8 +177,12 @@ MIN_FAR_SEEDED_SHARE = 0.5
 # The reading at the followed range stands where it leaves fewer picks at the band only while it
 # re-tracks at least this share of the pings the recorded reading did (reject_surface_echo_on_sides;
 # benchmarks/surface_echo.py: 0.72-0.95 where it was the better reading at sea state 4, 0 where
-# the range had followed a seabed 1 m behind the recorded depth, seed 8's 1 m / 2 m at sea state 2).
-MIN_MOVED_REPICKS = 0.5
+# the range had followed a seabed 1 m behind the recorded depth, seed 8's 1 m / 2 m at sea state 2;
+# 0.50 where port's range had followed its seabed 0.95 m behind the band in stretches and the
+# reading left the line's last 47 pings on the band, --sonar speckled-40m, sea state 3, seed 45,
+# 1 m / 2 m: 9.0 % of pings off at 0.5, 0.0 % at 0.6. Over 387 shallow cases the followed reading
+# stood in 105, and 0.53 was the only other share below 0.72: the same 0.0 % either way).
+MIN_MOVED_REPICKS = 0.6
 # A new pick this many tolerances beyond the lower quartile of the new picks nearby (both sides,
 # DECISION_PINGS) lies beyond a shadow, not behind the band (step 5). The lower quartile rather
 # than the median: the first return is the nearest seabed, and where one side's re-track lies beyond
