@@ -588,7 +588,7 @@ SPECKLED_40M = dict(range_m=40.0, samples=1500, apron_m=20.0, scattering_law="mi
 
 
 def test_a_seabed_before_the_surface_range_keeps_its_picks_on_another_sonar(tmp_path: Path) -> None:
-    # Measured: path 0.011 m, per-ping 0.009 m, 0.0 % off (0.366 m and 0.570 m too deep when the
+    # Measured: path 0.011 m, per-ping 0.011 m, 0.0 % off (0.366 m and 0.570 m too deep when the
     # surface range followed the seabed and the band behind it was taken for the seabed).
     swath, true_altitude = _towed_line(tmp_path, 3.0, 2.3, seed=1, **SPECKLED_40M)
     for method in ("path", "ping"):
