@@ -39,8 +39,8 @@ from sssbathy.intensity import prefix_sums, running_statistic, true_runs
 from sssbathy.interpolation import bridge_gaps
 from sssbathy.sparse.seabed_path import (first_recorded, follow_first_return, range_smoothing_samples, ring_down_end,
                                          smoothed_log)
-from sssbathy.sparse.surface_echo import (SurfaceFinding, follow_pings, reject_surface_echo_on_sides, tolerance_m,
-                                         without_band_excursions)
+from sssbathy.sparse.surface_echo import (SurfaceFinding, follow_pings, recorded_surface_range,
+                                         reject_surface_echo_on_sides, tolerance_m, without_band_excursions)
 from sssbathy.swath import Swath
 
 
@@ -346,5 +346,4 @@ def surface_range_m(swath: Swath, settings: TrackerSettings) -> np.ndarray:
     """
     if settings.sonar_depth_m is not None:
         return np.full(swath.n_pings, float(settings.sonar_depth_m))
-    depth = np.asarray(swath.sensor_depth_m, dtype=np.float64)
-    return np.where(np.isfinite(depth) & (depth > 0), depth, np.nan)
+    return recorded_surface_range(swath.sensor_depth_m, swath.n_pings)

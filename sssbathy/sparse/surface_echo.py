@@ -428,7 +428,7 @@ def reject_surface_echo(image: np.ndarray, picks: np.ndarray, surface_m: np.ndar
     it may lie on the seabed's own onset).
     """
     pings = picks.size
-    recorded = _recorded_surface(surface_m, pings)
+    recorded = recorded_surface_range(surface_m, pings)
     known = np.isfinite(recorded)
     if not known.any():
         return _SideReading.unchanged(picks, SurfaceFinding(None, 0, pings, 0))
@@ -561,7 +561,7 @@ def reject_surface_echo_on_sides(images: dict[str, np.ndarray], picks: dict[str,
     """
     args = (images, picks, surface_m, spacing_m, pick, ping_smoothing, persist_m, resolution_m)
     recorded = _line_read(*args, None)
-    surface = _recorded_surface(surface_m, next(iter(picks.values())).size)
+    surface = recorded_surface_range(surface_m, next(iter(picks.values())).size)
     known = np.isfinite(surface)
     if not known.any():
         return recorded[:2]
@@ -671,7 +671,7 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
     back within a bridgeable gap; a boulder higher than ``EXCURSION_M`` whose top lies in the band's
     reach does, and is bridged over with it.
     """
-    surface = _recorded_surface(surface_m, picks.size)
+    surface = recorded_surface_range(surface_m, picks.size)
     if not np.isfinite(surface).any():
         return picks
     spacing = float(np.median(spacing_m))
@@ -700,7 +700,7 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
     return out
 
 
-def _recorded_surface(surface_m: np.ndarray | None, pings: int) -> np.ndarray:
+def recorded_surface_range(surface_m: np.ndarray | None, pings: int) -> np.ndarray:
     """The surface range per ping from the recorded sensor depth: NaN where it is not recorded (missing or
     not positive)."""
     if surface_m is None:
@@ -750,10 +750,11 @@ def followed_surfaces(picks: dict[str, np.ndarray], surface_m: np.ndarray | None
     surface (a sonar deeper than its altitude): the recorded depth stands.
     """
     pings = next(iter(picks.values())).size
-    surface = _recorded_surface(surface_m, pings)
+    surface = recorded_surface_range(surface_m, pings)
     if not np.isfinite(surface).any():
         return {side: np.full(pings, np.nan) for side in picks}
-    window = surface_window_m(float(np.median(spacing_m)))
+    spacing = float(np.median(spacing_m))
+    window = surface_window_m(spacing)
     residuals = {side: p - surface for side, p in picks.items()}
     pooled = np.stack(list(residuals.values()))
     both = np.zeros(pings)
@@ -769,7 +770,7 @@ def followed_surfaces(picks: dict[str, np.ndarray], surface_m: np.ndarray | None
     # --sonar speckled-40m, seed 48, 3 m / 2.3 m: 0.322 m too deep; its line median -0.7 m, where
     # the followed reading stood with the path tracker in that benchmark's shallow sets, at least -0.2 m).
     median_offset = np.nanmedian(np.concatenate([f - surface for f in followed.values()]))
-    if median_offset < -tolerance_m(float(np.median(spacing_m))):
+    if median_offset < -tolerance_m(spacing):
         return {side: surface.copy() for side in picks}
     return followed
 
@@ -805,7 +806,7 @@ def _follow_waves(residuals: np.ndarray, offset: np.ndarray, window: float, wind
 def surface_picks(picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.ndarray) -> np.ndarray:
     """Pings whose first pick lies within :func:`surface_window_m` of the surface range (step 1):
     the recorded depth, or where the waves moved it (:func:`followed_surfaces`)."""
-    surface = _recorded_surface(surface_m, picks.size)
+    surface = recorded_surface_range(surface_m, picks.size)
     with np.errstate(invalid="ignore"):
         return np.abs(picks - surface) <= surface_window_m(float(np.median(spacing_m)))
 
