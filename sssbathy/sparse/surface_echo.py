@@ -662,10 +662,11 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
     recorded depth, outside whose window the crest's band lies. Such a run is an excursion: the
     picks come more than ``EXCURSION_M`` before the seabed along the line (their running median over
     ``EXCURSION_MEDIAN_GAPS * max_gap_pings`` pings), at least one of them within the band's reach
-    (from the surface window before the recorded depth to ``MAX_WAVE_M`` beyond it), the run is no
-    longer than ``max_gap_pings`` and the seabed around it lies more than ``EXCURSION_M`` beyond the
-    surface window, where at least ``MIN_COHERENT_SHARE`` of the picks around lie within
-    ``EXCURSION_M`` of that seabed. The picks between its first and last that lie more than
+    (``MAX_WAVE_M`` either side of the recorded depth), the run is no longer than ``max_gap_pings``
+    and the seabed around it lies clear of the recorded depth (more than ``EXCURSION_M`` beyond the
+    surface window, or before the window: a sonar deeper than its altitude, where a trough brings
+    the band before the seabed), where at least ``MIN_COHERENT_SHARE`` of the picks around lie
+    within ``EXCURSION_M`` of that seabed. The picks between its first and last that lie more than
     :func:`tolerance_m` before the seabed belong to it: the band can come nearer the seabed at a
     crest than on its way there and back. A seabed does not rise to the surface range and fall
     back within a bridgeable gap; a boulder higher than ``EXCURSION_M`` whose top lies in the band's
@@ -683,8 +684,8 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
         coherent = running_statistic(near_seabed, width, np.nanmean) >= MIN_COHERENT_SHARE
         before = picks < seabed - EXCURSION_M
         off_seabed = picks < seabed - tolerance_m(spacing)
-        in_reach = before & (picks >= surface - window) & (picks <= surface + MAX_WAVE_M)
-        clear = (seabed > surface + window + EXCURSION_M) & coherent
+        in_reach = before & (picks >= surface - MAX_WAVE_M) & (picks <= surface + MAX_WAVE_M)
+        clear = ((seabed > surface + window + EXCURSION_M) | (seabed < surface - window)) & coherent
     out = picks.copy()
     # Pings without a pick among the excursion's are part of it (the tracker rejects some on its way),
     # and so are those still off the seabed between its far picks (benchmarks/surface_echo.py, sea

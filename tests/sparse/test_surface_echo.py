@@ -750,6 +750,17 @@ def test_an_excursion_into_a_crests_band_is_dropped_and_a_boulder_is_not() -> No
     # A seabed at 2.9 m (within 0.5 m of the surface window) is no clear seabed behind the band: unchanged.
     shallow = np.where(np.arange(pings) % 100 < 20, 2.0, 2.9)
     np.testing.assert_array_equal(without_band_excursions(shallow, surface, spacing, 50), shallow)
+    # A sonar 3 m deep over a seabed 2.35 m below it: a trough brings the band 0.85 m before the
+    # seabed for 30 pings (an excursion); a rise as high under a sonar 20 m deep lies outside the band's
+    # reach and stands.
+    trough = np.full(pings, 2.35)
+    trough[200:230] = 2.35 - 0.85 * np.sin(np.linspace(0.1, np.pi - 0.1, 30))
+    out = without_band_excursions(trough, np.full(pings, 3.0), spacing, 50)
+    marked = np.flatnonzero(trough < 2.35 - 0.5)  # from the first pick more than 0.5 m before the seabed to the last
+    assert np.isnan(out[marked[0]:marked[-1] + 1]).all()
+    kept = np.r_[0:marked[0], marked[-1] + 1:600]
+    np.testing.assert_array_equal(out[kept], trough[kept])
+    np.testing.assert_array_equal(without_band_excursions(trough, np.full(pings, 20.0), spacing, 50), trough)
     # Without a recorded depth nothing is checked.
     np.testing.assert_array_equal(without_band_excursions(picks, None, spacing, 50), picks)
 
