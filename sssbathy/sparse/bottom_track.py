@@ -211,7 +211,9 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
         resolution = s.edge_m if s.method == "ping" else 0.0
         raw, surface = reject_surface_echo_on_sides(images, raw, surface_m, spacing, retrack, s.ping_smoothing, s.persist_m,
                                                     resolution, follow_pings(swath.time_s))
-        raw = {side: without_band_excursions(picks, surface_m, spacing, s.max_gap_pings) for side, picks in raw.items()}
+        other = {"port": "starboard", "starboard": "port"}
+        raw = {side: without_band_excursions(picks, surface_m, spacing, s.max_gap_pings, raw[other[side]])
+               for side, picks in raw.items()}
         # Pings whose surface pick a side dropped, with no seabed found beyond the band there.
         dropped = np.logical_or.reduce([np.isfinite(first_picks[side]) & np.isnan(raw[side]) for side in raw])
     port_raw, starboard_raw = raw["port"], raw["starboard"]

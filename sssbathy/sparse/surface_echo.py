@@ -90,7 +90,8 @@ Both trackers are therefore run twice at most, per side and surface range:
    along track (:func:`without_band_excursions`): a run of picks, no longer than a bridgeable gap,
    more than ``EXCURSION_M`` before the seabed along the line and reaching the band's range. A wave
    crest brings the band before a seabed well behind the surface range for a second or so, in too
-   few pings for the follower (step 1) and outside the recorded depth's window.
+   few pings for the follower (step 1) and outside the recorded depth's window; a trough brings it
+   before the seabed of a sonar deeper than its altitude, in both sides at the same range.
 
 Ping-to-ping continuity comes from the path tracker's dynamic programme (it runs on the whole
 line), and the port/starboard combination keeps the sides' agreement; both see the same surface
@@ -650,10 +651,18 @@ MIN_COHERENT_SHARE = 0.5
 # within EXCURSION_M of it: the per-ping tracker's picks can scatter over the far range, and their
 # median with them (benchmarks/surface_echo.py, seed 8, 2 m / 1.7 m: without this, picks of the
 # seabed at 1.7 m were dropped, 4.3 % of pings off became 24.4 %).
+MIN_SHARED_TROUGH = 0.5
+# A run before the surface window (a trough's band before the seabed of a sonar deeper than its
+# altitude) is an excursion only where at least this share of its picks more than EXCURSION_M
+# before the seabed lie within tolerance_m of the other side's pick in the same ping: the surface
+# is as near to both sides, a boulder beside the track is not. On a test line with ten times the
+# simulator's boulders (tests/sparse/test_surface_echo.py's _towed_line, 3 m / 2 m, seed 5,
+# boulders_per_ha=300) a run on one side only took the path tracker from 1.3 to 2.5 % of pings
+# off; 1.3 % with this share.
 
 
 def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.ndarray,
-                            max_gap_pings: int) -> np.ndarray:
+                            max_gap_pings: int, other_side: np.ndarray | None = None) -> np.ndarray:
     """One side's picks without its short excursions into the band, NaN there (bridged along track later).
 
     A wave crest can bring the band's onset before a seabed that lies well behind the surface
@@ -662,15 +671,24 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
     recorded depth, outside whose window the crest's band lies. Such a run is an excursion: the
     picks come more than ``EXCURSION_M`` before the seabed along the line (their running median over
     ``EXCURSION_MEDIAN_GAPS * max_gap_pings`` pings), at least one of them within the band's reach
-    (``MAX_WAVE_M`` either side of the recorded depth), the run is no longer than ``max_gap_pings``
-    and the seabed around it lies clear of the recorded depth (more than ``EXCURSION_M`` beyond the
-    surface window, or before the window: a sonar deeper than its altitude, where a trough brings
-    the band before the seabed), where at least ``MIN_COHERENT_SHARE`` of the picks around lie
-    within ``EXCURSION_M`` of that seabed. The picks between its first and last that lie more than
+    (from the surface window before the recorded depth to ``MAX_WAVE_M`` beyond it), the run is no
+    longer than ``max_gap_pings`` and the seabed around it lies more than ``EXCURSION_M`` beyond the
+    surface window, where at least ``MIN_COHERENT_SHARE`` of the picks around lie within
+    ``EXCURSION_M`` of that seabed. The picks between its first and last that lie more than
     :func:`tolerance_m` before the seabed belong to it: the band can come nearer the seabed at a
-    crest than on its way there and back. A seabed does not rise to the surface range and fall
-    back within a bridgeable gap; a boulder higher than ``EXCURSION_M`` whose top lies in the band's
-    reach does, and is bridged over with it.
+    crest than on its way there and back.
+
+    A trough brings the band before the seabed of a sonar deeper than its altitude, in both sides
+    at the same range. Such a run is an excursion where at least ``MIN_SHARED_TROUGH`` of its picks
+    more than ``EXCURSION_M`` before the seabed lie up to ``MAX_WAVE_M`` before the surface window
+    and within :func:`tolerance_m` of ``other_side``'s pick in the same ping, and the seabed around
+    it is coherent as above, wherever it lies. It runs from the first to the last such shared pick
+    more than :func:`tolerance_m` before the seabed: the band's picks draw the running median
+    towards them. Without ``other_side`` no run counts as a trough's.
+
+    A seabed does not rise to the surface range and fall back within a bridgeable gap; a boulder
+    higher than ``EXCURSION_M`` whose top lies in the band's reach does, and is bridged over with it
+    (where both sides see its top at the same range, at a trough too).
     """
     surface = recorded_surface_range(surface_m, picks.size)
     if not np.isfinite(surface).any():
@@ -684,8 +702,11 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
         coherent = running_statistic(near_seabed, width, np.nanmean) >= MIN_COHERENT_SHARE
         before = picks < seabed - EXCURSION_M
         off_seabed = picks < seabed - tolerance_m(spacing)
-        in_reach = before & (picks >= surface - MAX_WAVE_M) & (picks <= surface + MAX_WAVE_M)
-        clear = ((seabed > surface + window + EXCURSION_M) | (seabed < surface - window)) & coherent
+        in_reach = before & (picks >= surface - window) & (picks <= surface + MAX_WAVE_M)
+        shared = (np.abs(picks - other_side) <= tolerance_m(spacing) if other_side is not None
+                  else np.zeros(picks.size, dtype=bool))
+        at_trough = off_seabed & shared & (picks >= surface - MAX_WAVE_M) & (picks < surface - window)
+        clear = (seabed > surface + window + EXCURSION_M) & coherent
     out = picks.copy()
     # Pings without a pick among the excursion's are part of it (the tracker rejects some on its way),
     # and so are those still off the seabed between its far picks (benchmarks/surface_echo.py, sea
@@ -696,7 +717,14 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
         if marked.size == 0:
             continue
         run = np.arange(marked[0], marked[-1] + 1)
-        if run.size <= max_gap_pings and in_reach[run].any() and np.all(clear[marked]):
+        if in_reach[run].any() and np.all(clear[marked]):
+            pass  # a crest's band
+        elif at_trough[marked].mean() >= MIN_SHARED_TROUGH and np.all(coherent[marked]):
+            shared_band = stretch[at_trough[stretch]]
+            run = np.arange(min(marked[0], shared_band[0]), max(marked[-1], shared_band[-1]) + 1)
+        else:
+            continue
+        if run.size <= max_gap_pings:
             out[run] = np.nan
     return out
 

@@ -751,18 +751,34 @@ def test_an_excursion_into_a_crests_band_is_dropped_and_a_boulder_is_not() -> No
     shallow = np.where(np.arange(pings) % 100 < 20, 2.0, 2.9)
     np.testing.assert_array_equal(without_band_excursions(shallow, surface, spacing, 50), shallow)
     # A sonar 3 m deep over a seabed 2.35 m below it: a trough brings the band 0.85 m before the
-    # seabed for 30 pings (an excursion); a rise as high under a sonar 20 m deep lies outside the band's
-    # reach and stands.
+    # seabed for 30 pings, in both sides (an excursion, from the first pick that both sides share
+    # more than 0.3 m before the seabed to the last). The same picks on one side only are a boulder
+    # beside the track, and under a sonar 20 m deep they lie outside the band's reach: both stand.
     trough = np.full(pings, 2.35)
     trough[200:230] = 2.35 - 0.85 * np.sin(np.linspace(0.1, np.pi - 0.1, 30))
-    out = without_band_excursions(trough, np.full(pings, 3.0), spacing, 50)
-    marked = np.flatnonzero(trough < 2.35 - 0.5)  # from the first pick more than 0.5 m before the seabed to the last
-    assert np.isnan(out[marked[0]:marked[-1] + 1]).all()
+    deep = np.full(pings, 3.0)
+    out = without_band_excursions(trough, deep, spacing, 50, other_side=trough + 0.05)
+    marked = np.flatnonzero(trough < 2.35 - 0.3)
+    assert marked[0] > 200 and marked[-1] < 229 and np.isnan(out[marked[0]:marked[-1] + 1]).all()
     kept = np.r_[0:marked[0], marked[-1] + 1:600]
     np.testing.assert_array_equal(out[kept], trough[kept])
-    np.testing.assert_array_equal(without_band_excursions(trough, np.full(pings, 20.0), spacing, 50), trough)
+    seabed = np.full(pings, 2.35)
+    np.testing.assert_array_equal(without_band_excursions(trough, deep, spacing, 50, other_side=seabed), trough)
+    np.testing.assert_array_equal(without_band_excursions(trough, deep + 17.0, spacing, 50, other_side=trough), trough)
     # Without a recorded depth nothing is checked.
     np.testing.assert_array_equal(without_band_excursions(picks, None, spacing, 50), picks)
+
+
+@pytest.mark.parametrize("method", ["path", "ping"])
+def test_a_troughs_band_before_the_seabed_of_a_sonar_deeper_than_its_altitude_is_dropped(tmp_path: Path,
+                                                                                        method: str) -> None:
+    # Sonar 3 m deep, 2.7 m above the seabed at sea state 4 (seed 4): the troughs bring the band
+    # 0.5-0.7 m before the seabed, in both sides, for up to 25 pings at a time, outside the recorded
+    # depth's window. Measured before surface_echo.without_band_excursions took troughs: 5.8 % of
+    # pings off (path), 8.9 % (per-ping).
+    swath, true_altitude = _towed_line(tmp_path, 3.0, 2.4, seed=4, sea_state=4.0)
+    median, off = _errors(swath, true_altitude, method=method)
+    assert median < 0.05 and off < 0.01  # measured 0.014 and 0.015 m, 0.0 % both
 
 
 def test_a_crests_band_picked_for_a_second_between_seabed_picks_is_dropped(tmp_path: Path) -> None:
