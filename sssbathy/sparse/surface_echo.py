@@ -91,7 +91,9 @@ Both trackers are therefore run twice at most, per side and surface range:
    more than ``EXCURSION_M`` before the seabed along the line and reaching the band's range. A wave
    crest brings the band before a seabed well behind the surface range for a second or so, in too
    few pings for the follower (step 1) and outside the recorded depth's window; a trough brings it
-   before the seabed of a sonar deeper than its altitude, in both sides at the same range.
+   before the seabed of a sonar deeper than its altitude, in both sides at the same range. A pick
+   beside the other side's dropped excursion, and off its own seabed, is the band too
+   (:func:`without_picks_beside_excursions`).
 
 Ping-to-ping continuity comes from the path tracker's dynamic programme (it runs on the whole
 line), and the port/starboard combination keeps the sides' agreement; both see the same surface
@@ -728,6 +730,36 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
             out[run] = np.nan
     return out
 
+
+
+def without_picks_beside_excursions(before: dict[str, np.ndarray], after: dict[str, np.ndarray],
+                                    spacing_m: np.ndarray, max_gap_pings: int) -> dict[str, np.ndarray]:
+    """Each side's picks after :func:`without_band_excursions` (``after``; ``before``: its input),
+    NaN also where, in the same ping, the other side's pick was dropped as an excursion and this
+    one lies within :func:`tolerance_m` of it and more than that before this side's seabed along
+    the line (the running median of :func:`without_band_excursions`).
+
+    Both sides hear the band at the same range, but one side's run can come less than
+    ``EXCURSION_M`` before its seabed while the other's reaches further and is dropped: the first
+    then stands alone there (benchmarks/surface_echo.py, sea state 5, seed 46, 1 m / 3.7 m: port's
+    picks 0.41-0.50 m before its seabed beside starboard's dropped crest, 1.1 % of pings off).
+    """
+    spacing = float(np.median(spacing_m))
+    tolerance = tolerance_m(spacing)
+    width = EXCURSION_MEDIAN_GAPS * max_gap_pings + 1
+    out = {}
+    for side, picks in after.items():
+        seabed = running_statistic(before[side], width, np.nanmedian)
+        kept = picks.copy()
+        for other in after:
+            if other == side:
+                continue
+            dropped = np.where(np.isfinite(before[other]) & np.isnan(after[other]), before[other], np.nan)
+            with np.errstate(invalid="ignore"):
+                beside = (np.abs(picks - dropped) <= tolerance) & (picks < seabed - tolerance)
+            kept[beside] = np.nan
+        out[side] = kept
+    return out
 
 def recorded_surface_range(surface_m: np.ndarray | None, pings: int) -> np.ndarray:
     """The surface range per ping from the recorded sensor depth: NaN where it is not recorded (missing or

@@ -769,6 +769,25 @@ def test_an_excursion_into_a_crests_band_is_dropped_and_a_boulder_is_not() -> No
     np.testing.assert_array_equal(without_band_excursions(picks, None, spacing, 50), picks)
 
 
+def test_a_pick_beside_the_other_sides_dropped_excursion_is_dropped_too() -> None:
+    from sssbathy.sparse.surface_echo import without_picks_beside_excursions
+
+    pings, spacing = 600, np.full(600, 0.03)
+    port, starboard = np.full(pings, 3.74), np.full(pings, 3.71)
+    starboard[300:330] = np.linspace(2.4, 3.3, 30)  # a crest's band, dropped as an excursion
+    port[310:330] = 3.3  # the same band, 0.44 m before port's seabed: less than an excursion
+    port[300:310] = 3.6  # 0.14 m before the seabed: within the tolerance, stands
+    before = {"port": port, "starboard": starboard}
+    after = {"port": port.copy(), "starboard": np.where(np.arange(pings) // 30 == 10, np.nan, starboard)}
+    out = without_picks_beside_excursions(before, after, spacing, max_gap_pings=50)
+    near = np.abs(port - starboard) <= 0.3  # port's picks within the tolerance of starboard's dropped ones
+    assert np.isnan(out["port"][310:330][near[310:330]]).all() and near[310:330].sum() >= 5
+    kept = np.r_[0:310, 330:600]
+    np.testing.assert_array_equal(out["port"][kept], port[kept])
+    np.testing.assert_array_equal(out["port"][310:330][~near[310:330]], port[310:330][~near[310:330]])
+    np.testing.assert_array_equal(out["starboard"], after["starboard"])
+
+
 @pytest.mark.parametrize("method", ["path", "ping"])
 def test_a_troughs_band_before_the_seabed_of_a_sonar_deeper_than_its_altitude_is_dropped(tmp_path: Path,
                                                                                         method: str) -> None:
