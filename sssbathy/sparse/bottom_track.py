@@ -40,8 +40,7 @@ from sssbathy.interpolation import bridge_gaps
 from sssbathy.sparse.seabed_path import (first_recorded, follow_first_return, range_smoothing_samples, ring_down_end,
                                          smoothed_log)
 from sssbathy.sparse.surface_echo import (SurfaceFinding, follow_pings, recorded_surface_range,
-                                         reject_surface_echo_on_sides, tolerance_m, without_band_excursions,
-                                         without_picks_beside_excursions)
+                                         reject_surface_echo_on_sides, tolerance_m, without_band_excursions_on_sides)
 from sssbathy.swath import Swath
 
 
@@ -212,10 +211,7 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
         resolution = s.edge_m if s.method == "ping" else 0.0
         raw, surface = reject_surface_echo_on_sides(images, raw, surface_m, spacing, retrack, s.ping_smoothing, s.persist_m,
                                                     resolution, follow_pings(swath.time_s))
-        other = {"port": "starboard", "starboard": "port"}
-        excursions = {side: without_band_excursions(picks, surface_m, spacing, s.max_gap_pings, raw[other[side]])
-                      for side, picks in raw.items()}
-        raw = without_picks_beside_excursions(raw, excursions, spacing, s.max_gap_pings)
+        raw = without_band_excursions_on_sides(raw, surface_m, spacing, s.max_gap_pings)
         # Pings whose surface pick a side dropped, with no seabed found beyond the band there.
         dropped = np.logical_or.reduce([np.isfinite(first_picks[side]) & np.isnan(raw[side]) for side in raw])
     port_raw, starboard_raw = raw["port"], raw["starboard"]

@@ -663,8 +663,30 @@ MIN_SHARED_TROUGH = 0.5
 # off; 1.3 % with this share.
 
 
+def seabed_along_line(picks: np.ndarray, max_gap_pings: int) -> np.ndarray:
+    """One side's seabed along the line for step 6: its picks' running median over
+    ``EXCURSION_MEDIAN_GAPS * max_gap_pings + 1`` pings."""
+    return running_statistic(picks, EXCURSION_MEDIAN_GAPS * max_gap_pings + 1, np.nanmedian)
+
+
+def without_band_excursions_on_sides(picks: dict[str, np.ndarray], surface_m: np.ndarray | None,
+                                     spacing_m: np.ndarray, max_gap_pings: int) -> dict[str, np.ndarray]:
+    """Step 6 on the two sides of a line: each side without its excursions
+    (:func:`without_band_excursions`, with the other side's picks), then without its picks beside
+    the other side's dropped ones (:func:`without_picks_beside_excursions`). Each side's seabed
+    along the line is taken once, for both."""
+    (first, first_picks), (second, second_picks) = picks.items()
+    seabeds = {side: seabed_along_line(p, max_gap_pings) for side, p in picks.items()}
+    after = {first: without_band_excursions(first_picks, surface_m, spacing_m, max_gap_pings, second_picks,
+                                            seabeds[first]),
+             second: without_band_excursions(second_picks, surface_m, spacing_m, max_gap_pings, first_picks,
+                                             seabeds[second])}
+    return without_picks_beside_excursions(picks, after, spacing_m, max_gap_pings, seabeds)
+
+
 def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.ndarray,
-                            max_gap_pings: int, other_side: np.ndarray | None = None) -> np.ndarray:
+                            max_gap_pings: int, other_side: np.ndarray | None = None,
+                            seabed: np.ndarray | None = None) -> np.ndarray:
     """One side's picks without its short excursions into the band, NaN there (bridged along track later).
 
     A wave crest can bring the band's onset before a seabed that lies well behind the surface
@@ -686,7 +708,8 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
     and within :func:`tolerance_m` of ``other_side``'s pick in the same ping, and the seabed around
     it is coherent as above, wherever it lies. It runs from the first to the last such shared pick
     more than :func:`tolerance_m` before the seabed: the band's picks draw the running median
-    towards them. Without ``other_side`` no run counts as a trough's.
+    towards them. Without ``other_side`` no run counts as a trough's. ``seabed``: that running
+    median (:func:`seabed_along_line`), where the caller has it already.
 
     A seabed does not rise to the surface range and fall back within a bridgeable gap; a boulder
     higher than ``EXCURSION_M`` whose top lies in the band's reach does, and is bridged over with it
@@ -698,7 +721,7 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
     spacing = float(np.median(spacing_m))
     window = surface_window_m(spacing)
     width = EXCURSION_MEDIAN_GAPS * max_gap_pings + 1
-    seabed = running_statistic(picks, width, np.nanmedian)
+    seabed = seabed_along_line(picks, max_gap_pings) if seabed is None else seabed
     with np.errstate(invalid="ignore"):
         near_seabed = np.where(np.isfinite(picks), np.abs(picks - seabed) <= EXCURSION_M, np.nan)
         coherent = running_statistic(near_seabed, width, np.nanmean) >= MIN_COHERENT_SHARE
@@ -731,25 +754,24 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
     return out
 
 
-
 def without_picks_beside_excursions(before: dict[str, np.ndarray], after: dict[str, np.ndarray],
-                                    spacing_m: np.ndarray, max_gap_pings: int) -> dict[str, np.ndarray]:
+                                    spacing_m: np.ndarray, max_gap_pings: int,
+                                    seabeds: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
     """Each side's picks after :func:`without_band_excursions` (``after``; ``before``: its input),
     NaN also where, in the same ping, the other side's pick was dropped as an excursion and this
     one lies within :func:`tolerance_m` of it and more than that before this side's seabed along
-    the line (the running median of :func:`without_band_excursions`).
+    the line (:func:`seabed_along_line` of its ``before`` picks; ``seabeds``, where the caller has
+    them already).
 
     Both sides hear the band at the same range, but one side's run can come less than
     ``EXCURSION_M`` before its seabed while the other's reaches further and is dropped: the first
     then stands alone there (benchmarks/surface_echo.py, sea state 5, seed 46, 1 m / 3.7 m: port's
     picks 0.41-0.50 m before its seabed beside starboard's dropped crest, 1.1 % of pings off).
     """
-    spacing = float(np.median(spacing_m))
-    tolerance = tolerance_m(spacing)
-    width = EXCURSION_MEDIAN_GAPS * max_gap_pings + 1
+    tolerance = tolerance_m(float(np.median(spacing_m)))
     out = {}
     for side, picks in after.items():
-        seabed = running_statistic(before[side], width, np.nanmedian)
+        seabed = seabed_along_line(before[side], max_gap_pings) if seabeds is None else seabeds[side]
         kept = picks.copy()
         for other in after:
             if other == side:
@@ -760,6 +782,7 @@ def without_picks_beside_excursions(before: dict[str, np.ndarray], after: dict[s
             kept[beside] = np.nan
         out[side] = kept
     return out
+
 
 def recorded_surface_range(surface_m: np.ndarray | None, pings: int) -> np.ndarray:
     """The surface range per ping from the recorded sensor depth: NaN where it is not recorded (missing or
