@@ -20,9 +20,9 @@ side (:mod:`sssbathy.sparse.seabed_path`). Then, for both methods:
    where the other lies far from the pings around it where they agree, :func:`combined_sides`;
    where one side failed, the other), then along track a running median
    rejects gross outliers (beyond 3 robust sigmas, 3 bins and 3 % of the range), a few picks left alone among
-   dropped surface picks are removed, short gaps are interpolated (at the line's ends, pings whose surface picks
-   were dropped, and those left out beside them, take the nearest pick) and a short running median smooths the
-   result.
+   dropped surface picks are removed, short gaps are interpolated (up to 4.5 s where most of the gap's surface
+   picks were dropped; at the line's ends, pings whose surface picks were dropped, and those left out beside
+   them, take the nearest pick) and a short running median smooths the result.
 
 The pick is a slant range to the nearest seabed point in the (pitch-tilted) fan, so the altitude
 is ``r cos(pitch)``. The uncertainty combines the bin size, the port/starboard disagreement and
@@ -39,8 +39,9 @@ from sssbathy.intensity import prefix_sums, running_statistic, true_runs
 from sssbathy.interpolation import bridge_gaps
 from sssbathy.sparse.seabed_path import (first_recorded, follow_first_return, range_smoothing_samples, ring_down_end,
                                          smoothed_log)
-from sssbathy.sparse.surface_echo import (SurfaceFinding, follow_pings, recorded_surface_range,
-                                         reject_surface_echo_on_sides, tolerance_m, without_band_excursions_on_sides)
+from sssbathy.sparse.surface_echo import (SurfaceFinding, follow_pings, longest_shared_run_pings,
+                                         recorded_surface_range, reject_surface_echo_on_sides, tolerance_m,
+                                         without_band_excursions_on_sides)
 from sssbathy.swath import Swath
 
 
@@ -202,6 +203,7 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
     raw = {side: pick_side(image, spacing, s) for side, image in images.items()}
     surface: dict[str, SurfaceFinding] = {}
     dropped = np.zeros(swath.n_pings, dtype=bool)
+    longest_band = s.max_gap_pings
     if s.surface_echo:
         def retrack(explained: np.ndarray, no_seabed_end: np.ndarray, earliest: np.ndarray | None) -> np.ndarray:
             return pick_side(explained, spacing, s, no_seabed_end, earliest)
@@ -211,7 +213,8 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
         resolution = s.edge_m if s.method == "ping" else 0.0
         raw, surface = reject_surface_echo_on_sides(images, raw, surface_m, spacing, retrack, s.ping_smoothing, s.persist_m,
                                                     resolution, follow_pings(swath.time_s))
-        raw = without_band_excursions_on_sides(raw, surface_m, spacing, s.max_gap_pings)
+        longest_band = longest_shared_run_pings(swath.time_s, s.max_gap_pings)
+        raw = without_band_excursions_on_sides(raw, surface_m, spacing, s.max_gap_pings, longest_band)
         # Pings whose surface pick a side dropped, with no seabed found beyond the band there.
         dropped = np.logical_or.reduce([np.isfinite(first_picks[side]) & np.isnan(raw[side]) for side in raw])
     port_raw, starboard_raw = raw["port"], raw["starboard"]
@@ -225,7 +228,8 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
     # band's dropped picks and the first tracked ping (benchmarks/surface_echo.py, sea state 5,
     # seed 31, 3 m / 4 m: 11 pings untracked at the line's start, 0 now).
     left_out = np.isnan(combined) & (np.isfinite(port_raw) | np.isfinite(starboard_raw))
-    filled = _hold_dropped_ends(bridge_gaps(combined, s.max_gap_pings), dropped, s.max_gap_pings, left_out)
+    bridged = _bridge_dropped_gaps(bridge_gaps(combined, s.max_gap_pings), dropped, longest_band)
+    filled = _hold_dropped_ends(bridged, dropped, s.max_gap_pings, left_out)
     first_return = np.where(np.isfinite(filled), running_statistic(filled, 5, np.nanmedian), np.nan)
     altitude = first_return * np.cos(np.radians(swath.pitch_deg)) * np.sin(np.radians(beam_edge_depression_deg))
     disagreement = np.abs(port - starboard) / 2.0
@@ -308,6 +312,27 @@ def _without_islands_among_dropped(values: np.ndarray, dropped: np.ndarray, long
         bridge = np.interp(run, [left, right], [values[left], values[right]])
         if np.all(np.abs(values[run] - bridge) > tolerance):
             out[run] = np.nan
+    return out
+
+
+MIN_DROPPED_SHARE = 0.5
+"""The share of a gap's pings whose surface picks were dropped for it to be bridged up to the longest
+shared run (:func:`_bridge_dropped_gaps`): most of such a gap is the band's, the rest its edges,
+which the along-track checks leave out on the picks' way to the seabed."""
+
+
+def _bridge_dropped_gaps(values: np.ndarray, dropped: np.ndarray, longest: int) -> np.ndarray:
+    """``values`` with each gap inside the line of at most ``longest`` pings bridged linearly where
+    at least :data:`MIN_DROPPED_SHARE` of its pings had their surface picks dropped: a trough or crest that both sides
+    heard the band through for longer than a bridged gap (step 6 of
+    :mod:`sssbathy.sparse.surface_echo`, :data:`~sssbathy.sparse.surface_echo.MAX_SHARED_RUN_S`)."""
+    out = values.copy()
+    runs = true_runs(np.isfinite(values))
+    for before, after in zip(runs, runs[1:]):
+        left, right = int(before[-1]), int(after[0])
+        gap = np.arange(left + 1, right)
+        if gap.size <= longest and dropped[gap].mean() >= MIN_DROPPED_SHARE:
+            out[gap] = np.interp(gap, [left, right], [values[left], values[right]])
     return out
 
 

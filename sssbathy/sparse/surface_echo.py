@@ -91,9 +91,10 @@ Both trackers are therefore run twice at most, per side and surface range:
    more than ``EXCURSION_M`` before the seabed along the line and reaching the band's range. A wave
    crest brings the band before a seabed well behind the surface range for a second or so, in too
    few pings for the follower (step 1) and outside the recorded depth's window; a trough brings it
-   before the seabed of a sonar deeper than its altitude, in both sides at the same range. A pick
-   beside the other side's dropped excursion, and off its own seabed, is the band too
-   (:func:`without_picks_beside_excursions`).
+   before the seabed of a sonar deeper than its altitude, in both sides at the same range. A run
+   that both sides share may last up to ``MAX_SHARED_RUN_S`` (the slow troughs and crests of a
+   high sea), and is bridged that far. A pick beside the other side's dropped excursion, and off
+   its own seabed, is the band too (:func:`without_picks_beside_excursions`).
 
 Ping-to-ping continuity comes from the path tracker's dynamic programme (it runs on the whole
 line), and the port/starboard combination keeps the sides' agreement; both see the same surface
@@ -640,7 +641,7 @@ def _line_read(images: dict[str, np.ndarray], picks: dict[str, np.ndarray], surf
 
 EXCURSION_M = 0.5
 # How far before the seabed along the line (its running median over EXCURSION_MEDIAN_GAPS times the
-# longest bridged gap) a run of picks must come to be an excursion into the band
+# longest run step 6 drops) a run of picks must come to be an excursion into the band
 # (without_band_excursions): less than a wave crest's band can lie before the seabed. At sea
 # states 4-5 the crests bring the band of a sonar 2 m deep to 0.5-0.9 m before a seabed 4 m
 # down (benchmarks/surface_echo.py, sea state 4, seed 14, 2 m / 4.1 m: 1.8 % of pings off at 1 m,
@@ -663,40 +664,67 @@ MIN_SHARED_TROUGH = 0.5
 # off; 1.3 % with this share.
 
 
-def seabed_along_line(picks: np.ndarray, max_gap_pings: int) -> np.ndarray:
+MAX_SHARED_RUN_S = 4.5
+# A run that both sides share (at least MIN_SHARED_TROUGH of its picks more than EXCURSION_M before
+# the seabed within tolerance_m of the other side's pick) is dropped while it lasts up to this
+# long, beyond the longest bridged gap, and its gap bridged (bottom_track.track_bottom): half the
+# peak period of sea state 5's waves (9 s, sssbathy.sim.surface), as long as a trough or crest can
+# hold the band before the seabed. On test lines 3 m over 2.4 m at sea state 5
+# (tests/sparse/test_surface_echo.py's _towed_line, seeds 1-5) troughs held it for 60-80 pings
+# (2.7-3.6 s): 4 of 5 lines missed the targets with 50 pings, 1 with this. A boulder beside the
+# track is heard on one side only; one under it, whose top both sides see at the same range, is
+# bridged over with such a run.
+
+
+def longest_shared_run_pings(time_s: np.ndarray | None, max_gap_pings: int) -> int:
+    """The longest shared run :func:`without_band_excursions` drops: ``MAX_SHARED_RUN_S`` at the
+    line's median ping interval, never shorter than ``max_gap_pings`` (which it is where the ping
+    times are unknown or not increasing)."""
+    times = np.asarray(time_s if time_s is not None else [], dtype=np.float64)
+    steps = np.diff(times) if times.size > 1 else np.zeros(0)
+    steps = steps[np.isfinite(steps) & (steps > 0)]
+    if steps.size == 0:
+        return max_gap_pings
+    return max(max_gap_pings, int(round(MAX_SHARED_RUN_S / float(np.median(steps)))))
+
+
+def seabed_along_line(picks: np.ndarray, longest_run_pings: int) -> np.ndarray:
     """One side's seabed along the line for step 6: its picks' running median over
-    ``EXCURSION_MEDIAN_GAPS * max_gap_pings + 1`` pings."""
-    return running_statistic(picks, EXCURSION_MEDIAN_GAPS * max_gap_pings + 1, np.nanmedian)
+    ``EXCURSION_MEDIAN_GAPS * longest_run_pings + 1`` pings (``longest_run_pings``: the longest run
+    step 6 drops), so that a run is never most of the picks it is judged against."""
+    return running_statistic(picks, EXCURSION_MEDIAN_GAPS * longest_run_pings + 1, np.nanmedian)
 
 
 def without_band_excursions_on_sides(picks: dict[str, np.ndarray], surface_m: np.ndarray | None,
-                                     spacing_m: np.ndarray, max_gap_pings: int) -> dict[str, np.ndarray]:
+                                     spacing_m: np.ndarray, max_gap_pings: int,
+                                     longest_shared_pings: int | None = None) -> dict[str, np.ndarray]:
     """Step 6 on the two sides of a line: each side without its excursions
     (:func:`without_band_excursions`, with the other side's picks), then without its picks beside
     the other side's dropped ones (:func:`without_picks_beside_excursions`). Each side's seabed
     along the line is taken once, for both."""
     (first, first_picks), (second, second_picks) = picks.items()
-    seabeds = {side: seabed_along_line(p, max_gap_pings) for side, p in picks.items()}
+    longest = max(max_gap_pings, longest_shared_pings or 0)
+    seabeds = {side: seabed_along_line(p, longest) for side, p in picks.items()}
     after = {first: without_band_excursions(first_picks, surface_m, spacing_m, max_gap_pings, second_picks,
-                                            seabeds[first]),
+                                            seabeds[first], longest_shared_pings),
              second: without_band_excursions(second_picks, surface_m, spacing_m, max_gap_pings, first_picks,
-                                             seabeds[second])}
+                                             seabeds[second], longest_shared_pings)}
     return without_picks_beside_excursions(picks, after, spacing_m, max_gap_pings, seabeds)
 
 
 def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.ndarray,
                             max_gap_pings: int, other_side: np.ndarray | None = None,
-                            seabed: np.ndarray | None = None) -> np.ndarray:
+                            seabed: np.ndarray | None = None, longest_shared_pings: int | None = None) -> np.ndarray:
     """One side's picks without its short excursions into the band, NaN there (bridged along track later).
 
     A wave crest can bring the band's onset before a seabed that lies well behind the surface
     range for a second or so, in both sides, while the band is picked nowhere else: the follower
     (:func:`followed_surfaces`) finds too few picks to follow it there and the line is read at the
     recorded depth, outside whose window the crest's band lies. Such a run is an excursion: the
-    picks come more than ``EXCURSION_M`` before the seabed along the line (their running median over
-    ``EXCURSION_MEDIAN_GAPS * max_gap_pings`` pings), at least one of them within the band's reach
-    (from the surface window before the recorded depth to ``MAX_WAVE_M`` beyond it), the run is no
-    longer than ``max_gap_pings`` and the seabed around it lies more than ``EXCURSION_M`` beyond the
+    picks come more than ``EXCURSION_M`` before the seabed along the line (their running median,
+    :func:`seabed_along_line`), at least one of them within the band's reach (from the surface
+    window before the recorded depth to ``MAX_WAVE_M`` beyond it), the run is no longer than
+    ``max_gap_pings`` and the seabed around it lies more than ``EXCURSION_M`` beyond the
     surface window, where at least ``MIN_COHERENT_SHARE`` of the picks around lie within
     ``EXCURSION_M`` of that seabed. The picks between its first and last that lie more than
     :func:`tolerance_m` before the seabed belong to it: the band can come nearer the seabed at a
@@ -709,7 +737,12 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
     it is coherent as above, wherever it lies. It runs from the first to the last such shared pick
     more than :func:`tolerance_m` before the seabed: the band's picks draw the running median
     towards them. Without ``other_side`` no run counts as a trough's. ``seabed``: that running
-    median (:func:`seabed_along_line`), where the caller has it already.
+    median, where the caller has it already.
+
+    Either run may be longer than ``max_gap_pings``, up to ``longest_shared_pings``
+    (:func:`longest_shared_run_pings`), where at least ``MIN_SHARED_TROUGH`` of its picks more than
+    ``EXCURSION_M`` before the seabed lie within :func:`tolerance_m` of ``other_side``'s: a trough
+    or crest of a slow sea can hold the band for longer than a gap is bridged, in both sides.
 
     A seabed does not rise to the surface range and fall back within a bridgeable gap; a boulder
     higher than ``EXCURSION_M`` whose top lies in the band's reach does, and is bridged over with it
@@ -720,8 +753,9 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
         return picks
     spacing = float(np.median(spacing_m))
     window = surface_window_m(spacing)
-    width = EXCURSION_MEDIAN_GAPS * max_gap_pings + 1
-    seabed = seabed_along_line(picks, max_gap_pings) if seabed is None else seabed
+    longest = max(max_gap_pings, longest_shared_pings or 0)
+    width = EXCURSION_MEDIAN_GAPS * longest + 1
+    seabed = seabed_along_line(picks, longest) if seabed is None else seabed
     with np.errstate(invalid="ignore"):
         near_seabed = np.where(np.isfinite(picks), np.abs(picks - seabed) <= EXCURSION_M, np.nan)
         coherent = running_statistic(near_seabed, width, np.nanmean) >= MIN_COHERENT_SHARE
@@ -732,6 +766,7 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
                   else np.zeros(picks.size, dtype=bool))
         at_trough = off_seabed & shared & (picks >= surface - MAX_WAVE_M) & (picks < surface - window)
         clear = (seabed > surface + window + EXCURSION_M) & coherent
+    shared_before = shared & before
     out = picks.copy()
     # Pings without a pick among the excursion's are part of it (the tracker rejects some on its way),
     # and so are those still off the seabed between its far picks (benchmarks/surface_echo.py, sea
@@ -749,7 +784,7 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
             run = np.arange(min(marked[0], shared_band[0]), max(marked[-1], shared_band[-1]) + 1)
         else:
             continue
-        if run.size <= max_gap_pings:
+        if run.size <= max_gap_pings or (run.size <= longest and shared_before[marked].mean() >= MIN_SHARED_TROUGH):
             out[run] = np.nan
     return out
 

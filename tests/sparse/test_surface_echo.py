@@ -788,6 +788,49 @@ def test_a_pick_beside_the_other_sides_dropped_excursion_is_dropped_too() -> Non
     np.testing.assert_array_equal(out["starboard"], after["starboard"])
 
 
+def test_a_band_both_sides_share_is_dropped_for_up_to_the_longest_shared_run() -> None:
+    from sssbathy.sparse.surface_echo import without_band_excursions
+
+    # A sonar 3 m deep over a seabed 2.35 m below it: a trough brings the band up to 0.85 m before
+    # the seabed for 80 pings, longer than a bridged gap (50 pings).
+    pings, spacing, deep = 900, np.full(900, 0.03), np.full(900, 3.0)
+    trough = np.full(pings, 2.35)
+    trough[400:480] = 2.35 - 0.85 * np.sin(np.linspace(0.05, np.pi - 0.05, 80))
+    marked = np.flatnonzero(trough < 2.35 - 0.3)
+    assert marked.size > 50
+    # Where both sides hear it, it is dropped up to the longest shared run (101 pings) ...
+    out = without_band_excursions(trough, deep, spacing, 50, other_side=trough + 0.05, longest_shared_pings=101)
+    assert np.isnan(out[marked[0]:marked[-1] + 1]).all()
+    kept = np.r_[0:marked[0], marked[-1] + 1:pings]
+    np.testing.assert_array_equal(out[kept], trough[kept])
+    # ... but not beyond it, nor without that limit, nor where the other side sees the seabed there.
+    np.testing.assert_array_equal(without_band_excursions(trough, deep, spacing, 50, other_side=trough + 0.05,
+                                                          longest_shared_pings=60), trough)
+    np.testing.assert_array_equal(without_band_excursions(trough, deep, spacing, 50, other_side=trough + 0.05), trough)
+    np.testing.assert_array_equal(without_band_excursions(trough, deep, spacing, 50, other_side=np.full(pings, 2.35),
+                                                          longest_shared_pings=101), trough)
+
+
+def test_the_longest_shared_run_is_four_and_a_half_seconds_of_pings() -> None:
+    from sssbathy.sparse.surface_echo import longest_shared_run_pings
+
+    assert longest_shared_run_pings(np.arange(1000) / 22.5, 50) == 101
+    assert longest_shared_run_pings(np.arange(1000) / 5.0, 50) == 50  # never shorter than a bridged gap
+    assert longest_shared_run_pings(None, 50) == 50
+    assert longest_shared_run_pings(np.zeros(1000), 40) == 40  # no increasing ping times
+
+
+@pytest.mark.parametrize("method", ["path", "ping"])
+def test_a_troughs_band_longer_than_a_bridged_gap_is_dropped_and_bridged(tmp_path: Path, method: str) -> None:
+    # Sonar 3 m deep, 2.5 m above the seabed at sea state 5 (seed 3): starboard holds a trough's
+    # band up to 0.75 m before the seabed for some 80 pings (3.6 s), port for two stretches within
+    # them. Measured before such runs were dropped beyond 50 pings: 4.9 % of pings off (path),
+    # 18.3 % (per-ping).
+    swath, true_altitude = _towed_line(tmp_path, 3.0, 2.4, seed=3, sea_state=5.0)
+    median, off = _errors(swath, true_altitude, method=method)
+    assert median < 0.05 and off < 0.01  # measured 0.020 m, 0.0 % both
+
+
 @pytest.mark.parametrize("method", ["path", "ping"])
 def test_a_troughs_band_before_the_seabed_of_a_sonar_deeper_than_its_altitude_is_dropped(tmp_path: Path,
                                                                                         method: str) -> None:
