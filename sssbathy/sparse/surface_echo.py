@@ -655,8 +655,8 @@ MIN_COHERENT_SHARE = 0.5
 # median with them (benchmarks/surface_echo.py, seed 8, 2 m / 1.7 m: without this, picks of the
 # seabed at 1.7 m were dropped, 4.3 % of pings off became 24.4 %).
 MIN_SHARED_TROUGH = 0.5
-# A run before the surface window (a trough's band before the seabed of a sonar deeper than its
-# altitude) is an excursion only where at least this share of its picks more than EXCURSION_M
+# A run before the recorded depth (a trough's band before a seabed near or before the surface
+# range) is an excursion only where at least this share of its picks more than EXCURSION_M
 # before the seabed lie within tolerance_m of the other side's pick in the same ping: the surface
 # is as near to both sides, a boulder beside the track is not. On a test line with ten times the
 # simulator's boulders (tests/sparse/test_surface_echo.py's _towed_line, 3 m / 2 m, seed 5,
@@ -730,14 +730,15 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
     :func:`tolerance_m` before the seabed belong to it: the band can come nearer the seabed at a
     crest than on its way there and back.
 
-    A trough brings the band before the seabed of a sonar deeper than its altitude, in both sides
-    at the same range. Such a run is an excursion where at least ``MIN_SHARED_TROUGH`` of its picks
-    more than ``EXCURSION_M`` before the seabed lie up to ``MAX_WAVE_M`` before the surface window
-    and within :func:`tolerance_m` of ``other_side``'s pick in the same ping, and the seabed around
-    it is coherent as above, wherever it lies. It runs from the first to the last such shared pick
-    more than :func:`tolerance_m` before the seabed: the band's picks draw the running median
-    towards them. Without ``other_side`` no run counts as a trough's. ``seabed``: that running
-    median, where the caller has it already.
+    A trough brings the band before the seabed of a sonar deeper than its altitude, or less than the
+    surface window shallower, in both sides at the same range. Such a run is an excursion where at
+    least ``MIN_SHARED_TROUGH`` of its picks more than ``EXCURSION_M`` before the seabed lie up to
+    ``MAX_WAVE_M`` before the recorded depth (within the surface window too: over a seabed just
+    behind the surface range, a trough's band lies there) and within :func:`tolerance_m` of
+    ``other_side``'s pick in the same ping, and the seabed around it is coherent as above, wherever
+    it lies. It runs from the first to the last such shared pick more than :func:`tolerance_m`
+    before the seabed: the band's picks draw the running median towards them. Without ``other_side``
+    no run counts as a trough's. ``seabed``: that running median, where the caller has it already.
 
     Either run may be longer than ``max_gap_pings``, up to ``longest_shared_pings``
     (:func:`longest_shared_run_pings`), where at least ``MIN_SHARED_TROUGH`` of its picks more than
@@ -764,7 +765,7 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
         in_reach = before & (picks >= surface - window) & (picks <= surface + MAX_WAVE_M)
         shared = (np.abs(picks - other_side) <= tolerance_m(spacing) if other_side is not None
                   else np.zeros(picks.size, dtype=bool))
-        at_trough = off_seabed & shared & (picks >= surface - MAX_WAVE_M) & (picks < surface - window)
+        at_trough = off_seabed & shared & (picks >= surface - MAX_WAVE_M) & (picks < surface)
         clear = (seabed > surface + window + EXCURSION_M) & coherent
     shared_before = shared & before
     out = picks.copy()

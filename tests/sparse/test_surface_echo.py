@@ -765,6 +765,20 @@ def test_an_excursion_into_a_crests_band_is_dropped_and_a_boulder_is_not() -> No
     seabed = np.full(pings, 2.35)
     np.testing.assert_array_equal(without_band_excursions(trough, deep, spacing, 50, other_side=seabed), trough)
     np.testing.assert_array_equal(without_band_excursions(trough, deep + 17.0, spacing, 50, other_side=trough), trough)
+    # A sonar 2 m deep over a seabed 2.37 m below it: a trough brings the band up to 0.75 m before
+    # the seabed, within the surface window before the recorded depth (0.5 m), in both sides: an
+    # excursion too. On one side only it stands.
+    near_surface = np.full(pings, 2.37)
+    near_surface[200:230] = 2.37 - 0.75 * np.sin(np.linspace(0.1, np.pi - 0.1, 30))
+    assert near_surface.min() > 2.0 - 0.5
+    shallow_sonar = np.full(pings, 2.0)
+    out = without_band_excursions(near_surface, shallow_sonar, spacing, 50, other_side=near_surface - 0.03)
+    marked = np.flatnonzero(near_surface < 2.0)  # before the recorded depth; at it, the band is step 5's
+    assert np.isnan(out[marked[0]:marked[-1] + 1]).all() and marked.size >= 20
+    kept = np.r_[0:marked[0], marked[-1] + 1:600]
+    np.testing.assert_array_equal(out[kept], near_surface[kept])
+    np.testing.assert_array_equal(without_band_excursions(near_surface, shallow_sonar, spacing, 50,
+                                                          other_side=np.full(pings, 2.37)), near_surface)
     # Without a recorded depth nothing is checked.
     np.testing.assert_array_equal(without_band_excursions(picks, None, spacing, 50), picks)
 
