@@ -323,8 +323,8 @@ which the along-track checks leave out on the picks' way to the seabed."""
 
 def _bridge_dropped_gaps(values: np.ndarray, dropped: np.ndarray, longest: int) -> np.ndarray:
     """``values`` with each gap inside the line of at most ``longest`` pings bridged linearly where
-    at least :data:`MIN_DROPPED_SHARE` of its pings had their surface picks dropped: a trough or crest that both sides
-    heard the band through for longer than a bridged gap (step 6 of
+    at least :data:`MIN_DROPPED_SHARE` of its pings had their surface picks dropped: a trough or
+    crest that both sides heard the band through for longer than a bridged gap (step 6 of
     :mod:`sssbathy.sparse.surface_echo`, :data:`~sssbathy.sparse.surface_echo.MAX_SHARED_RUN_S`)."""
     out = values.copy()
     runs = true_runs(np.isfinite(values))

@@ -671,21 +671,20 @@ MAX_SHARED_RUN_S = 4.5
 # peak period of sea state 5's waves (9 s, sssbathy.sim.surface), as long as a trough or crest can
 # hold the band before the seabed. On test lines 3 m over 2.4 m at sea state 5
 # (tests/sparse/test_surface_echo.py's _towed_line, seeds 1-5) troughs held it for 60-80 pings
-# (2.7-3.6 s): 4 of 5 lines missed the targets with 50 pings, 1 with this. A boulder beside the
-# track is heard on one side only; one under it, whose top both sides see at the same range, is
-# bridged over with such a run.
+# (2.7-3.6 s): with 50 pings 4 of 5 lines missed the targets with either tracker; with this, 2
+# with the path tracker (a one-sided band at the line's start) and none with the per-ping one. A
+# boulder beside the track is heard on one side only; one under it, whose top both sides see at
+# the same range, is bridged over with such a run.
 
 
 def longest_shared_run_pings(time_s: np.ndarray | None, max_gap_pings: int) -> int:
     """The longest shared run :func:`without_band_excursions` drops: ``MAX_SHARED_RUN_S`` at the
     line's median ping interval, never shorter than ``max_gap_pings`` (which it is where the ping
     times are unknown or not increasing)."""
-    times = np.asarray(time_s if time_s is not None else [], dtype=np.float64)
-    steps = np.diff(times) if times.size > 1 else np.zeros(0)
-    steps = steps[np.isfinite(steps) & (steps > 0)]
-    if steps.size == 0:
+    interval = median_ping_interval_s(time_s)
+    if interval is None:
         return max_gap_pings
-    return max(max_gap_pings, int(round(MAX_SHARED_RUN_S / float(np.median(steps)))))
+    return max(max_gap_pings, int(round(MAX_SHARED_RUN_S / interval)))
 
 
 def seabed_along_line(picks: np.ndarray, longest_run_pings: int) -> np.ndarray:
@@ -830,16 +829,22 @@ def recorded_surface_range(surface_m: np.ndarray | None, pings: int) -> np.ndarr
         return np.where(np.isfinite(recorded) & (recorded > 0), recorded, np.nan)
 
 
+def median_ping_interval_s(time_s: np.ndarray | None) -> float | None:
+    """The line's median interval between increasing, finite ping times; None where there is none."""
+    times = np.asarray(time_s if time_s is not None else [], dtype=np.float64)
+    steps = np.diff(times) if times.size > 1 else np.zeros(0)
+    steps = steps[np.isfinite(steps) & (steps > 0)]
+    return float(np.median(steps)) if steps.size else None
+
+
 def follow_pings(time_s: np.ndarray | None) -> int:
     """How many pings :func:`followed_surfaces` takes its running median over: ``FOLLOW_S`` seconds
     at the line's median ping interval, at least ``MIN_FOLLOW_PINGS``, odd; ``FOLLOW_PINGS`` where the
     ping times are unknown or not increasing."""
-    times = np.asarray(time_s if time_s is not None else [], dtype=np.float64)
-    steps = np.diff(times) if times.size > 1 else np.zeros(0)
-    steps = steps[np.isfinite(steps) & (steps > 0)]
-    if steps.size == 0:
+    interval = median_ping_interval_s(time_s)
+    if interval is None:
         return FOLLOW_PINGS
-    count = max(MIN_FOLLOW_PINGS, int(round(FOLLOW_S / float(np.median(steps)))))
+    count = max(MIN_FOLLOW_PINGS, int(round(FOLLOW_S / interval)))
     return count + 1 - count % 2
 
 
