@@ -708,7 +708,7 @@ def without_band_excursions_on_sides(picks: dict[str, np.ndarray], surface_m: np
                                             seabeds[first], longest_shared_pings),
              second: without_band_excursions(second_picks, surface_m, spacing_m, max_gap_pings, first_picks,
                                              seabeds[second], longest_shared_pings)}
-    return without_picks_beside_excursions(picks, after, spacing_m, max_gap_pings, seabeds)
+    return without_picks_beside_excursions(picks, after, spacing_m, seabeds)
 
 
 def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spacing_m: np.ndarray,
@@ -766,7 +766,6 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
                   else np.zeros(picks.size, dtype=bool))
         at_trough = off_seabed & shared & (picks >= surface - MAX_WAVE_M) & (picks < surface)
         clear = (seabed > surface + window + EXCURSION_M) & coherent
-    shared_before = shared & before
     out = picks.copy()
     # Pings without a pick among the excursion's are part of it (the tracker rejects some on its way),
     # and so are those still off the seabed between its far picks (benchmarks/surface_echo.py, sea
@@ -784,19 +783,20 @@ def without_band_excursions(picks: np.ndarray, surface_m: np.ndarray | None, spa
             run = np.arange(min(marked[0], shared_band[0]), max(marked[-1], shared_band[-1]) + 1)
         else:
             continue
-        if run.size <= max_gap_pings or (run.size <= longest and shared_before[marked].mean() >= MIN_SHARED_TROUGH):
+        # A run longer than a bridged gap must be shared: most of its marked picks (each more than
+        # EXCURSION_M before the seabed) within the tolerance of the other side's.
+        if run.size <= max_gap_pings or (run.size <= longest and shared[marked].mean() >= MIN_SHARED_TROUGH):
             out[run] = np.nan
     return out
 
 
 def without_picks_beside_excursions(before: dict[str, np.ndarray], after: dict[str, np.ndarray],
-                                    spacing_m: np.ndarray, max_gap_pings: int,
-                                    seabeds: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
+                                    spacing_m: np.ndarray, seabeds: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """Each side's picks after :func:`without_band_excursions` (``after``; ``before``: its input),
     NaN also where, in the same ping, the other side's pick was dropped as an excursion and this
     one lies within :func:`tolerance_m` of it and more than that before this side's seabed along
-    the line (:func:`seabed_along_line` of its ``before`` picks; ``seabeds``, where the caller has
-    them already).
+    the line (``seabeds``: :func:`seabed_along_line` of each side's ``before`` picks, as
+    :func:`without_band_excursions` judged them against).
 
     Both sides hear the band at the same range, but one side's run can come less than
     ``EXCURSION_M`` before its seabed while the other's reaches further and is dropped: the first
@@ -806,7 +806,7 @@ def without_picks_beside_excursions(before: dict[str, np.ndarray], after: dict[s
     tolerance = tolerance_m(float(np.median(spacing_m)))
     out = {}
     for side, picks in after.items():
-        seabed = seabed_along_line(before[side], max_gap_pings) if seabeds is None else seabeds[side]
+        seabed = seabeds[side]
         kept = picks.copy()
         for other in after:
             if other == side:

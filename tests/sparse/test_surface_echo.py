@@ -784,7 +784,7 @@ def test_an_excursion_into_a_crests_band_is_dropped_and_a_boulder_is_not() -> No
 
 
 def test_a_pick_beside_the_other_sides_dropped_excursion_is_dropped_too() -> None:
-    from sssbathy.sparse.surface_echo import without_picks_beside_excursions
+    from sssbathy.sparse.surface_echo import seabed_along_line, without_picks_beside_excursions
 
     pings, spacing = 600, np.full(600, 0.03)
     port, starboard = np.full(pings, 3.74), np.full(pings, 3.71)
@@ -793,7 +793,8 @@ def test_a_pick_beside_the_other_sides_dropped_excursion_is_dropped_too() -> Non
     port[300:310] = 3.6  # 0.14 m before the seabed: within the tolerance, stands
     before = {"port": port, "starboard": starboard}
     after = {"port": port.copy(), "starboard": np.where(np.arange(pings) // 30 == 10, np.nan, starboard)}
-    out = without_picks_beside_excursions(before, after, spacing, max_gap_pings=50)
+    seabeds = {side: seabed_along_line(picks, 50) for side, picks in before.items()}
+    out = without_picks_beside_excursions(before, after, spacing, seabeds)
     near = np.abs(port - starboard) <= 0.3  # port's picks within the tolerance of starboard's dropped ones
     assert np.isnan(out["port"][310:330][near[310:330]]).all() and near[310:330].sum() >= 5
     kept = np.r_[0:310, 330:600]
