@@ -14,7 +14,8 @@ The sweep: every sonar depth x altitude at echo strength 0.5 (relative to the me
 return, at slant range twice the sonar depth), then strengths 0 (no surface echo), 0.2 and 1.0 on
 the shallow towed cases (sonar 1-3 m, altitude 2-6 m); ``--shallow-seeds`` repeats the shallow
 cases (every strength) on other seeds, i.e. other seabeds, waves and speckle. Prints a markdown
-table (also written to ``--out``) and the acceptance summary of the shallow cases. ``--work DIR`` keeps the simulated
+table (also written to ``--out``), the acceptance summary of the shallow cases and how well the
+trackers' sigma covers the error at the pings they bridged. ``--work DIR`` keeps the simulated
 lines there and ``--reuse`` tracks the ones already there again (the simulation is most of the time).
 ``--sonar`` replaces the sonar and its image formation in every case (:data:`SONARS`): another
 range and sample count, another speckle, scattering law and gain.
@@ -32,7 +33,7 @@ import numpy as np
 from sssbathy.formats.npz import load_swath
 from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import load_truth, simulate_survey
-from sssbathy.sparse.bottom_track import TRACKER_METHODS, TrackerSettings, track_bottom
+from sssbathy.sparse.bottom_track import TRACKER_METHODS, BottomTrack, TrackerSettings, track_bottom
 
 DEPTHS = (0.3, 1.0, 2.0, 3.0, 5.0, 10.0, 20.0)
 ALTITUDES = (2.0, 4.0, 6.0, 10.0, 20.0, 30.0)
@@ -93,10 +94,17 @@ def run_case(depth: float, altitude: float, strength: float, seed: int, root: Pa
     true_altitude = truth["nadir_depth_m"] - swath.sensor_depth_m
     out = {}
     for method in TRACKER_METHODS:
-        tracked = track_bottom(swath, TrackerSettings(method=method)).altitude_m
+        track = track_bottom(swath, TrackerSettings(method=method))
+        tracked = track.altitude_m
         out[method] = {"truth": score(tracked - true_altitude), "altimeter": score(tracked - swath.altitude_m),
-                       "altitude": float(np.median(true_altitude))}
+                       "altitude": float(np.median(true_altitude)), "bridged_z": bridged_z(track, true_altitude)}
     return out
+
+
+def bridged_z(track: BottomTrack, true_altitude: np.ndarray) -> np.ndarray:
+    """Error over sigma at the pings the tracker bridged or held (no pick left on either side)."""
+    bridged = np.isnan(track.port_pick_m) & np.isnan(track.starboard_pick_m) & np.isfinite(track.altitude_m)
+    return ((track.altitude_m - true_altitude) / track.sigma_m)[bridged]
 
 
 MEDIAN_TARGET_M = 0.15
@@ -130,6 +138,7 @@ def main() -> None:
     lines = ["| seed | sonar depth (m) | altitude (m) | echo | tracker | tracked % | median abs. error (m) | off > 0.5 m % "
              "| vs altimeter: median (m) | off > 0.5 m % |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     shallow: dict[tuple[int, str, bool], list[tuple[float, float]]] = {}
+    bridged: dict[str, list[np.ndarray]] = {method: [] for method in TRACKER_METHODS}
     with tempfile.TemporaryDirectory() as tmp:
         root = args.work or Path(tmp)
         for depth, altitude, strength, seed in cases:
@@ -139,6 +148,7 @@ def main() -> None:
                 _, median_alt, off_alt = r["altimeter"]
                 lines.append(f"| {seed} | {depth:g} | {r['altitude']:.1f} | {strength:g} | {method} | {100 * tracked:.1f} | "
                              f"{median:.3f} | {100 * off:.1f} | {median_alt:.3f} | {100 * off_alt:.1f} |")
+                bridged[method].append(r["bridged_z"])
                 if depth in SHALLOW_DEPTHS and altitude in SHALLOW_ALTITUDES and strength > 0:
                     shallow.setdefault((seed, method, depth > altitude), []).append((median, off))
             print(lines[-2], lines[-1], sep="\n", flush=True)
@@ -152,6 +162,15 @@ def main() -> None:
         met = sum(m <= MEDIAN_TARGET_M and o <= OFF_TARGET for m, o in values)
         summary.append(f"- seed {seed}, {method}, {where}: {met} of {len(values)} cases; worst median {np.nanmax(medians):.3f} m, "
                        f"worst off > 0.5 m {100 * max(offs):.1f} %")
+    summary += ["", "Bridged or held pings (no pick on either side), error over the tracker's sigma (1 where the sigma "
+                "is calibrated):", ""]
+    for method, values in bridged.items():
+        z = np.concatenate(values)
+        if z.size:
+            summary.append(f"- {method}: {z.size} pings; RMS {np.sqrt(np.mean(z**2)):.2f}, "
+                           f"{100 * np.mean(np.abs(z) > 2):.1f} % beyond 2 sigma")
+        else:
+            summary.append(f"- {method}: none")
     print("\n".join(summary))
     if args.out:
         command = "python -m benchmarks.surface_echo" + (" --quick" if args.quick else "") + f" --seed {args.seed}"

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from sssbathy.errors import DataError
+from sssbathy.intensity import running_statistic
 from sssbathy.products import SparseDepth, SparseImage
 from sssbathy.swath import Swath
 
@@ -29,6 +30,74 @@ def bridge_gaps(values: np.ndarray, max_gap: int) -> np.ndarray:
     gap = finite[right] - finite[right - 1] - 1
     fill = missing[gap <= max_gap]
     out[fill] = np.interp(fill, finite, out[finite])
+    return out
+
+
+MIN_DEPARTURE_SAMPLES = 20
+"""How many measured stretches of the same shape :func:`bridging_departure_m` asks for before it
+trusts their RMS; with fewer, it falls back to the measured values' standard deviation."""
+
+
+def bridging_departure_m(measured: np.ndarray, filled: np.ndarray, trend_samples: int | None = None) -> np.ndarray:
+    """Per sample, how far a bridged value can lie from the truth: the RMS departure of the
+    ``measured`` values themselves from the same bridge over the same span, elsewhere in the series.
+
+    ``filled`` is ``measured`` with some NaN samples filled: between two measured samples by the
+    straight line joining them, or beyond the last measured one at an end by holding it. For a
+    sample ``d`` into a gap whose measured ends are ``span`` apart, the RMS is taken over every
+    measured triple ``(j, j + d, j + span)`` of ``measured[j + d]`` minus the line from
+    ``measured[j]`` to ``measured[j + span]`` at ``j + d``; held at ``d`` from the nearest measured
+    sample, over every measured pair ``(j, j + d)`` of their difference. So a bridge over a rough or
+    sloping seabed, or a long one, is as uncertain as the line shows such bridges to be; the measured
+    values' own scatter is in it too. With fewer than :data:`MIN_DEPARTURE_SAMPLES` such triples or
+    pairs, the measured values' standard deviation stands in.
+
+    With ``trend_samples``, how far the gap's measured ends lie from the running median of
+    ``measured`` over that many samples is added in quadrature (weighted along the bridge by the
+    distance to each end; held, the end's): a bridge carries its ends' errors, and the samples
+    next to a gap can be the ones that went astray before it (a surface band's edge). 0 at measured
+    samples; NaN where ``filled`` is.
+    """
+    measured = np.asarray(measured, dtype=np.float64)
+    out = np.where(np.isfinite(filled), 0.0, np.nan)
+    has = np.isfinite(measured)
+    index = np.flatnonzero(has)
+    if index.size == 0:
+        return out
+    fallback = float(np.std(measured[has]))
+    n = measured.size
+    cache: dict[tuple[int, int], float] = {}
+
+    def rms(span: int, d: int) -> float:
+        # span 0: held d from the nearest measured sample (symmetric, so one direction serves both ends).
+        if (span, d) not in cache:
+            length = n - max(span, d)
+            if length <= 0:
+                cache[span, d] = fallback
+            else:
+                j = np.arange(length)
+                if span:
+                    ok = has[j] & has[j + d] & has[j + span]
+                    line = (measured[j] * (span - d) + measured[j + span] * d) / span
+                else:
+                    ok, line = has[j] & has[j + d], measured[j]
+                departure = (measured[j + d] - line)[ok]
+                cache[span, d] = float(np.sqrt(np.mean(departure**2))) if departure.size >= MIN_DEPARTURE_SAMPLES else fallback
+        return cache[span, d]
+
+    offset = (np.abs(measured - running_statistic(measured, trend_samples, np.nanmedian)) if trend_samples
+              else np.zeros(n))
+    for i in np.flatnonzero(np.isfinite(filled) & ~has):
+        after = int(np.searchsorted(index, i))
+        left = int(index[after - 1]) if after > 0 else None
+        right = int(index[after]) if after < index.size else None
+        if left is not None and right is not None:
+            span, d = right - left, i - left
+            ends = (offset[left] * (span - d) + offset[right] * d) / span
+            out[i] = np.hypot(rms(span, d), ends)
+        else:
+            end = left if left is not None else right
+            out[i] = np.hypot(rms(0, abs(i - end)), offset[end])
     return out
 
 

@@ -33,8 +33,13 @@ def _towed_line(tmp: Path, sonar_depth: float, altitude: float, surface_echo: fl
 
 def _errors(swath, true_altitude, **settings) -> tuple[float, float]:
     error = track_bottom(swath, TrackerSettings(**settings)).altitude_m - true_altitude
+    return float(np.nanmedian(np.abs(error))), _share_off(error)
+
+
+def _share_off(error: np.ndarray) -> float:
+    """The share of pings untracked or off by more than 0.5 m."""
     off = ~np.isfinite(error) | (np.abs(np.nan_to_num(error, nan=np.inf)) > 0.5)
-    return float(np.nanmedian(np.abs(error))), float(off.mean())
+    return float(off.mean())
 
 
 @pytest.fixture(scope="module")
@@ -842,8 +847,15 @@ def test_a_troughs_band_longer_than_a_bridged_gap_is_dropped_and_bridged(tmp_pat
     # them. Measured before such runs were dropped beyond 50 pings: 4.9 % of pings off (path),
     # 18.3 % (per-ping).
     swath, true_altitude = _towed_line(tmp_path, 3.0, 2.4, seed=3, sea_state=5.0)
-    median, off = _errors(swath, true_altitude, method=method)
-    assert median < 0.05 and off < 0.01  # measured 0.020 m, 0.0 % both
+    track = track_bottom(swath, TrackerSettings(method=method))
+    error = track.altitude_m - true_altitude
+    assert np.nanmedian(np.abs(error)) < 0.05 and _share_off(error) < 0.01  # measured 0.020 m, 0.0 % both
+    # The bridged pings (no pick on either side) are 0.16-0.19 m off in RMS, mostly their ends'
+    # error; their sigma says so. Measured: RMS of error over sigma 0.84 (path) and 0.86
+    # (per-ping), largest 1.23 and 1.17; with the bin size and the ends' scatter alone, 5-7.
+    bridged = np.isnan(track.port_pick_m) & np.isnan(track.starboard_pick_m) & np.isfinite(track.altitude_m)
+    z = error[bridged] / track.sigma_m[bridged]
+    assert bridged.sum() >= 50 and np.sqrt(np.mean(z**2)) < 1.5 and np.abs(z).max() < 2.5
 
 
 @pytest.mark.parametrize("method", ["path", "ping"])
