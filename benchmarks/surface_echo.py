@@ -15,7 +15,7 @@ return, at slant range twice the sonar depth), then strengths 0 (no surface echo
 the shallow towed cases (sonar 1-3 m, altitude 2-6 m); ``--shallow-seeds`` repeats the shallow
 cases (every strength) on other seeds, i.e. other seabeds, waves and speckle. Prints a markdown
 table (also written to ``--out``), the acceptance summary of the shallow cases and how well the
-trackers' sigma covers the error at the pings they bridged. ``--work DIR`` keeps the simulated
+trackers' sigma covers the error at the pings they bridged and beside them. ``--work DIR`` keeps the simulated
 lines there and ``--reuse`` tracks the ones already there again (the simulation is most of the time).
 ``--sonar`` replaces the sonar and its image formation in every case (:data:`SONARS`): another
 range and sample count, another speckle, scattering law and gain.
@@ -101,10 +101,17 @@ def run_case(depth: float, altitude: float, strength: float, seed: int, root: Pa
     return out
 
 
-def bridged_z(track: BottomTrack, true_altitude: np.ndarray) -> np.ndarray:
-    """Error over sigma at the pings the tracker bridged or held (no pick left on either side)."""
-    bridged = np.isnan(track.port_pick_m) & np.isnan(track.starboard_pick_m) & np.isfinite(track.altitude_m)
-    return ((track.altitude_m - true_altitude) / track.sigma_m)[bridged]
+BESIDE_PINGS = 50
+"""How near a bridged ping a tracked one is "beside" it, for the sigma summary (a bridged gap's length)."""
+
+
+def bridged_z(track: BottomTrack, true_altitude: np.ndarray) -> dict[str, np.ndarray]:
+    """Error over sigma at the pings the tracker bridged or held (no pick left on either side),
+    and at the tracked pings within :data:`BESIDE_PINGS` of one."""
+    untracked = np.isnan(track.port_pick_m) & np.isnan(track.starboard_pick_m)
+    z = (track.altitude_m - true_altitude) / track.sigma_m
+    near = np.convolve(untracked, np.ones(2 * BESIDE_PINGS + 1), mode="same") > 0
+    return {"bridged": z[untracked & np.isfinite(z)], "beside": z[~untracked & near & np.isfinite(z)]}
 
 
 MEDIAN_TARGET_M = 0.15
@@ -138,7 +145,7 @@ def main() -> None:
     lines = ["| seed | sonar depth (m) | altitude (m) | echo | tracker | tracked % | median abs. error (m) | off > 0.5 m % "
              "| vs altimeter: median (m) | off > 0.5 m % |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     shallow: dict[tuple[int, str, bool], list[tuple[float, float]]] = {}
-    bridged: dict[str, list[np.ndarray]] = {method: [] for method in TRACKER_METHODS}
+    bridged: dict[tuple[str, str], list[np.ndarray]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         root = args.work or Path(tmp)
         for depth, altitude, strength, seed in cases:
@@ -148,7 +155,8 @@ def main() -> None:
                 _, median_alt, off_alt = r["altimeter"]
                 lines.append(f"| {seed} | {depth:g} | {r['altitude']:.1f} | {strength:g} | {method} | {100 * tracked:.1f} | "
                              f"{median:.3f} | {100 * off:.1f} | {median_alt:.3f} | {100 * off_alt:.1f} |")
-                bridged[method].append(r["bridged_z"])
+                for where, z in r["bridged_z"].items():
+                    bridged.setdefault((method, where), []).append(z)
                 if depth in SHALLOW_DEPTHS and altitude in SHALLOW_ALTITUDES and strength > 0:
                     shallow.setdefault((seed, method, depth > altitude), []).append((median, off))
             print(lines[-2], lines[-1], sep="\n", flush=True)
@@ -162,15 +170,13 @@ def main() -> None:
         met = sum(m <= MEDIAN_TARGET_M and o <= OFF_TARGET for m, o in values)
         summary.append(f"- seed {seed}, {method}, {where}: {met} of {len(values)} cases; worst median {np.nanmax(medians):.3f} m, "
                        f"worst off > 0.5 m {100 * max(offs):.1f} %")
-    summary += ["", "Bridged or held pings (no pick on either side), error over the tracker's sigma (1 where the sigma "
-                "is calibrated):", ""]
-    for method, values in bridged.items():
+    summary += ["", "Error over the tracker's sigma (RMS 1 where the sigma is calibrated) at the pings it bridged or "
+                f"held (no pick on either side), and at the tracked pings within {BESIDE_PINGS} pings of one:", ""]
+    for (method, where), values in sorted(bridged.items()):
         z = np.concatenate(values)
-        if z.size:
-            summary.append(f"- {method}: {z.size} pings; RMS {np.sqrt(np.mean(z**2)):.2f}, "
-                           f"{100 * np.mean(np.abs(z) > 2):.1f} % beyond 2 sigma")
-        else:
-            summary.append(f"- {method}: none")
+        stats = (f"{z.size} pings; RMS {np.sqrt(np.mean(z**2)):.2f}, {100 * np.mean(np.abs(z) > 2):.1f} % beyond 2 sigma"
+                 if z.size else "none")
+        summary.append(f"- {method}, {where}: {stats}")
     print("\n".join(summary))
     if args.out:
         command = "python -m benchmarks.surface_echo" + (" --quick" if args.quick else "") + f" --seed {args.seed}"

@@ -38,7 +38,7 @@ MIN_DEPARTURE_SAMPLES = 20
 trusts their RMS; with fewer, it falls back to the measured values' standard deviation."""
 
 
-def bridging_departure_m(measured: np.ndarray, filled: np.ndarray, trend_samples: int | None = None) -> np.ndarray:
+def bridging_departure_m(measured: np.ndarray, filled: np.ndarray, end_offsets: np.ndarray | None = None) -> np.ndarray:
     """Per sample, how far a bridged value can lie from the truth: the RMS departure of the
     ``measured`` values themselves from the same bridge over the same span, elsewhere in the series.
 
@@ -52,11 +52,9 @@ def bridging_departure_m(measured: np.ndarray, filled: np.ndarray, trend_samples
     values' own scatter is in it too. With fewer than :data:`MIN_DEPARTURE_SAMPLES` such triples or
     pairs, the measured values' standard deviation stands in.
 
-    With ``trend_samples``, how far the gap's measured ends lie from the running median of
-    ``measured`` over that many samples is added in quadrature (weighted along the bridge by the
-    distance to each end; held, the end's): a bridge carries its ends' errors, and the samples
-    next to a gap can be the ones that went astray before it (a surface band's edge). 0 at measured
-    samples; NaN where ``filled`` is.
+    ``end_offsets``, per measured sample, how far it may lie off (:func:`offsets_beside_gaps`): the
+    gap's ends' are added in quadrature, weighted along the bridge by the distance to each end (held,
+    the end's), as a bridge carries its ends' errors. 0 at measured samples; NaN where ``filled`` is.
     """
     measured = np.asarray(measured, dtype=np.float64)
     out = np.where(np.isfinite(filled), 0.0, np.nan)
@@ -85,8 +83,7 @@ def bridging_departure_m(measured: np.ndarray, filled: np.ndarray, trend_samples
                 cache[span, d] = float(np.sqrt(np.mean(departure**2))) if departure.size >= MIN_DEPARTURE_SAMPLES else fallback
         return cache[span, d]
 
-    offset = (np.abs(measured - running_statistic(measured, trend_samples, np.nanmedian)) if trend_samples
-              else np.zeros(n))
+    offset = np.zeros(n) if end_offsets is None else np.nan_to_num(end_offsets)
     for i in np.flatnonzero(np.isfinite(filled) & ~has):
         after = int(np.searchsorted(index, i))
         left = int(index[after - 1]) if after > 0 else None
@@ -98,6 +95,26 @@ def bridging_departure_m(measured: np.ndarray, filled: np.ndarray, trend_samples
         else:
             end = left if left is not None else right
             out[i] = np.hypot(rms(0, abs(i - end)), offset[end])
+    return out
+
+
+def offsets_beside_gaps(measured: np.ndarray, trend_samples: int, reach: int) -> np.ndarray:
+    """Per sample, how far a measured sample within ``reach`` samples of a missing one lies from the
+    running median of ``measured`` over ``trend_samples``; 0 at the other measured samples, NaN at
+    missing ones. A value beside a gap can be what went astray there (a pick on its way into a
+    surface band whose picks were dropped), so it is as uncertain as it departs from the line."""
+    measured = np.asarray(measured, dtype=np.float64)
+    has = np.isfinite(measured)
+    missing = np.flatnonzero(~has)
+    out = np.where(has, 0.0, np.nan)
+    if missing.size == 0 or not has.any():
+        return out
+    samples = np.arange(measured.size)
+    after = np.searchsorted(missing, samples)
+    before, after = missing[np.maximum(after - 1, 0)], missing[np.minimum(after, missing.size - 1)]
+    beside = has & (np.minimum(np.abs(samples - before), np.abs(after - samples)) <= reach)
+    trend = running_statistic(measured, trend_samples, np.nanmedian)
+    out[beside] = np.abs(measured[beside] - trend[beside])
     return out
 
 

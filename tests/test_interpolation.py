@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sssbathy.interpolation import bridge_gaps, bridging_departure_m
+from sssbathy.interpolation import bridge_gaps, bridging_departure_m, offsets_beside_gaps
 
 
 def test_gaps_bridged_or_left() -> None:
@@ -61,7 +61,7 @@ def test_a_bridge_carries_its_ends_offsets_from_the_line_around_them() -> None:
     measured[499] = measured[540] = -0.3
     filled = bridge_gaps(measured, 50)
     without = bridging_departure_m(measured, filled)
-    with_ends = bridging_departure_m(measured, filled, 151)
+    with_ends = bridging_departure_m(measured, filled, offsets_beside_gaps(measured, 151, 50))
     gap = slice(500, 540)
     assert np.all(without[gap] < 0.05)
     np.testing.assert_allclose(with_ends[gap], 0.3, atol=0.05)
@@ -74,3 +74,17 @@ def test_too_few_stretches_of_a_bridges_shape_give_the_values_spread() -> None:
     departure = bridging_departure_m(measured, filled)
     np.testing.assert_allclose(departure[2:4], np.std([0.0, 1.0, 0.0, 1.0]))
     assert np.all(np.isnan(bridging_departure_m(measured, measured)[2:4]))
+
+
+def test_picks_beside_a_gap_are_as_uncertain_as_they_lie_off_the_line() -> None:
+    # A flat seabed whose last five picks before a gap lie 0.3 m short, and picks 0.3 m short 50
+    # and 51 samples after it and far from it: those within the reach (50) of the gap count, the
+    # others are the tracker's scatter, which the sigma has otherwise.
+    measured = np.zeros(1000)
+    measured[500:510] = np.nan
+    measured[495:500] = measured[559] = measured[560] = measured[800] = -0.3
+    offsets = offsets_beside_gaps(measured, 151, 50)
+    np.testing.assert_allclose(offsets[[495, 496, 497, 498, 499, 559]], 0.3, atol=1e-9)
+    assert np.all(np.isnan(offsets[500:510]))
+    assert offsets[560] == 0.0 and offsets[800] == 0.0
+    assert np.count_nonzero(offsets[np.isfinite(offsets)]) == 6

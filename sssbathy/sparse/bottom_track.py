@@ -27,7 +27,9 @@ side (:mod:`sssbathy.sparse.seabed_path`). Then, for both methods:
 The pick is a slant range to the nearest seabed point in the (pitch-tilted) fan, so the altitude
 is ``r cos(pitch)``. The uncertainty combines the bin size, the port/starboard disagreement, the
 local scatter of the picks around the along-track median and, at a bridged or held ping, how far
-the line's own picks depart from such a bridge (:func:`sssbathy.interpolation.bridging_departure_m`).
+the line's own picks depart from such a bridge (:func:`sssbathy.interpolation.bridging_departure_m`);
+a tracked ping within ``max_gap_pings`` of an untracked one also carries its offset from the line
+around it (:func:`sssbathy.interpolation.offsets_beside_gaps`).
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sssbathy.intensity import prefix_sums, running_statistic, true_runs
-from sssbathy.interpolation import bridge_gaps, bridging_departure_m
+from sssbathy.interpolation import bridge_gaps, bridging_departure_m, offsets_beside_gaps
 from sssbathy.sparse.seabed_path import (first_recorded, follow_first_return, range_smoothing_samples, ring_down_end,
                                          smoothed_log)
 from sssbathy.sparse.surface_echo import (SurfaceFinding, follow_pings, longest_shared_run_pings,
@@ -234,13 +236,14 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
     first_return = np.where(np.isfinite(filled), running_statistic(filled, 5, np.nanmedian), np.nan)
     altitude = first_return * np.cos(np.radians(swath.pitch_deg)) * np.sin(np.radians(beam_edge_depression_deg))
     disagreement = np.abs(port - starboard) / 2.0
-    # A bridged or held ping is as uncertain as the line's own picks show such a bridge to be, and
-    # as its ends are: the picks next to a dropped band can lie 0.3-0.4 m short of the seabed, and the
-    # bridge carries that along (sea state 5 test lines), not the bin size. Its ends are judged
-    # against the line around them over three times the longest bridge.
-    bridging = bridging_departure_m(combined, filled, 3 * longest_band + 1)
+    # A tracked ping within a bridged gap's length of an untracked one can be a pick on its way into
+    # the band whose picks were dropped (0.3-0.4 m short on sea state 5 test lines): as uncertain as
+    # it lies off the line around it, over three times the longest bridge. A bridged or held ping is
+    # as uncertain as the line's own picks show such a bridge to be, and carries its ends' offsets.
+    beside = offsets_beside_gaps(combined, 3 * longest_band + 1, s.max_gap_pings)
+    bridging = bridging_departure_m(combined, filled, beside)
     sigma = np.sqrt(spacing**2 + np.nan_to_num(disagreement) ** 2 + np.nan_to_num(mad) ** 2
-                    + np.nan_to_num(bridging) ** 2)
+                    + np.nan_to_num(bridging) ** 2 + np.nan_to_num(beside) ** 2)
     sigma = np.where(np.isfinite(altitude), sigma, np.nan)
     return BottomTrack(altitude, sigma, first_return, port_raw, starboard_raw, surface)
 

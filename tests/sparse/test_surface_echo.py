@@ -853,9 +853,14 @@ def test_a_troughs_band_longer_than_a_bridged_gap_is_dropped_and_bridged(tmp_pat
     # The bridged pings (no pick on either side) are 0.16-0.19 m off in RMS, mostly their ends'
     # error; their sigma says so. Measured: RMS of error over sigma 0.84 (path) and 0.86
     # (per-ping), largest 1.23 and 1.17; with the bin size and the ends' scatter alone, 5-7.
-    bridged = np.isnan(track.port_pick_m) & np.isnan(track.starboard_pick_m) & np.isfinite(track.altitude_m)
-    z = error[bridged] / track.sigma_m[bridged]
-    assert bridged.sum() >= 50 and np.sqrt(np.mean(z**2)) < 1.5 and np.abs(z).max() < 2.5
+    untracked = np.isnan(track.port_pick_m) & np.isnan(track.starboard_pick_m)
+    z = error / track.sigma_m
+    bridged = z[untracked & np.isfinite(z)]
+    assert bridged.size >= 50 and np.sqrt(np.mean(bridged**2)) < 1.5 and np.abs(bridged).max() < 2.5
+    # So do the tracked pings within 50 of them, some of them on their way into the band. Measured:
+    # RMS 0.61 and 0.57, largest 1.41 and 1.96; without their offsets from the line, 1.5-1.6 and 9.9-11.1.
+    beside = z[~untracked & (np.convolve(untracked, np.ones(101), mode="same") > 0) & np.isfinite(z)]
+    assert beside.size >= 100 and np.sqrt(np.mean(beside**2)) < 1.2 and np.abs(beside).max() < 3.0
 
 
 @pytest.mark.parametrize("method", ["path", "ping"])
