@@ -174,8 +174,8 @@ def main() -> None:
                 f"held (no pick on either side), and at the tracked pings within {BESIDE_PINGS} pings of one:", ""]
     for (method, where), values in sorted(bridged.items()):
         z = np.concatenate(values)
-        stats = (f"{z.size} pings; RMS {np.sqrt(np.mean(z**2)):.2f}, {100 * np.mean(np.abs(z) > 2):.1f} % beyond 2 sigma"
-                 if z.size else "none")
+        rms, beyond = (np.sqrt(np.mean(z**2)), 100 * np.mean(np.abs(z) > 2)) if z.size else (np.nan, np.nan)
+        stats = f"{z.size} pings; RMS {rms:.2f}, {beyond:.1f} % beyond 2 sigma" if z.size else "none"
         summary.append(f"- {method}, {where}: {stats}")
     print("\n".join(summary))
     if args.out:

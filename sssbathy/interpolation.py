@@ -80,7 +80,8 @@ def bridging_departure_m(measured: np.ndarray, filled: np.ndarray, end_offsets: 
                 else:
                     ok, line = has[j] & has[j + d], measured[j]
                 departure = (measured[j + d] - line)[ok]
-                cache[span, d] = float(np.sqrt(np.mean(departure**2))) if departure.size >= MIN_DEPARTURE_SAMPLES else fallback
+                enough = departure.size >= MIN_DEPARTURE_SAMPLES
+                cache[span, d] = float(np.sqrt(np.mean(departure**2))) if enough else fallback
         return cache[span, d]
 
     offset = np.zeros(n) if end_offsets is None else np.nan_to_num(end_offsets)

@@ -34,7 +34,8 @@ def test_a_bridge_is_as_uncertain_as_the_same_bridge_elsewhere_on_the_line() -> 
     departure = bridging_departure_m(measured, filled)
     w, span = 2 * np.pi / period, 31
     for d in (1, 10, 15, 25):
-        expected = amplitude / np.sqrt(2) * abs(np.exp(1j * w * d) - (span - d) / span - d / span * np.exp(1j * w * span))
+        chord = (span - d) / span + d / span * np.exp(1j * w * span)
+        expected = amplitude / np.sqrt(2) * abs(np.exp(1j * w * d) - chord)
         assert abs(departure[1999 + d] - expected) <= 0.02 * expected
     assert np.all(departure[np.isfinite(measured)] == 0.0)
     # Longer into the gap, more uncertain, up to its middle.
