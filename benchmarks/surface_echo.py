@@ -106,12 +106,12 @@ BESIDE_PINGS = 50
 
 
 def bridged_z(track: BottomTrack, true_altitude: np.ndarray) -> dict[str, np.ndarray]:
-    """Error over sigma at the pings the tracker bridged or held (no pick left on either side),
-    and at the tracked pings within :data:`BESIDE_PINGS` of one."""
-    untracked = np.isnan(track.port_pick_m) & np.isnan(track.starboard_pick_m)
+    """Error over sigma at the pings the tracker bridged or held (``track.bridged``), and at the
+    picked pings within :data:`BESIDE_PINGS` of one not picked (bridged, held or untracked)."""
+    unpicked = track.bridged | np.isnan(track.altitude_m)
     z = (track.altitude_m - true_altitude) / track.sigma_m
-    near = np.convolve(untracked, np.ones(2 * BESIDE_PINGS + 1), mode="same") > 0
-    return {"bridged": z[untracked & np.isfinite(z)], "beside": z[~untracked & near & np.isfinite(z)]}
+    near = np.convolve(unpicked, np.ones(2 * BESIDE_PINGS + 1), mode="same") > 0
+    return {"bridged": z[track.bridged & np.isfinite(z)], "beside": z[~unpicked & near & np.isfinite(z)]}
 
 
 MEDIAN_TARGET_M = 0.15
@@ -171,7 +171,7 @@ def main() -> None:
         summary.append(f"- seed {seed}, {method}, {where}: {met} of {len(values)} cases; worst median {np.nanmax(medians):.3f} m, "
                        f"worst off > 0.5 m {100 * max(offs):.1f} %")
     summary += ["", "Error over the tracker's sigma (RMS 1 where the sigma is calibrated) at the pings it bridged or "
-                f"held (no pick on either side), and at the tracked pings within {BESIDE_PINGS} pings of one:", ""]
+                f"held, and at the picked pings within {BESIDE_PINGS} pings of one not picked:", ""]
     for (method, where), values in sorted(bridged.items()):
         z = np.concatenate(values)
         rms, beyond = (np.sqrt(np.mean(z**2)), 100 * np.mean(np.abs(z) > 2)) if z.size else (np.nan, np.nan)

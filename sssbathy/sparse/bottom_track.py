@@ -89,13 +89,17 @@ TRACKER_METHODS = ("ping", "path")
 
 @dataclass
 class BottomTrack:
-    """Altitude per ping from the first seabed return, with its uncertainty; NaN where none."""
+    """Altitude per ping from the first seabed return, with its uncertainty; NaN where none.
+
+    ``bridged``: the pings whose altitude was bridged along track or held at a line's end, not
+    picked (their sigma says how far such a bridge can be off, module docs)."""
 
     altitude_m: np.ndarray
     sigma_m: np.ndarray
     first_return_m: np.ndarray
     port_pick_m: np.ndarray
     starboard_pick_m: np.ndarray
+    bridged: np.ndarray
     surface: dict[str, SurfaceFinding] = field(default_factory=dict)
 
 
@@ -245,7 +249,8 @@ def track_bottom(swath: Swath, settings: TrackerSettings | None = None, beam_edg
     sigma = np.sqrt(spacing**2 + np.nan_to_num(disagreement) ** 2 + np.nan_to_num(mad) ** 2
                     + np.nan_to_num(bridging) ** 2 + np.nan_to_num(beside) ** 2)
     sigma = np.where(np.isfinite(altitude), sigma, np.nan)
-    return BottomTrack(altitude, sigma, first_return, port_raw, starboard_raw, surface)
+    bridged_pings = np.isfinite(altitude) & np.isnan(combined)
+    return BottomTrack(altitude, sigma, first_return, port_raw, starboard_raw, bridged_pings, surface)
 
 
 ASTRAY = 3.0

@@ -8,10 +8,11 @@ from typing import Literal
 
 import numpy as np
 
+from sssbathy.intensity import true_runs
 from sssbathy.options import option
 from sssbathy.products import Soundings
 from sssbathy.sparse.base import SparseOptions, SparseSourceBase, nadir_soundings
-from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
+from sssbathy.sparse.bottom_track import BottomTrack, TrackerSettings, track_bottom
 from sssbathy.swath import Swath
 
 log = logging.getLogger(__name__)
@@ -69,11 +70,25 @@ class NadirSource(SparseSourceBase):
         track = track_bottom(swath, settings, o.beam_edge_depression_deg)
         for side, finding in track.surface.items():
             (log.warning if finding.rejected else log.info)("%s: %s: %s: %s", self.name, swath.source, side, finding.describe())
+        log.info("%s: %s: %s", self.name, swath.source, describe_track(track))
         agreement = compare_with_recorded(track.altitude_m, swath.altitude_m)
         if agreement:
             log.info("%s: %s: bottom track vs recorded altitude over %d pings: median |diff| %.3f m, bias %.3f m, correlation %.4f",
                      self.name, swath.source, agreement["pings"], agreement["median_abs_m"], agreement["bias_m"], agreement["correlation"])
         return nadir_soundings(swath, track.altitude_m, track.sigma_m, self.name)
+
+
+def describe_track(track: BottomTrack) -> str:
+    """One line on how much of a line the track holds: pings tracked, how many of them bridged or
+    held (and the longest such run), and the sigma's median and largest value."""
+    tracked = np.isfinite(track.altitude_m)
+    if not tracked.any():
+        return f"no ping tracked of {tracked.size}"
+    runs = true_runs(track.bridged)
+    longest = max((run.size for run in runs), default=0)
+    return (f"{int(tracked.sum())} of {tracked.size} pings tracked, {int(track.bridged.sum())} of them bridged or "
+            f"held (longest run {longest} pings); sigma median {np.nanmedian(track.sigma_m):.3f} m, "
+            f"largest {np.nanmax(track.sigma_m):.3f} m")
 
 
 def compare_with_recorded(tracked: np.ndarray, recorded: np.ndarray) -> dict[str, float] | None:

@@ -10,8 +10,8 @@ import pytest
 from sssbathy.formats.npz import load_swath
 from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import load_truth, simulate_survey
-from sssbathy.sparse.bottom_track import TrackerSettings, track_bottom
-from sssbathy.sparse.nadir import NadirOptions, NadirSource, compare_with_recorded
+from sssbathy.sparse.bottom_track import BottomTrack, TrackerSettings, track_bottom
+from sssbathy.sparse.nadir import NadirOptions, NadirSource, compare_with_recorded, describe_track
 from sssbathy.stages.base import RunContext
 from sssbathy.formats import read_swath
 
@@ -83,3 +83,16 @@ def test_logs_agreement_when_an_altimeter_is_present(scotsman, caplog: pytest.Lo
     with caplog.at_level(logging.INFO):
         NadirSource(NadirOptions(), RunContext(crs=swath.crs)).soundings(swath)
     assert "bottom track vs recorded altitude over 460 pings" in caplog.text
+    assert "460 of 460 pings tracked, 0 of them bridged or held" in caplog.text
+
+
+def test_the_track_is_described_with_its_bridged_pings_and_sigma() -> None:
+    altitude = np.array([np.nan, 3.0, 3.0, 3.1, 3.1, 3.2, 3.2, 3.2, 3.3, np.nan])
+    sigma = np.array([np.nan, 0.02, 0.10, 0.20, 0.02, 0.30, 0.40, 0.30, 0.02, np.nan])
+    bridged = np.array([False, False, True, True, False, True, True, True, False, False])
+    nothing = np.full(10, np.nan)
+    track = BottomTrack(altitude, sigma, altitude, nothing, nothing, bridged)
+    assert describe_track(track) == ("8 of 10 pings tracked, 5 of them bridged or held (longest run 3 pings); "
+                                     "sigma median 0.150 m, largest 0.400 m")
+    assert describe_track(BottomTrack(nothing, nothing, nothing, nothing, nothing, np.zeros(10, bool))) == (
+        "no ping tracked of 10")

@@ -850,16 +850,17 @@ def test_a_troughs_band_longer_than_a_bridged_gap_is_dropped_and_bridged(tmp_pat
     track = track_bottom(swath, TrackerSettings(method=method))
     error = track.altitude_m - true_altitude
     assert np.nanmedian(np.abs(error)) < 0.05 and _share_off(error) < 0.01  # measured 0.020 m, 0.0 % both
-    # The bridged pings (no pick on either side) are 0.16-0.19 m off in RMS, mostly their ends'
-    # error; their sigma says so. Measured: RMS of error over sigma 0.84 (path) and 0.86
-    # (per-ping), largest 1.23 and 1.17; with the bin size and the ends' scatter alone, 5-7.
-    untracked = np.isnan(track.port_pick_m) & np.isnan(track.starboard_pick_m)
+    # The bridged pings are 0.16-0.19 m off in RMS, mostly their ends' error; their sigma says so.
+    # Measured: RMS of error over sigma 0.88 (path) and 0.87 (per-ping), largest 1.23 and 1.17; with
+    # the bin size, sides and scatter alone 7.0 and 4.7, largest 14.8 and 11.1.
     z = error / track.sigma_m
-    bridged = z[untracked & np.isfinite(z)]
+    bridged = z[track.bridged]
     assert bridged.size >= 50 and np.sqrt(np.mean(bridged**2)) < 1.5 and np.abs(bridged).max() < 2.5
-    # So do the tracked pings within 50 of them, some of them on their way into the band. Measured:
-    # RMS 0.61 and 0.57, largest 1.41 and 1.96; without their offsets from the line, 1.5-1.6 and 9.9-11.1.
-    beside = z[~untracked & (np.convolve(untracked, np.ones(101), mode="same") > 0) & np.isfinite(z)]
+    # So do the picked pings within 50 of them, some of them on their way into the band. Measured:
+    # RMS 0.62 and 0.54, largest 1.41 and 1.96; without their offsets from the line 3.2 and 1.6,
+    # largest 16.4 and 11.1.
+    unpicked = track.bridged | np.isnan(track.altitude_m)
+    beside = z[~unpicked & (np.convolve(unpicked, np.ones(101), mode="same") > 0)]
     assert beside.size >= 100 and np.sqrt(np.mean(beside**2)) < 1.2 and np.abs(beside).max() < 3.0
 
 
