@@ -102,7 +102,7 @@ def run_case(depth: float, altitude: float, strength: float, seed: int, root: Pa
 
 
 BESIDE_PINGS = 50
-"""How near a bridged ping a tracked one is "beside" it, for the sigma summary (a bridged gap's length)."""
+"""How near a ping not picked a picked one is "beside" it, for the sigma summary (a bridged gap's length)."""
 
 
 def bridged_z(track: BottomTrack, true_altitude: np.ndarray) -> dict[str, np.ndarray]:
