@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from sssbathy.formats.npz import load_swath
+from sssbathy.interpolation import within_reach
 from sssbathy.sim.settings import resolve_settings
 from sssbathy.sim.simulate import load_truth, simulate_survey
 from sssbathy.sparse.bottom_track import TRACKER_METHODS, BottomTrack, TrackerSettings, track_bottom
@@ -110,7 +111,7 @@ def bridged_z(track: BottomTrack, true_altitude: np.ndarray) -> dict[str, np.nda
     picked pings within :data:`BESIDE_PINGS` of one not picked (bridged, held or untracked)."""
     unpicked = track.bridged | np.isnan(track.altitude_m)
     z = (track.altitude_m - true_altitude) / track.sigma_m
-    near = np.convolve(unpicked, np.ones(2 * BESIDE_PINGS + 1), mode="same") > 0
+    near = within_reach(unpicked, BESIDE_PINGS)
     return {"bridged": z[track.bridged & np.isfinite(z)], "beside": z[~unpicked & near & np.isfinite(z)]}
 
 

@@ -99,6 +99,18 @@ def bridging_departure_m(measured: np.ndarray, filled: np.ndarray, end_offsets: 
     return out
 
 
+def within_reach(mask: np.ndarray, reach: int) -> np.ndarray:
+    """Per sample, whether a True sample of ``mask`` lies at most ``reach`` samples away (itself too)."""
+    mask = np.asarray(mask, dtype=bool)
+    marked = np.flatnonzero(mask)
+    if marked.size == 0:
+        return np.zeros(mask.size, dtype=bool)
+    samples = np.arange(mask.size)
+    after = np.searchsorted(marked, samples)
+    before, after = marked[np.maximum(after - 1, 0)], marked[np.minimum(after, marked.size - 1)]
+    return np.minimum(np.abs(samples - before), np.abs(after - samples)) <= reach
+
+
 def offsets_beside_gaps(measured: np.ndarray, trend_samples: int, reach: int) -> np.ndarray:
     """Per sample, how far a measured sample within ``reach`` samples of a missing one lies from the
     running median of ``measured`` over ``trend_samples``; 0 at the other measured samples, NaN at
@@ -106,14 +118,10 @@ def offsets_beside_gaps(measured: np.ndarray, trend_samples: int, reach: int) ->
     surface band whose picks were dropped), so it is as uncertain as it departs from the line."""
     measured = np.asarray(measured, dtype=np.float64)
     has = np.isfinite(measured)
-    missing = np.flatnonzero(~has)
     out = np.where(has, 0.0, np.nan)
-    if missing.size == 0 or not has.any():
+    beside = has & within_reach(~has, reach)
+    if not beside.any():
         return out
-    samples = np.arange(measured.size)
-    after = np.searchsorted(missing, samples)
-    before, after = missing[np.maximum(after - 1, 0)], missing[np.minimum(after, missing.size - 1)]
-    beside = has & (np.minimum(np.abs(samples - before), np.abs(after - samples)) <= reach)
     trend = running_statistic(measured, trend_samples, np.nanmedian)
     out[beside] = np.abs(measured[beside] - trend[beside])
     return out

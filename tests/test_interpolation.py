@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sssbathy.interpolation import bridge_gaps, bridging_departure_m, offsets_beside_gaps
+from sssbathy.interpolation import bridge_gaps, bridging_departure_m, offsets_beside_gaps, within_reach
 
 
 def test_gaps_bridged_or_left() -> None:
@@ -89,3 +89,11 @@ def test_picks_beside_a_gap_are_as_uncertain_as_they_lie_off_the_line() -> None:
     assert np.all(np.isnan(offsets[500:510]))
     assert offsets[560] == 0.0 and offsets[800] == 0.0
     assert np.count_nonzero(offsets[np.isfinite(offsets)]) == 6
+
+
+def test_within_reach_of_a_marked_sample() -> None:
+    mask = np.zeros(12, dtype=bool)
+    mask[[3, 10]] = True
+    np.testing.assert_array_equal(np.flatnonzero(within_reach(mask, 2)), [1, 2, 3, 4, 5, 8, 9, 10, 11])
+    assert not within_reach(np.zeros(5, dtype=bool), 3).any()
+    assert within_reach(np.array([True]), 50).all()  # a reach longer than the series
